@@ -1,0 +1,208 @@
+"""The evaluation and training arenas of DESIGN §5, as pure functions of (platform, name, seed).
+
+Quadrotor: start (0, U[-1, 1], 1.5), goal (20, U[-1, 1], 1.5); obstacles in x ∈ [3, 17],
+y ∈ [-6, 6]; bounds x ∈ [-2, 22], y ∈ [-8, 8], z ∈ [0.5, 3.0] (the flight band); obstacles
+stand from the ground to 4 m and keep 1.0 m from start and goal.
+
+Fixed-wing: altitude 10 m; start (0, U[-5, 5]), goal (100, U[-5, 5]); obstacles in
+x ∈ [10, 90], y ∈ [-30, 30]; bounds x ∈ [-10, 110], y ∈ [-40, 40], z ∈ [5, 15];
+cylinders 30 m tall keep 5 m from start and goal (our choice: the turn radius is ~6 m).
+
+Obstacle count = round(density × obstacle-region area). Obstacles may overlap (uniform
+placement, as a Poisson scene would). Each (platform, name, seed) seeds its own stream, so
+the ``train`` arenas never replay an evaluation arena, whatever the seed.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from pilot.world.arena import PLATFORMS, Arena, Bounds
+from pilot.world.primitives import Box, Cylinder, Primitive
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where a platform's arenas put start, goal and obstacles (m)."""
+
+    start_x: float
+    goal_x: float
+    endpoint_y: float  # start and goal y ~ U[-endpoint_y, endpoint_y]
+    altitude: float  # start and goal z
+    region_x: tuple[float, float]
+    region_y: tuple[float, float]
+    bounds: Bounds
+    obstacle_top: float  # obstacles stand on z = 0 and reach this height
+    keep_out: float  # minimum distance from start and goal to any obstacle
+    radius: tuple[float, float]  # cylinder radius range
+
+    @property
+    def region_area(self) -> float:
+        return (self.region_x[1] - self.region_x[0]) * (self.region_y[1] - self.region_y[0])
+
+
+LAYOUTS = {
+    "quadrotor": Layout(0.0, 20.0, 1.0, 1.5, (3.0, 17.0), (-6.0, 6.0),
+                        Bounds((-2.0, 22.0), (-8.0, 8.0), (0.5, 3.0)), 4.0, 1.0,
+                        (0.15, 0.35)),
+    "fixedwing": Layout(0.0, 100.0, 5.0, 10.0, (10.0, 90.0), (-30.0, 30.0),
+                        Bounds((-10.0, 110.0), (-40.0, 40.0), (5.0, 15.0)), 30.0, 5.0,
+                        (1.0, 3.0)),
+}
+
+GAP_SIDE_M = 1.3
+WALL_THICKNESS_M = 0.2
+MAX_TILT_RAD = math.radians(30.0)
+CUBE_SIDE_M = (0.6, 1.2)
+MAX_PLACEMENT_TRIES = 1000
+
+Draw = Callable[[np.random.Generator, Layout], Primitive]
+
+
+def _xy(rng: np.random.Generator, lay: Layout) -> tuple[float, float]:
+    return rng.uniform(*lay.region_x), rng.uniform(*lay.region_y)
+
+
+def vertical_cylinder(rng: np.random.Generator, lay: Layout) -> Primitive:
+    x, y = _xy(rng, lay)
+    return Cylinder((x, y, lay.obstacle_top / 2), (0.0, 0.0, 1.0), rng.uniform(*lay.radius),
+                    lay.obstacle_top)
+
+
+def tilted_cylinder(rng: np.random.Generator, lay: Layout) -> Primitive:
+    """A cylinder tilted by U[0°, 30°] toward a uniform azimuth, long enough to span the
+    same height as the vertical ones."""
+    x, y = _xy(rng, lay)
+    radius = rng.uniform(*lay.radius)
+    tilt, azimuth = rng.uniform(0.0, MAX_TILT_RAD), rng.uniform(0.0, 2 * math.pi)
+    axis = (math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth),
+            math.cos(tilt))
+    return Cylinder((x, y, lay.obstacle_top / 2), axis, radius,
+                    lay.obstacle_top / math.cos(tilt))
+
+
+def cube(rng: np.random.Generator, lay: Layout) -> Primitive:
+    """A cube of side U[0.6, 1.2] m, yaw U[0, π/2), centre height over the flight band."""
+    x, y = _xy(rng, lay)
+    side = rng.uniform(*CUBE_SIDE_M)
+    z = rng.uniform(*lay.bounds.z)
+    return Box((x, y, z), (side, side, side), rng.uniform(0.0, math.pi / 2))
+
+
+def _scatter(rng: np.random.Generator, lay: Layout, start: np.ndarray, goal: np.ndarray,
+             count: int, draw: Draw) -> list[Primitive]:
+    """``count`` primitives from ``draw``, each redrawn until it keeps clear of start/goal."""
+    ends = np.stack([start, goal])
+    out = []
+    for _ in range(count):
+        for _ in range(MAX_PLACEMENT_TRIES):
+            candidate = draw(rng, lay)
+            if np.all(candidate.sdf(ends) >= lay.keep_out):
+                out.append(candidate)
+                break
+        else:  # only reachable with a layout whose region covers start or goal
+            raise RuntimeError("could not place an obstacle clear of start and goal")
+    return out
+
+
+def _walls(rng: np.random.Generator, lay: Layout) -> list[Primitive]:
+    """2–3 walls across the whole flight region, each with one square 1.3 m opening.
+
+    Walls sit near evenly spaced x stations (±1 m), span y beyond the bounds and z from the
+    ground to the obstacle top; the opening centre is y ~ U[-5, 5] m and z within the band
+    with 0.15 m to spare. Each wall is stored as four boxes around its opening.
+    """
+    n_walls = int(rng.integers(2, 4))
+    x0, x1 = lay.region_x
+    y_lo, y_hi = lay.bounds.y[0] - 0.5, lay.bounds.y[1] + 0.5
+    half, top = GAP_SIDE_M / 2, lay.obstacle_top
+    boxes: list[Primitive] = []
+    for k in range(n_walls):
+        x = x0 + (k + 0.5) * (x1 - x0) / n_walls + rng.uniform(-1.0, 1.0)
+        gy = rng.uniform(-5.0, 5.0)
+        gz = rng.uniform(lay.bounds.z[0] + half + 0.15, lay.bounds.z[1] - half - 0.15)
+        pieces = [  # (y range, z range) of each box around the opening
+            ((y_lo, gy - half), (0.0, top)),
+            ((gy + half, y_hi), (0.0, top)),
+            ((gy - half, gy + half), (0.0, gz - half)),
+            ((gy - half, gy + half), (gz + half, top)),
+        ]
+        for (ya, yb), (za, zb) in pieces:
+            boxes.append(Box((x, (ya + yb) / 2, (za + zb) / 2),
+                             (WALL_THICKNESS_M, yb - ya, zb - za), 0.0))
+    return boxes
+
+
+@dataclass(frozen=True)
+class ArenaSpec:
+    """How one named arena fills its obstacle region."""
+
+    draw: Draw | None  # None: the Narrow Gap walls
+    density: tuple[float, float]  # obstacles per m², drawn uniformly when lo < hi
+
+
+ARENAS: dict[str, dict[str, ArenaSpec]] = {
+    "quadrotor": {
+        "sparse": ArenaSpec(vertical_cylinder, (1 / 9, 1 / 9)),
+        "moderate": ArenaSpec(vertical_cylinder, (1 / 7, 1 / 7)),
+        "dense": ArenaSpec(vertical_cylinder, (1 / 5, 1 / 5)),
+        "tilted": ArenaSpec(tilted_cylinder, (1 / 7, 1 / 7)),
+        "cube": ArenaSpec(cube, (1 / 7, 1 / 7)),
+        "narrow_gap": ArenaSpec(None, (0.0, 0.0)),
+        "train": ArenaSpec(vertical_cylinder, (1 / 7, 1 / 5)),
+    },
+    "fixedwing": {
+        "sparse": ArenaSpec(vertical_cylinder, (1 / 250, 1 / 250)),
+        "moderate": ArenaSpec(vertical_cylinder, (1 / 125, 1 / 125)),
+        "dense": ArenaSpec(vertical_cylinder, (1 / 50, 1 / 50)),
+        "train": ArenaSpec(vertical_cylinder, (1 / 125, 1 / 50)),
+    },
+}
+
+
+def arena_names(platform: str) -> tuple[str, ...]:
+    """The arena names of a platform."""
+    _check_platform(platform)
+    return tuple(ARENAS[platform])
+
+
+def _check_platform(platform: str) -> None:
+    if platform not in PLATFORMS:
+        raise ValueError(f"unknown platform {platform!r}; choose one of: {', '.join(PLATFORMS)}")
+
+
+def arena_rng(platform: str, name: str, seed: int) -> np.random.Generator:
+    """The generator of one arena: its own stream for each (platform, name, seed)."""
+    tags = [zlib.crc32(platform.encode()), zlib.crc32(name.encode())]
+    return np.random.default_rng(np.random.SeedSequence([seed, *tags]))
+
+
+def make_arena(platform: str, name: str, seed: int) -> Arena:
+    """Build the named arena of a platform: a pure function of its arguments.
+
+    Raises:
+        ValueError: unknown platform or name (the message lists the valid ones), or a seed
+            that is not a non-negative integer.
+    """
+    _check_platform(platform)
+    if name not in ARENAS[platform]:
+        raise ValueError(f"unknown {platform} arena {name!r}; choose one of: "
+                         f"{', '.join(ARENAS[platform])}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    spec, lay = ARENAS[platform][name], LAYOUTS[platform]
+    rng = arena_rng(platform, name, int(seed))
+    start = np.array([lay.start_x, rng.uniform(-lay.endpoint_y, lay.endpoint_y), lay.altitude])
+    goal = np.array([lay.goal_x, rng.uniform(-lay.endpoint_y, lay.endpoint_y), lay.altitude])
+    if spec.draw is None:
+        obstacles = _walls(rng, lay)
+    else:
+        density = rng.uniform(*spec.density)
+        count = round(density * lay.region_area)
+        obstacles = _scatter(rng, lay, start, goal, count, spec.draw)
+    return Arena(platform, name, int(seed), start, goal, lay.bounds, obstacles)

@@ -1,0 +1,216 @@
+"""Obstacle primitives: finite cylinders (any axis) and boxes (yawed about z).
+
+Each primitive gives an exact signed distance (negative inside), an exact ray intersection
+and a surface point cloud at a chosen spacing (the expert's privileged map). World frame,
+metres. The numerics live in :mod:`pilot.world.kernels`; :class:`pilot.world.Arena` packs
+many primitives into one call.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from pilot.world import kernels
+from pilot.world.validation import check_points, check_rays, field_number, field_vector
+
+
+def _orthonormal_pair(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors perpendicular to ``axis`` and to each other."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(axis, helper)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(axis, e1)
+
+
+def _grid(extent_m: float, spacing_m: float) -> np.ndarray:
+    """Evenly spaced offsets covering ``[-extent/2, extent/2]`` with gaps ≤ spacing."""
+    count = max(2, math.ceil(extent_m / spacing_m) + 1)
+    return np.linspace(-extent_m / 2, extent_m / 2, count)
+
+
+def _check_spacing(spacing_m: float) -> float:
+    if not np.isfinite(spacing_m) or spacing_m <= 0:
+        raise ValueError(f"surface spacing must be > 0 m, got {spacing_m!r}")
+    return float(spacing_m)
+
+
+class Primitive:
+    """Common interface; subclasses fill ``packed()`` and ``aabb()``."""
+
+    kind: ClassVar[int]
+    type_name: ClassVar[str]
+
+    def packed(self) -> np.ndarray:
+        """float64[8] kernel parameters (see :mod:`pilot.world.kernels`)."""
+        raise NotImplementedError
+
+    def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        """World axis-aligned bounding box: (lo float[3], hi float[3]) in metres."""
+        raise NotImplementedError
+
+    def surface_points(self, spacing_m: float) -> np.ndarray:
+        """float[N, 3] points on the surface; every surface point lies within ``spacing_m``
+        of one of them."""
+        raise NotImplementedError
+
+    def to_dict(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        lo, hi = self.aabb()
+        return (np.array([self.kind], dtype=np.int64), self.packed()[None], lo[None], hi[None])
+
+    def sdf(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance of float[N, 3] points: float[N] metres, negative inside."""
+        kinds, params, _, _ = self._arrays()
+        return kernels.sdf_serial(check_points(points), kinds, params)
+
+    def raycast(self, origins: np.ndarray, directions: np.ndarray,
+                max_range: float = math.inf) -> np.ndarray:
+        """Distance along each unit ray to the surface: float[N] (0 from inside, inf: none)."""
+        origins, directions = check_rays(origins, directions)
+        return kernels.raycast_rays(origins, directions, float(max_range), *self._arrays())
+
+
+@dataclass(frozen=True, eq=False)
+class Cylinder(Primitive):
+    """A finite capped cylinder.
+
+    Attributes:
+        center: float[3] midpoint of the axis segment (m, world).
+        axis: float[3] unit axis direction (normalised on creation).
+        radius: m.
+        height: length along the axis (m).
+    """
+
+    center: np.ndarray
+    axis: np.ndarray
+    radius: float
+    height: float
+
+    kind: ClassVar[int] = kernels.CYLINDER
+    type_name: ClassVar[str] = "cylinder"
+
+    def __post_init__(self) -> None:
+        center = field_vector(self.center, "center", 3)
+        axis = field_vector(self.axis, "axis", 3)
+        norm = np.linalg.norm(axis)
+        if not norm > 0:
+            raise ValueError("field 'axis' must be a non-zero vector")
+        object.__setattr__(self, "center", center)
+        object.__setattr__(self, "axis", axis / norm)
+        object.__setattr__(self, "radius", field_number(self.radius, "radius", positive=True))
+        object.__setattr__(self, "height", field_number(self.height, "height", positive=True))
+
+    def packed(self) -> np.ndarray:
+        return np.array([*self.center, *self.axis, self.radius, self.height / 2])
+
+    def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        extent = (np.abs(self.axis) * self.height / 2
+                  + self.radius * np.sqrt(np.clip(1.0 - self.axis**2, 0.0, 1.0)))
+        return self.center - extent, self.center + extent
+
+    def surface_points(self, spacing_m: float) -> np.ndarray:
+        spacing_m = _check_spacing(spacing_m)
+        e1, e2 = _orthonormal_pair(self.axis)
+
+        def ring(radius: float) -> np.ndarray:  # float[K, 3] offsets around the axis
+            count = max(3, math.ceil(2 * math.pi * radius / spacing_m))
+            theta = np.arange(count) * (2 * math.pi / count)
+            return radius * (np.cos(theta)[:, None] * e1 + np.sin(theta)[:, None] * e2)
+
+        along = _grid(self.height, spacing_m)
+        side = (along[:, None, None] * self.axis + ring(self.radius)[None]).reshape(-1, 3)
+        n_rings = math.ceil(self.radius / spacing_m)
+        disc = np.concatenate([np.zeros((1, 3))]
+                              + [ring(self.radius * k / n_rings) for k in range(1, n_rings)])
+        caps = np.concatenate([disc + s * self.height / 2 * self.axis for s in (-1.0, 1.0)])
+        return self.center + np.concatenate([side, caps])
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"type": "cylinder", "center": self.center.tolist(), "axis": self.axis.tolist(),
+                "radius": self.radius, "height": self.height}
+
+
+@dataclass(frozen=True, eq=False)
+class Box(Primitive):
+    """A box yawed about the world z axis (cubes, and the walls of the Narrow Gap arena).
+
+    Attributes:
+        center: float[3] (m, world).
+        size: float[3] full edge lengths along the box's own x, y, z (m).
+        yaw: rotation about world z (rad).
+    """
+
+    center: np.ndarray
+    size: np.ndarray
+    yaw: float = 0.0
+
+    kind: ClassVar[int] = kernels.BOX
+    type_name: ClassVar[str] = "box"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", field_vector(self.center, "center", 3))
+        size = field_vector(self.size, "size", 3)
+        if not np.all(size > 0):
+            raise ValueError(f"field 'size' must be positive, got {size.tolist()}")
+        object.__setattr__(self, "size", size)
+        object.__setattr__(self, "yaw", field_number(self.yaw, "yaw"))
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """float[3, 3] box-to-world rotation."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def packed(self) -> np.ndarray:
+        return np.array([*self.center, *(self.size / 2), math.cos(self.yaw), math.sin(self.yaw)])
+
+    def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        extent = np.abs(self.rotation) @ (self.size / 2)
+        return self.center - extent, self.center + extent
+
+    def surface_points(self, spacing_m: float) -> np.ndarray:
+        spacing_m = _check_spacing(spacing_m)
+        axes = [_grid(extent, spacing_m) for extent in self.size]
+        faces = []
+        for normal_axis in range(3):
+            a, b = (i for i in range(3) if i != normal_axis)
+            ga, gb = np.meshgrid(axes[a], axes[b], indexing="ij")
+            for sign in (-1.0, 1.0):
+                face = np.empty((ga.size, 3))
+                face[:, a], face[:, b] = ga.ravel(), gb.ravel()
+                face[:, normal_axis] = sign * self.size[normal_axis] / 2
+                faces.append(face)
+        local = np.unique(np.concatenate(faces), axis=0)  # edges are shared by two faces
+        return self.center + local @ self.rotation.T
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"type": "box", "center": self.center.tolist(), "size": self.size.tolist(),
+                "yaw": self.yaw}
+
+
+PRIMITIVE_TYPES: dict[str, type[Primitive]] = {"cylinder": Cylinder, "box": Box}
+
+
+def primitive_from_dict(d: dict[str, Any]) -> Primitive:
+    """Build a primitive from its ``to_dict`` form; unknown types or fields raise ValueError."""
+    if not isinstance(d, dict):
+        raise ValueError(f"an obstacle must be an object, got {type(d).__name__}")
+    kind = d.get("type")
+    if kind not in PRIMITIVE_TYPES:
+        raise ValueError(f"field 'type' must be one of {sorted(PRIMITIVE_TYPES)}, got {kind!r}")
+    cls = PRIMITIVE_TYPES[kind]
+    fields = set(cls.__dataclass_fields__)
+    given = set(d) - {"type"}
+    if given - fields:
+        raise ValueError(f"unknown field(s) {sorted(given - fields)} for a {kind}")
+    required = {"center", "axis", "radius", "height"} if kind == "cylinder" else {"center",
+                                                                                  "size"}
+    if required - given:
+        raise ValueError(f"missing field(s) {sorted(required - given)} for a {kind}")
+    return cls(**{k: d[k] for k in given})

@@ -1,0 +1,56 @@
+"""Input checks shared by the world and the sensors: one clear ``ValueError`` each."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def check_points(points: Any, name: str = "points") -> np.ndarray:
+    """float64[N, 3] C-contiguous copy-or-view of finite points, else ValueError."""
+    p = np.ascontiguousarray(points, dtype=np.float64)
+    if p.ndim == 1 and p.shape == (3,):
+        p = p[None]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"{name} must have shape [N, 3], got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"{name} must be finite (found NaN or inf)")
+    return p
+
+
+def check_rays(origins: Any, directions: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Finite float64[N, 3] origins and unit directions of equal length, else ValueError."""
+    o = check_points(origins, "origins")
+    d = check_points(directions, "directions")
+    if d.shape != o.shape:
+        raise ValueError(f"origins {o.shape} and directions {d.shape} must match")
+    norms = np.linalg.norm(d, axis=1)
+    if not np.allclose(norms, 1.0, atol=1e-6):
+        raise ValueError("directions must be unit vectors")
+    return o, d
+
+
+def field_number(value: Any, name: str, positive: bool = False) -> float:
+    """A finite float (``> 0`` when ``positive``), else ValueError naming the field."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"field '{name}' must be a number, got {value!r}")
+    x = float(value)
+    if not np.isfinite(x) or (positive and x <= 0):
+        raise ValueError(f"field '{name}' must be a finite{' positive' if positive else ''} "
+                         f"number, got {value!r}")
+    return x
+
+
+def field_vector(value: Any, name: str, length: int) -> np.ndarray:
+    """A finite float[length] (read-only), else ValueError naming the field."""
+    try:
+        v = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"field '{name}' must be a list of {length} numbers, "
+                         f"got {value!r}") from None
+    if v.shape != (length,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"field '{name}' must be a list of {length} finite numbers, "
+                         f"got {value!r}")
+    v.setflags(write=False)
+    return v
