@@ -136,15 +136,14 @@ class DepthCamera:
                                      self.max_range_m)
         if rng is None:
             return depth
-        noise = rng.standard_normal(depth.shape)
-        dropped = rng.random(depth.shape) < self.dropout
+        noise = rng.standard_normal(depth.shape, dtype=np.float32)
+        dropped = rng.random(depth.shape, dtype=np.float32) < self.dropout
         valid = (depth > 0) & (depth < self.max_range_m)
-        z = depth.astype(np.float64)
-        sigma = z**2 * self.disparity_noise_px / (NATIVE_FX * self.baseline_m)
-        z = np.where(valid, z + sigma * noise, z)
+        sigma = depth**2 * np.float32(self.disparity_noise_px / (NATIVE_FX * self.baseline_m))
+        z = np.where(valid, depth + sigma * noise, depth)
         z[valid & (z >= self.max_range_m)] = self.max_range_m
         z[valid & (dropped | (z < self.min_range_m))] = 0.0
-        return z.astype(np.float32)
+        return z
 
     def unproject(self, depth: np.ndarray, position_w: np.ndarray,
                   rotation_wb: np.ndarray) -> np.ndarray:

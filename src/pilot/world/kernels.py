@@ -153,36 +153,31 @@ def raycast_rays(origins, directions, max_range, kinds, params, lo, hi):
 
 
 @njit(cache=True)
-def screen_rects(origin, rotation_wc, lo, hi, fx, fy, cx, cy, width, height, max_range):
+def screen_rects(origin, rotation_wo, lo, hi, fx, fy, cx, cy, width, height, max_range):
     """Conservative pixel rectangle of each primitive's bounding box: int64[N, 4] rows
-    (v0, v1, u0, u1), inclusive; v0 = -1 marks a primitive culled (out of range, behind the
-    camera or off-image). A box that crosses the camera plane gets the whole image."""
+    (v0, v1, u0, u1), inclusive; v0 = -1 marks a primitive culled (behind the camera, off
+    the image, or farther than ``max_range`` in z-depth). A box that crosses the camera
+    plane gets the whole image."""
     n = lo.shape[0]
     rects = np.full((n, 4), -1, dtype=np.int64)
     for k in range(n):
-        gap2 = 0.0  # squared distance from the camera to the bounding box
-        for i in range(3):
-            g = max(lo[k, i] - origin[i], 0.0, origin[i] - hi[k, i])
-            gap2 += g * g
-        if gap2 > max_range * max_range:
-            continue
         u_min, u_max, v_min, v_max = math.inf, -math.inf, math.inf, -math.inf
-        z_max, crosses = -math.inf, False
+        z_min, z_max, crosses = math.inf, -math.inf, False
         for corner in range(8):
             wx = (hi[k, 0] if corner & 1 else lo[k, 0]) - origin[0]
             wy = (hi[k, 1] if corner & 2 else lo[k, 1]) - origin[1]
             wz = (hi[k, 2] if corner & 4 else lo[k, 2]) - origin[2]
-            xc = rotation_wc[0, 0] * wx + rotation_wc[1, 0] * wy + rotation_wc[2, 0] * wz
-            yc = rotation_wc[0, 1] * wx + rotation_wc[1, 1] * wy + rotation_wc[2, 1] * wz
-            zc = rotation_wc[0, 2] * wx + rotation_wc[1, 2] * wy + rotation_wc[2, 2] * wz
-            z_max = max(z_max, zc)
+            xc = rotation_wo[0, 0] * wx + rotation_wo[1, 0] * wy + rotation_wo[2, 0] * wz
+            yc = rotation_wo[0, 1] * wx + rotation_wo[1, 1] * wy + rotation_wo[2, 1] * wz
+            zc = rotation_wo[0, 2] * wx + rotation_wo[1, 2] * wy + rotation_wo[2, 2] * wz
+            z_min, z_max = min(z_min, zc), max(z_max, zc)
             if zc < 1e-6:
                 crosses = True
                 continue
             u, v = fx * xc / zc + cx, fy * yc / zc + cy
             u_min, u_max = min(u_min, u), max(u_max, u)
             v_min, v_max = min(v_min, v), max(v_max, v)
-        if z_max <= 0.0:
+        if z_max <= 0.0 or z_min > max_range:  # behind the camera, or all beyond its range
             continue
         if crosses:
             rects[k, 0], rects[k, 1], rects[k, 2], rects[k, 3] = 0, height - 1, 0, width - 1

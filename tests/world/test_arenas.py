@@ -1,0 +1,191 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pilot.world import Arena, Box, Cylinder, arena_names, make_arena
+from pilot.world.arenas import ARENAS, GAP_SIDE_M, LAYOUTS
+
+ALL = [(p, n) for p in ARENAS for n in ARENAS[p]]
+
+
+@pytest.mark.parametrize(("platform", "name"), ALL)
+def test_arena_is_a_pure_function_of_its_seed(platform, name):
+    a, b = make_arena(platform, name, 3), make_arena(platform, name, 3)
+    assert a.to_dict() == b.to_dict()
+    assert make_arena(platform, name, 4).to_dict() != a.to_dict()
+
+
+@pytest.mark.parametrize(("platform", "name"), ALL)
+def test_start_goal_and_keep_out(platform, name):
+    lay = LAYOUTS[platform]
+    for seed in range(5):
+        arena = make_arena(platform, name, seed)
+        assert arena.start[0] == lay.start_x and arena.goal[0] == lay.goal_x
+        assert abs(arena.start[1]) <= lay.endpoint_y and abs(arena.goal[1]) <= lay.endpoint_y
+        assert arena.start[2] == arena.goal[2] == lay.altitude
+        assert np.all(arena.sdf(np.stack([arena.start, arena.goal])) >= lay.keep_out)
+        assert arena.bounds.contains(np.stack([arena.start, arena.goal])).all()
+
+
+@pytest.mark.parametrize(
+    ("platform", "name", "density"),
+    [("quadrotor", "sparse", 1 / 9), ("quadrotor", "moderate", 1 / 7),
+     ("quadrotor", "dense", 1 / 5), ("quadrotor", "tilted", 1 / 7), ("quadrotor", "cube", 1 / 7),
+     ("fixedwing", "sparse", 1 / 250), ("fixedwing", "moderate", 1 / 125),
+     ("fixedwing", "dense", 1 / 50)],
+)
+def test_obstacle_count_is_density_times_area(platform, name, density):
+    lay = LAYOUTS[platform]
+    arena = make_arena(platform, name, 0)
+    assert len(arena.obstacles) == round(density * lay.region_area)
+    for o in arena.obstacles:
+        assert lay.region_x[0] <= o.center[0] <= lay.region_x[1]
+        assert lay.region_y[0] <= o.center[1] <= lay.region_y[1]
+
+
+def test_train_density_spans_moderate_to_dense_and_differs_from_evaluation():
+    counts = {len(make_arena("quadrotor", "train", s).obstacles) for s in range(30)}
+    assert min(counts) >= 24 and max(counts) <= 34 and len(counts) > 3
+    for name in ("moderate", "dense"):
+        assert make_arena("quadrotor", "train", 0).to_dict()["obstacles"] != \
+            make_arena("quadrotor", name, 0).to_dict()["obstacles"]
+
+
+def test_cylinders_radii_and_full_height():
+    for platform in ARENAS:
+        lay = LAYOUTS[platform]
+        for o in make_arena(platform, "dense", 1).obstacles:
+            assert isinstance(o, Cylinder)
+            assert lay.radius[0] <= o.radius <= lay.radius[1]
+            lo, hi = o.aabb()
+            assert lo[2] == pytest.approx(0.0) and hi[2] == pytest.approx(lay.obstacle_top)
+            np.testing.assert_allclose(o.axis, [0, 0, 1])
+
+
+def test_tilted_cylinders_tilt_up_to_30_degrees_and_span_the_height():
+    tilts = []
+    for seed in range(5):
+        for o in make_arena("quadrotor", "tilted", seed).obstacles:
+            tilt = math.degrees(math.acos(o.axis[2]))
+            tilts.append(tilt)
+            # the axis segment runs from the ground to the top
+            top = o.center + o.axis * o.height / 2
+            assert top[2] == pytest.approx(LAYOUTS["quadrotor"].obstacle_top)
+    assert 0 <= min(tilts) and max(tilts) <= 30.0 and max(tilts) > 25.0
+
+
+def test_cubes_sides_and_heights():
+    band = LAYOUTS["quadrotor"].bounds.z
+    for o in make_arena("quadrotor", "cube", 2).obstacles:
+        assert isinstance(o, Box)
+        assert np.all(o.size == o.size[0]) and 0.6 <= o.size[0] <= 1.2
+        assert band[0] <= o.center[2] <= band[1]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_narrow_gap_walls_block_all_but_the_opening(seed):
+    arena = make_arena("quadrotor", "narrow_gap", seed)
+    lay = LAYOUTS["quadrotor"]
+    assert len(arena.obstacles) in (8, 12)  # 2 or 3 walls of 4 boxes
+    walls = sorted({round(float(o.center[0]), 9) for o in arena.obstacles})
+    assert len(walls) * 4 == len(arena.obstacles)
+    ys = np.linspace(*lay.bounds.y, 161)
+    zs = np.linspace(*lay.bounds.z, 26)
+    grid_y, grid_z = np.meshgrid(ys, zs)
+    for x in walls:
+        plane = np.column_stack([np.full(grid_y.size, x), grid_y.ravel(), grid_z.ravel()])
+        free = arena.sdf(plane) > 0
+        # the free part of the wall plane is one square of side 1.3 m
+        fy, fz = plane[free, 1], plane[free, 2]
+        assert free.any()
+        assert np.ptp(fy) <= GAP_SIDE_M and np.ptp(fz) <= GAP_SIDE_M
+        assert np.ptp(fy) >= GAP_SIDE_M - 0.11 and np.ptp(fz) >= GAP_SIDE_M - 0.11
+        # a ray through the centre of the opening passes the wall
+        centre = np.array([x - 1.0, fy.mean(), fz.mean()])
+        assert math.isinf(arena.raycast(centre[None], np.array([[1.0, 0, 0]]), 2.0)[0])
+
+
+def test_round_trip_through_json(tmp_path):
+    for platform, name in [("quadrotor", "tilted"), ("quadrotor", "narrow_gap"),
+                           ("quadrotor", "cube"), ("fixedwing", "dense")]:
+        arena = make_arena(platform, name, 7)
+        path = arena.save(tmp_path / f"{name}.json")
+        again = Arena.load(path)
+        assert again.to_dict() == arena.to_dict()
+        points = np.random.default_rng(0).uniform(arena.bounds.lo, arena.bounds.hi, (50, 3))
+        np.testing.assert_array_equal(again.sdf(points), arena.sdf(points))
+        assert json.loads(path.read_text())["obstacles"][0]["type"] in ("cylinder", "box")
+
+
+def test_hand_written_arena_without_version():
+    d = {"platform": "quadrotor", "name": "mine", "seed": 0, "start": [0, 0, 1.5],
+         "goal": [10, 0, 1.5], "bounds": {"x": [-1, 11], "y": [-3, 3], "z": [0.5, 3]},
+         "obstacles": [{"type": "cylinder", "center": [5, 0, 2], "axis": [0, 0, 1],
+                        "radius": 0.3, "height": 4},
+                       {"type": "box", "center": [7, 1, 1.5], "size": [1, 1, 1]}]}
+    arena = Arena.from_dict(d)
+    assert arena.sdf(np.array([[5.0, 0.5, 1.5]]))[0] == pytest.approx(0.2)
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda d: d.pop("goal"), r"missing field\(s\) \['goal'\]"),
+        (lambda d: d.update(start=[0, 1]), "field 'start'"),
+        (lambda d: d["obstacles"][2].update(radius="big"), r"obstacles\[2\]: field 'radius'"),
+        (lambda d: d["obstacles"][0].update(type="sphere"), r"obstacles\[0\]: field 'type'"),
+        (lambda d: d["obstacles"][1].pop("axis"), r"obstacles\[1\]: missing field"),
+        (lambda d: d["bounds"].update(x=[5, 1]), "field 'bounds.x'"),
+        (lambda d: d.update(platform="boat"), "unknown platform 'boat'"),
+        (lambda d: d.update(seed=1.5), "field 'seed'"),
+        (lambda d: d.update(colour="red"), "unknown field"),
+        (lambda d: d.update(schema_version=9), "schema_version"),
+    ],
+)
+def test_malformed_arena_names_the_field(edit, message):
+    d = make_arena("quadrotor", "dense", 0).to_dict()
+    edit(d)
+    with pytest.raises(ValueError, match=message):
+        Arena.from_dict(d)
+
+
+def test_unreadable_file_is_one_error(tmp_path):
+    path = tmp_path / "arena.json"
+    path.write_text('{"platform": "quadrotor", "obst')
+    with pytest.raises(ValueError, match="not a readable arena JSON"):
+        Arena.load(path)
+
+
+def test_unknown_names_list_the_choices():
+    with pytest.raises(ValueError, match="choose one of: quadrotor, fixedwing"):
+        make_arena("boat", "dense", 0)
+    with pytest.raises(ValueError, match="choose one of: sparse, moderate, dense, train"):
+        make_arena("fixedwing", "tilted", 0)
+    with pytest.raises(ValueError, match="seed"):
+        make_arena("quadrotor", "dense", -1)
+    assert arena_names("quadrotor") == ("sparse", "moderate", "dense", "tilted", "cube",
+                                        "narrow_gap", "train")
+
+
+def test_queries_check_their_inputs_and_agree_across_kernels():
+    arena = make_arena("quadrotor", "dense", 0)
+    with pytest.raises(ValueError, match="finite"):
+        arena.sdf(np.array([[np.inf, 0.0, 1.0]]))
+    with pytest.raises(ValueError, match="finite"):
+        arena.raycast(np.array([[np.nan, 0, 1.0]]), np.array([[1.0, 0, 0]]))
+    points = np.random.default_rng(0).uniform(arena.bounds.lo, arena.bounds.hi, (2000, 3))
+    big = arena.sdf(points)  # the parallel kernel
+    small = np.concatenate([arena.sdf(points[i:i + 100]) for i in range(0, 2000, 100)])
+    np.testing.assert_array_equal(big, small)
+    brute = np.min([o.sdf(points) for o in arena.obstacles], axis=0)
+    np.testing.assert_array_equal(big, brute)
+
+
+def test_empty_arena():
+    arena = Arena("quadrotor", "empty", 0, [0, 0, 1], [5, 0, 1],
+                  LAYOUTS["quadrotor"].bounds, [])
+    assert math.isinf(arena.sdf(np.zeros((1, 3)))[0])
+    assert math.isinf(arena.raycast(np.zeros((1, 3)), np.array([[1.0, 0, 0]]))[0])
+    assert arena.surface_points(0.1).shape == (0, 3)
