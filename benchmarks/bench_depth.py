@@ -70,9 +70,10 @@ def bench_resolution(arena, mesh, height, width, poses, repeats):
     camera = DepthCamera(height, width)
     intersector = trimesh.ray.ray_pyembree.RayMeshIntersector(mesh)
     ours, ours_noise, embree, errors = [], [], [], []
+    rng = np.random.default_rng(0)
     for p, r in poses:
-        origin, r_wo = camera.pose(p, r)
-        dirs = camera._directions_o.reshape(-1, 3) @ r_wo.T
+        origin, dirs = camera.pixel_rays(p, r)
+        r_wo = camera.pose(p, r)[1]
         origins = np.repeat(origin[None], len(dirs), axis=0)
 
         def embree_depth(origins=origins, dirs=dirs, origin=origin, r_wo=r_wo):
@@ -81,9 +82,8 @@ def bench_resolution(arena, mesh, height, width, poses, repeats):
             z[ray] = (loc - origin) @ r_wo[:, 2]
             return np.minimum(z, camera.max_range_m)
 
-        rng = np.random.default_rng(0)
         ours.append(median_ms(lambda p=p, r=r: camera.render(arena, p, r), repeats))
-        ours_noise.append(median_ms(lambda p=p, r=r: camera.render(arena, p, r, rng), repeats))
+        ours_noise.append(median_ms(lambda p=p, r=r, rng=rng: camera.render(arena, p, r, rng), repeats))
         embree.append(median_ms(embree_depth, max(3, repeats // 3)))
         exact = camera.render(arena, p, r).reshape(-1)
         mesh_z = embree_depth()

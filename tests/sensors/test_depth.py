@@ -99,10 +99,9 @@ def test_render_equals_brute_force_raycast(platform, name):
             continue
         r = rotation_from_euler(*rng.uniform([-0.3, -0.3, -math.pi], [0.3, 0.3, math.pi]))
         depth = camera.render(arena, p, r)
-        origin, r_wo = camera.pose(p, r)
-        dirs = camera._directions_o.reshape(-1, 3) @ r_wo.T
+        origin, dirs = camera.pixel_rays(p, r)
         t = arena.raycast(np.repeat(origin[None], len(dirs), 0), dirs, math.inf)
-        z = t * camera._z_per_distance.reshape(-1)
+        z = t * camera.z_per_metre.reshape(-1)
         expected = np.where(np.isinf(t) | (z >= camera.max_range_m), camera.max_range_m,
                             np.where(z < camera.min_range_m, 0.0, z)).astype(np.float32)
         np.testing.assert_array_equal(depth.reshape(-1), expected)

@@ -95,7 +95,8 @@ class DepthCamera:
         self._rays_o = rays  # float[H, W, 3], z = 1: depth × ray = the optical-frame point
         norm = np.linalg.norm(rays, axis=-1)
         self._directions_o = np.ascontiguousarray(rays / norm[..., None])
-        self._z_per_distance = 1.0 / norm  # float[H, W] z-depth per metre along the ray
+        #: float[H, W]: z-depth per metre along each pixel's ray (the cosine to the axis).
+        self.z_per_metre = 1.0 / norm
 
     @classmethod
     def for_platform(cls, platform: str, **options) -> DepthCamera:
@@ -118,6 +119,13 @@ class DepthCamera:
         r_wb = check_rotation(rotation_wb, "rotation_wb")
         return p + r_wb @ self.translation_b, r_wb @ self.rotation_bo
 
+    def pixel_rays(self, position_w: np.ndarray, rotation_wb: np.ndarray) -> tuple[np.ndarray,
+                                                                                  np.ndarray]:
+        """Camera centre float[3] and unit ray directions float[H·W, 3] (world, row-major
+        over pixels) of a body pose."""
+        origin, r_wo = self.pose(position_w, rotation_wb)
+        return origin, self._directions_o.reshape(-1, 3) @ r_wo.T
+
     def render(self, arena: Arena, position_w: np.ndarray, rotation_wb: np.ndarray,
                rng: np.random.Generator | None = None) -> np.ndarray:
         """Depth image seen from a body pose: float32[H, W] z-depth (m); see the module doc.
@@ -131,7 +139,7 @@ class DepthCamera:
         """
         origin, r_wo = self.pose(position_w, rotation_wb)
         k = self.intrinsics
-        depth = kernels.render_depth(origin, r_wo, self._directions_o, self._z_per_distance,
+        depth = kernels.render_depth(origin, r_wo, self._directions_o, self.z_per_metre,
                                      *arena.packed, k.fx, k.fy, k.cx, k.cy, self.min_range_m,
                                      self.max_range_m)
         if rng is None:

@@ -9,6 +9,7 @@ many primitives into one call.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -38,27 +39,28 @@ def _check_spacing(spacing_m: float) -> float:
     return float(spacing_m)
 
 
-class Primitive:
-    """Common interface; subclasses fill ``packed()`` and ``aabb()``."""
+class Primitive(ABC):
+    """An obstacle shape: exact queries through the packed kernel parameters."""
 
     kind: ClassVar[int]
     type_name: ClassVar[str]
 
+    @abstractmethod
     def packed(self) -> np.ndarray:
         """float64[8] kernel parameters (see :mod:`pilot.world.kernels`)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:
         """World axis-aligned bounding box: (lo float[3], hi float[3]) in metres."""
-        raise NotImplementedError
 
+    @abstractmethod
     def surface_points(self, spacing_m: float) -> np.ndarray:
         """float[N, 3] points on the surface; every surface point lies within ``spacing_m``
         of one of them."""
-        raise NotImplementedError
 
+    @abstractmethod
     def to_dict(self) -> dict[str, Any]:
-        raise NotImplementedError
+        """The JSON form (see :mod:`pilot.world.arena`)."""
 
     def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         lo, hi = self.aabb()
