@@ -83,7 +83,8 @@ def bench_resolution(arena, mesh, height, width, poses, repeats):
             return np.minimum(z, camera.max_range_m)
 
         ours.append(median_ms(lambda p=p, r=r: camera.render(arena, p, r), repeats))
-        ours_noise.append(median_ms(lambda p=p, r=r, rng=rng: camera.render(arena, p, r, rng), repeats))
+        noisy = lambda p=p, r=r, rng=rng: camera.render(arena, p, r, rng)  # noqa: E731
+        ours_noise.append(median_ms(noisy, repeats))
         embree.append(median_ms(embree_depth, max(3, repeats // 3)))
         exact = camera.render(arena, p, r).reshape(-1)
         mesh_z = embree_depth()
