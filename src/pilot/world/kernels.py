@@ -92,28 +92,29 @@ def _ray_one(kind, prm, ox, oy, oz, dx, dy, dz):
     return best
 
 
+@njit(cache=True, inline="always")
+def _sdf_union(points, i, kinds, params):
+    best = math.inf
+    for k in range(kinds.shape[0]):
+        best = min(best, _sdf_one(kinds[k], params[k], points[i, 0], points[i, 1], points[i, 2]))
+    return best
+
+
 @njit(cache=True)
 def sdf_serial(points, kinds, params):
     """Signed distance of each point to the union of primitives: float64[N] (inf if none)."""
     out = np.empty(points.shape[0])
     for i in range(points.shape[0]):
-        best = math.inf
-        for k in range(kinds.shape[0]):
-            best = min(best, _sdf_one(kinds[k], params[k], points[i, 0], points[i, 1],
-                                      points[i, 2]))
-        out[i] = best
+        out[i] = _sdf_union(points, i, kinds, params)
     return out
 
 
 @njit(cache=True, parallel=True)
 def sdf_parallel(points, kinds, params):
+    """``sdf_serial`` over threads, for large batches."""
     out = np.empty(points.shape[0])
     for i in prange(points.shape[0]):
-        best = math.inf
-        for k in range(kinds.shape[0]):
-            best = min(best, _sdf_one(kinds[k], params[k], points[i, 0], points[i, 1],
-                                      points[i, 2]))
-        out[i] = best
+        out[i] = _sdf_union(points, i, kinds, params)
     return out
 
 
