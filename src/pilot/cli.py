@@ -6,10 +6,12 @@ Every subcommand reports bad input as one line ``pilot: error: …`` and exit st
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -53,6 +55,44 @@ def _cmd_arena(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_options(pairs: Sequence[str], flag: str) -> dict[str, Any]:
+    """``KEY=VALUE`` pairs to a dict; values are read as JSON (numbers, booleans, lists)
+    where they parse, else kept as strings."""
+    options: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise ValueError(f"{flag} expects KEY=VALUE, got {pair!r}")
+        try:
+            options[key] = json.loads(value)
+        except json.JSONDecodeError:
+            options[key] = value
+    return options
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from pilot.eval.montecarlo import EvaluateConfig, evaluate
+    from pilot.sim import EpisodeConfig
+
+    config = EvaluateConfig(
+        planner=args.planner, platform=args.platform, arena=args.arena, trials=args.trials,
+        seed=args.seed, workers=args.workers, out=args.out,
+        planner_options=parse_options(args.planner_option, "--planner-option"),
+        checkpoint=args.checkpoint, executor=args.executor, ray_address=args.ray_address,
+        overwrite=args.overwrite, resume=args.resume, progress=not args.no_progress,
+        episode=EpisodeConfig(vehicle=parse_options(args.vehicle_option, "--vehicle-option")))
+    try:
+        result = evaluate(config)
+    except KeyboardInterrupt:
+        print(f"pilot: interrupted; finished trials are kept in {args.out}; re-run with "
+              f"--resume to complete them", file=sys.stderr)
+        return 130
+    s = result.summary
+    print(f"{s['planner']} on {s['platform']}/{s['arena']}: SR {s['sr']:.0f} % over "
+          f"{s['trials']} trials {s['outcomes']}; wrote {result.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pilot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -63,6 +103,26 @@ def build_parser() -> argparse.ArgumentParser:
     arena.add_argument("--out", default="out/arena", help="output directory")
     arena.add_argument("--no-noise", action="store_true", help="render the depth noise-free")
     arena.set_defaults(func=_cmd_arena)
+
+    ev = sub.add_parser("evaluate", help="Monte Carlo evaluation of a planner")
+    ev.add_argument("--planner", required=True, help="planner name (e.g. straight)")
+    ev.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")
+    ev.add_argument("--arena", default="dense", help="arena name, or a saved arena FILE.json")
+    ev.add_argument("--trials", type=int, default=100)
+    ev.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
+    ev.add_argument("--workers", type=int, default=1, help="processes (results do not change)")
+    ev.add_argument("--out", default="out/evaluate", help="output directory")
+    ev.add_argument("--checkpoint", help="model checkpoint, passed to the planner")
+    ev.add_argument("--planner-option", action="append", default=[], metavar="KEY=VALUE",
+                    help="planner option (repeatable), e.g. speed_fraction=0.5")
+    ev.add_argument("--vehicle-option", action="append", default=[], metavar="KEY=VALUE",
+                    help="vehicle config field (repeatable), e.g. mode=point_mass")
+    ev.add_argument("--executor", default="process", choices=["process", "ray"])
+    ev.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
+    ev.add_argument("--overwrite", action="store_true", help="replace existing results")
+    ev.add_argument("--resume", action="store_true", help="complete an interrupted run")
+    ev.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ev.set_defaults(func=_cmd_evaluate)
     return parser
 
 

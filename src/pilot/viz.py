@@ -39,8 +39,9 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def plot_top_view(arena: Arena, path: str | Path) -> Path:
-    """Top view: obstacle footprints (their exact xy projections), bounds, start and goal."""
+def plot_top_view(arena: Arena, path: str | Path | None):
+    """Top view: obstacle footprints (their exact xy projections), bounds, start and goal.
+    Written to ``path``; with ``path=None`` the open ``(figure, axes)`` are returned."""
     fig, ax = plt.subplots(figsize=(9, 6), dpi=120)
     lo, hi = arena.bounds.lo, arena.bounds.hi
     ax.add_patch(Rectangle(lo[:2], *(hi - lo)[:2], fill=False, ls="--", color="0.4",
@@ -61,7 +62,9 @@ def plot_top_view(arena: Arena, path: str | Path) -> Path:
     ax.set_title(f"{arena.platform} / {arena.name}, seed {arena.seed}: "
                  f"{len(arena.obstacles)} obstacles; z ∈ [{lo[2]:g}, {hi[2]:g}] m")
     ax.legend(loc="upper right", fontsize=8)
-    return _save(fig, path)
+    if path is None:
+        return fig, ax
+    return save_figure(fig, path)
 
 
 def plot_depth(depth_m: np.ndarray, max_range_m: float, path: str | Path,
@@ -75,10 +78,10 @@ def plot_depth(depth_m: np.ndarray, max_range_m: float, path: str | Path,
     ax.set_title(title, fontsize=9)
     ax.set_xlabel("u (px)")
     ax.set_ylabel("v (px)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _save(fig: plt.Figure, path: str | Path) -> Path:
+def save_figure(fig: plt.Figure, path: str | Path) -> Path:
     path = Path(path)
     fig.tight_layout()
     fig.savefig(path)

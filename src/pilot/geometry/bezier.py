@@ -234,6 +234,29 @@ class BezierBasis:
         return self.lift(self._scalar_continuity_matrix), c
 
 
+def fit_positions(basis: BezierBasis, times: np.ndarray, positions: np.ndarray,
+                  position0: np.ndarray | None = None) -> np.ndarray:
+    """Least-squares control points through sampled positions, optionally pinning the start.
+
+    Args:
+        basis: the trajectory shape (its ``dim`` is ``n``).
+        times: float[T] seconds from the start, T ≥ number of free control points.
+        positions: float[T, n] positions (m) to pass near.
+        position0: float[n], when given the first control point equals it exactly.
+    Returns:
+        float[M, m+1, n] control points.
+    """
+    s = basis.scalar_sampling_matrix(times, 0)  # [T, M(m+1)]
+    target = np.asarray(positions, dtype=float)
+    if position0 is None:
+        points = np.linalg.lstsq(s, target, rcond=None)[0]
+    else:
+        p0 = np.asarray(position0, dtype=float)
+        rest = np.linalg.lstsq(s[:, 1:], target - np.outer(s[:, 0], p0), rcond=None)[0]
+        points = np.vstack([p0[None], rest])
+    return points.reshape(basis.shape)
+
+
 class PiecewiseBezier:
     """A piecewise Bézier trajectory.
 

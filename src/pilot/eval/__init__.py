@@ -1,0 +1,1 @@
+"""Evaluation: the paper's metrics, Monte Carlo runs and their tables and figures."""

@@ -1,0 +1,100 @@
+"""The paper's metrics (§IV-B), computed from episode logs.
+
+With N_t trials and N_s successes (D2NO, TL, CT, THS and TCS use the successes only):
+
+- SR = N_s / N_t × 100 (%).
+- D2NO = mean over successes of min over the trajectory of the exact distance from the
+  vehicle centre to the nearest obstacle surface (m), from the logged exact SDF.
+- TL = mean over successes of Σ ‖p(t+1) − p(t)‖ over the physics-rate samples (m).
+- CT = mean over successes of the mean compute time per planning step (ms). The paper's
+  formula sums the steps of a trial, but its text ("the mean processing time per planning
+  step") and its magnitudes (≈ 54 ms for the MPC) are per step: we follow the text.
+- THS, as the paper writes it: with r_t = v_y / v_x at each planning step,
+  μ = mean_k (Σ_t r_t / (T_k − 1)), σ² = mean_k (Σ_t (r_t − μ)² / (T_k − 1)). The ratio is
+  signed, as printed; samples with v_x below ``min_forward_speed`` (the start from rest)
+  are left out, since the ratio is undefined there.
+- TCS: with u_i the commanded acceleration at planning step i (the plan's acceleration),
+  μ = mean_k (Σ_i ‖u_{i+1} − u_i‖ / (T_k − 1)), σ² likewise with (‖Δu‖ − μ)².
+
+An undefined value (no success) is ``None``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from pilot.sim.log import OUTCOMES, EpisodeLog
+
+MIN_FORWARD_SPEED = 0.1  # m/s
+
+
+def _successes(logs: Sequence[EpisodeLog]) -> list[EpisodeLog]:
+    return [log for log in logs if log.success]
+
+
+def success_rate(logs: Sequence[EpisodeLog]) -> float:
+    if not logs:
+        raise ValueError("no trials to score")
+    return 100.0 * len(_successes(logs)) / len(logs)
+
+
+def _mean_over_successes(logs: Sequence[EpisodeLog], value) -> float | None:
+    wins = _successes(logs)
+    return float(np.mean([value(log) for log in wins])) if wins else None
+
+
+def d2no(logs: Sequence[EpisodeLog]) -> float | None:
+    return _mean_over_successes(logs, lambda log: log.min_clearance_m)
+
+
+def trajectory_length(logs: Sequence[EpisodeLog]) -> float | None:
+    return _mean_over_successes(logs, lambda log: log.path_length_m)
+
+
+def computation_time_ms(logs: Sequence[EpisodeLog]) -> float | None:
+    return _mean_over_successes(logs, lambda log: 1e3 * log.mean_compute_s)
+
+
+def _paper_mean_var(series: list[np.ndarray]) -> tuple[float | None, float | None]:
+    """μ = mean_k Σ x / (T_k − 1) and σ² = mean_k Σ (x − μ)² / (T_k − 1), where T_k is the
+    number of terms of trial k (trials with fewer than 2 terms are skipped)."""
+    series = [x for x in series if len(x) >= 2]
+    if not series:
+        return None, None
+    mean = float(np.mean([x.sum() / (len(x) - 1) for x in series]))
+    var = float(np.mean([((x - mean) ** 2).sum() / (len(x) - 1) for x in series]))
+    return mean, var
+
+
+def heading_ratios(log: EpisodeLog, min_forward_speed: float = MIN_FORWARD_SPEED) -> np.ndarray:
+    """r_t = v_y / v_x at each planning step with v_x ≥ ``min_forward_speed``."""
+    v = log.velocity[log.plan_index]
+    v = v[v[:, 0] >= min_forward_speed]
+    return v[:, 1] / v[:, 0]
+
+
+def control_changes(log: EpisodeLog) -> np.ndarray:
+    """‖u_{i+1} − u_i‖ between consecutive planning steps (m/s²)."""
+    u = log.acceleration_cmd[log.plan_index]
+    return np.linalg.norm(np.diff(u, axis=0), axis=1)
+
+
+def ths(logs: Sequence[EpisodeLog]) -> tuple[float | None, float | None]:
+    return _paper_mean_var([heading_ratios(log) for log in _successes(logs)])
+
+
+def tcs(logs: Sequence[EpisodeLog]) -> tuple[float | None, float | None]:
+    return _paper_mean_var([control_changes(log) for log in _successes(logs)])
+
+
+def summarize(logs: Sequence[EpisodeLog]) -> dict:
+    """All metrics: ``sr`` (%), ``d2no``, ``tl`` (m), ``ct_ms``, THS and TCS mean and
+    variance, and the count of each outcome."""
+    ths_mean, ths_var = ths(logs)
+    tcs_mean, tcs_var = tcs(logs)
+    return {"sr": success_rate(logs), "d2no": d2no(logs), "tl": trajectory_length(logs),
+            "ct_ms": computation_time_ms(logs), "ths_mean": ths_mean, "ths_var": ths_var,
+            "tcs_mean": tcs_mean, "tcs_var": tcs_var,
+            "outcomes": {o: sum(log.outcome == o for log in logs) for o in OUTCOMES}}

@@ -1,0 +1,238 @@
+"""Monte Carlo evaluation: ``pilot evaluate`` as an importable function.
+
+Trial ``i`` uses seed ``seed + i`` for the arena (a named arena is regenerated from it; a
+saved arena file stays as it is) and for the sensor noise. Trials are independent, so the
+results are the same for any number of workers or executor. Output directory::
+
+    config.json          the resolved evaluation config (checked on --resume)
+    trials/<seed>.npz    each trial's arrays (EpisodeLog.save_npz), written atomically
+    trials.jsonl         one line per finished trial (appended as trials finish)
+    summary.json         the metrics (pilot.eval.metrics.summarize) and outcome counts
+    table.md             the paper's table layout
+    trajectories.png     top view with every trial's path
+    profiles.png         speed and acceleration over time of one trial, with the limits
+
+An interrupted run keeps every finished trial; ``resume=True`` runs only the missing ones.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from pilot.eval.metrics import summarize
+from pilot.planners import make as make_planner
+from pilot.sim.episode import EpisodeConfig, run_episode
+from pilot.sim.log import EpisodeLog
+from pilot.vehicles import make_vehicle
+from pilot.world import PLATFORMS, Arena, make_arena
+
+EXECUTORS = ("process", "ray")
+RESULT_FILES = ("config.json", "trials.jsonl", "trials", "summary.json", "table.md",
+                "trajectories.png", "profiles.png")
+# settings that do not change the results, so a resumed run may differ in them
+RUN_ONLY = ("workers", "executor", "ray_address", "overwrite", "resume", "progress")
+
+
+@dataclass(frozen=True)
+class EvaluateConfig:
+    """One Monte Carlo evaluation. ``arena`` is a name or the path of an arena JSON file."""
+
+    planner: str
+    platform: str = "quadrotor"
+    arena: str = "dense"
+    trials: int = 100
+    seed: int = 1000
+    workers: int = 1
+    out: str = "out/evaluate"
+    planner_options: dict[str, Any] = field(default_factory=dict)
+    checkpoint: str | None = None
+    executor: str = "process"
+    ray_address: str | None = None
+    overwrite: bool = False
+    resume: bool = False
+    progress: bool = True
+    episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+
+    def __post_init__(self) -> None:
+        if self.platform not in PLATFORMS:
+            raise ValueError(f"unknown platform {self.platform!r}; choose one of: "
+                             f"{', '.join(PLATFORMS)}")
+        if self.executor not in EXECUTORS:
+            raise ValueError(f"unknown executor {self.executor!r}; choose one of: "
+                             f"{', '.join(EXECUTORS)}")
+        if not (isinstance(self.trials, int) and self.trials >= 1):
+            raise ValueError(f"trials must be a positive integer, got {self.trials!r}")
+        if not (isinstance(self.workers, int) and self.workers >= 1):
+            raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
+        if self.overwrite and self.resume:
+            raise ValueError("choose one of overwrite and resume")
+
+    @property
+    def arena_is_file(self) -> bool:
+        return self.arena.endswith(".json")
+
+    def options(self) -> dict[str, Any]:
+        options = dict(self.planner_options)
+        if self.checkpoint is not None:
+            options["checkpoint"] = self.checkpoint
+        return options
+
+    def arena_for(self, seed: int, saved: Arena | None = None) -> Arena:
+        return saved if saved is not None else make_arena(self.platform, self.arena, seed)
+
+    def fingerprint(self) -> dict[str, Any]:
+        d = asdict(self)
+        for key in RUN_ONLY:
+            d.pop(key)
+        return json.loads(json.dumps(d, default=str))
+
+
+@dataclass
+class EvaluationResult:
+    summary: dict[str, Any]
+    logs: list[EpisodeLog]
+    out: Path
+
+
+_PLANNER_CACHE: dict[str, Any] = {}
+
+
+def run_trial(config: EvaluateConfig, seed: int, saved: dict | None) -> EpisodeLog:
+    """Fly one trial (in this process or a worker); planners are built once per process."""
+    key = json.dumps([config.planner, config.options()], sort_keys=True, default=str)
+    if key not in _PLANNER_CACHE:
+        _PLANNER_CACHE[key] = make_planner(config.planner, **config.options())
+    arena = config.arena_for(seed, Arena.from_dict(saved) if saved is not None else None)
+    return run_episode(_PLANNER_CACHE[key], arena, seed, config.platform, config.episode)
+
+
+def _init_worker() -> None:
+    import numba
+
+    numba.set_num_threads(1)  # one process per core already
+
+
+def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
+    """Create or check the output directory; returns it and the seeds already done."""
+    out = Path(config.out)
+    existing = [name for name in RESULT_FILES if (out / name).exists()]
+    if existing and not (config.overwrite or config.resume):
+        raise ValueError(f"{out} already holds results ({', '.join(existing)}); pass "
+                         f"--overwrite to replace them or --resume to complete them")
+    if config.overwrite:
+        for name in existing:
+            path = out / name
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+    (out / "trials").mkdir(parents=True, exist_ok=True)
+    config_path = out / "config.json"
+    if config.resume and config_path.exists():
+        previous = json.loads(config_path.read_text())
+        if previous != config.fingerprint():
+            changed = sorted(k for k in previous if previous.get(k) != config.fingerprint().get(k))
+            raise ValueError(f"{out} was evaluated with other settings ({', '.join(changed)}); "
+                             f"use another --out or --overwrite")
+    config_path.write_text(json.dumps(config.fingerprint(), indent=1) + "\n")
+    done = set()
+    jsonl = out / "trials.jsonl"
+    if config.resume and jsonl.exists():
+        for line in jsonl.read_text().splitlines():
+            try:
+                seed = json.loads(line)["seed"]
+                EpisodeLog.load_npz(out / "trials" / f"{seed}.npz")
+            except (ValueError, KeyError, TypeError):
+                continue  # a torn last line or a missing log: that trial runs again
+            done.add(seed)
+    return out, done
+
+
+def _record(out: Path, log: EpisodeLog) -> None:
+    """Persist one finished trial: the arrays first, then its line."""
+    log.save_npz(out / "trials" / f"{log.seed}.npz")
+    with open(out / "trials.jsonl", "a") as f:
+        f.write(json.dumps(log.summary()) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _execute(config: EvaluateConfig, seeds: list[int], saved: dict | None, out: Path) -> None:
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(seeds), desc=f"{config.planner} @ {config.arena}", unit="trial",
+               disable=not config.progress)
+    try:
+        if config.executor == "ray":
+            _execute_ray(config, seeds, saved, out, bar)
+        elif config.workers == 1:
+            for seed in seeds:
+                _record(out, run_trial(config, seed, saved))
+                bar.update()
+        else:
+            with ProcessPoolExecutor(config.workers, mp_context=get_context("spawn"),
+                                     initializer=_init_worker) as pool:
+                pending = {pool.submit(run_trial, config, s, saved) for s in seeds}
+                try:
+                    while pending:
+                        finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                        for future in finished:
+                            _record(out, future.result())
+                            bar.update()
+                except BaseException:
+                    for future in pending:
+                        future.cancel()
+                    raise
+    finally:
+        bar.close()
+
+
+def _execute_ray(config: EvaluateConfig, seeds: list[int], saved: dict | None, out: Path,
+                 bar) -> None:
+    import ray
+
+    if not ray.is_initialized():
+        ray.init(address=config.ray_address, include_dashboard=False,
+                 log_to_driver=False)
+    remote = ray.remote(run_trial)
+    pending = [remote.remote(config, s, saved) for s in seeds]
+    while pending:
+        finished, pending = ray.wait(pending, num_returns=1)
+        _record(out, ray.get(finished[0]))
+        bar.update()
+
+
+def evaluate(config: EvaluateConfig) -> EvaluationResult:
+    """Run (or complete, with ``resume``) a Monte Carlo evaluation and write its outputs."""
+    from pilot.eval.report import plot_profiles, plot_trajectories, write_table
+
+    make_planner(config.planner, **config.options())  # fail fast on a bad name or option
+    saved = Arena.load(config.arena).to_dict() if config.arena_is_file else None
+    if saved is None:
+        make_arena(config.platform, config.arena, config.seed)  # fail fast on a bad name
+    elif saved["platform"] != config.platform:
+        raise ValueError(f"{config.arena} is a {saved['platform']} arena, not "
+                         f"{config.platform}")
+    out, done = _prepare_out(config)
+    seeds = [config.seed + i for i in range(config.trials)]
+    _execute(config, [s for s in seeds if s not in done], saved, out)
+
+    logs = [EpisodeLog.load_npz(out / "trials" / f"{s}.npz") for s in seeds]
+    lines = "".join(json.dumps(log.summary()) + "\n" for log in logs)
+    tmp = out / "trials.jsonl.tmp"
+    tmp.write_text(lines)
+    os.replace(tmp, out / "trials.jsonl")  # now in seed order
+    summary = {"planner": config.planner, "platform": config.platform, "arena": config.arena,
+               "trials": config.trials, "seed": config.seed, **summarize(logs)}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    write_table([summary], out / "table.md")
+    first = config.arena_for(seeds[0], Arena.from_dict(saved) if saved else None)
+    plot_trajectories(first, logs, out / "trajectories.png")
+    vehicle = make_vehicle(config.platform, **config.episode.vehicle)
+    plot_profiles(next((log for log in logs if log.success), logs[0]), vehicle,
+                  out / "profiles.png")
+    return EvaluationResult(summary, logs, out)

@@ -1,0 +1,39 @@
+"""Planners behind one interface, built by name: ``pilot.planners.make("straight")``."""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+
+from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
+
+#: name → "module:Class"; imported on demand so that a planner's heavy dependencies (torch,
+#: osqp) load only when it is used
+REGISTRY: dict[str, str] = {
+    "straight": "pilot.planners.straight:StraightPlanner",
+}
+
+
+def available() -> tuple[str, ...]:
+    return tuple(REGISTRY)
+
+
+def make(name: str, **options) -> Planner:
+    """Build a planner by name; ``options`` go to its constructor.
+
+    Raises:
+        ValueError: unknown name (the message lists the valid ones) or unknown option.
+    """
+    if name not in REGISTRY:
+        raise ValueError(f"unknown planner {name!r}; choose one of: {', '.join(REGISTRY)}")
+    module, cls_name = REGISTRY[name].split(":")
+    cls = getattr(importlib.import_module(module), cls_name)
+    accepted = inspect.signature(cls).parameters
+    unknown = sorted(set(options) - set(accepted))
+    if unknown:
+        raise ValueError(f"planner {name!r} has no option(s) {unknown}; it takes: "
+                         f"{', '.join(accepted) or 'none'}")
+    return cls(**options)
+
+
+__all__ = ["EpisodeContext", "Observation", "Plan", "Planner", "available", "make"]

@@ -1,0 +1,55 @@
+"""``straight``: the reference planner that flies at full speed straight at the goal.
+
+It ignores obstacles (so it crashes where one stands on the line) and exists to exercise the
+harness. Each plan is a least-squares Bézier fit of a 1-D speed profile along the line from
+the current position to the goal: speed ramps from the current along-line speed to
+``max_speed`` at ``max_acceleration`` and ramps down to stop at the goal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pilot.geometry.bezier import PiecewiseBezier, fit_positions
+from pilot.planners.base import Observation, Plan, Planner
+from pilot.world import Arena
+
+FIT_SAMPLES = 61
+
+
+def along_line_distance(times: np.ndarray, speed0: float, max_speed: float,
+                        max_acceleration: float, length: float) -> np.ndarray:
+    """Distance (m) covered at each time by an accelerate–cruise–brake profile that stops
+    at ``length``; float[T]. Integrated at 1 ms, exact enough for a reference planner."""
+    dt = 1e-3
+    steps = int(np.ceil(times.max() / dt)) + 1
+    s, v, out = 0.0, max(speed0, 0.0), np.empty(steps)
+    for i in range(steps):
+        out[i] = s
+        braking = np.sqrt(max(2.0 * max_acceleration * (length - s), 0.0))
+        v = min(v + max_acceleration * dt, max_speed, braking)
+        s = min(s + v * dt, length)
+    return np.interp(times, np.arange(steps) * dt, out)
+
+
+class StraightPlanner(Planner):
+    name = "straight"
+
+    def __init__(self, speed_fraction: float = 1.0) -> None:
+        if not 0 < speed_fraction <= 1:
+            raise ValueError(f"speed_fraction must be in (0, 1], got {speed_fraction}")
+        self.speed_fraction = float(speed_fraction)
+
+    def plan(self, observation: Observation, privileged: Arena | None = None) -> Plan:
+        ctx = self.context
+        n = ctx.basis.dim
+        position = observation.position_w[:n]
+        to_goal = ctx.goal_w[:n] - position
+        length = float(np.linalg.norm(to_goal))
+        direction = to_goal / length if length > 1e-9 else np.zeros(n)
+        speed0 = float(observation.velocity_w[:n] @ direction)
+        times = np.linspace(0.0, ctx.basis.horizon, FIT_SAMPLES)
+        s = along_line_distance(times, speed0, ctx.max_speed * self.speed_fraction,
+                                ctx.max_acceleration, length)
+        points = fit_positions(ctx.basis, times, position + s[:, None] * direction, position)
+        return Plan(trajectory=PiecewiseBezier(points, ctx.basis.segment_duration))

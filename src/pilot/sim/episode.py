@@ -1,0 +1,241 @@
+"""The episode loop: the one place that steps time (DESIGN §2, §4, §5).
+
+Physics runs at the vehicle's rate (quadrotor 200 Hz, fixed-wing 100 Hz); every
+``1 / planning_hz`` s the depth camera renders, the k-frame history advances and the planner
+is asked for a new plan. Between plans the vehicle tracks the latest plan, sampled at every
+physics step; the quadrotor's yaw follows the shared rule (aim at the planned position 1 s
+ahead, rate limited), the fixed-wing's camera looks along its heading.
+
+A trial ends at the first of (checked in this order at every physics step):
+``collision`` (exact SDF < vehicle radius), ``out_of_bounds`` (outside ``arena.bounds``),
+``success`` (within the goal tolerance), ``timeout`` (2.5 × straight-line distance / max
+speed). The same seed replays the same trial exactly (compute times aside).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from pilot.geometry.bezier import BezierBasis, PiecewiseBezier
+from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
+from pilot.sensors import DepthCamera
+from pilot.sim.log import OUTCOMES, EpisodeLog
+from pilot.vehicles import Reference, Vehicle, make_vehicle
+from pilot.world import Arena
+
+GOAL_TOLERANCE_M = {"quadrotor": 0.5, "fixedwing": 3.0}
+__all__ = ["OUTCOMES", "Episode", "EpisodeConfig", "run_episode"]
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """How a trial is flown. Defaults follow DESIGN §4–§8.
+
+    Attributes:
+        planning_hz: plans (and depth frames) per second; must divide the physics rate.
+        history: k, depth frames in the observation.
+        depth_height, depth_width: network resolution of the camera (px).
+        depth_noise: apply the seeded stereo noise model.
+        degree, segments, segment_duration_s: the plan's Bézier shape (m, M, T_s).
+        yaw_rate_max: the yaw rule's rate limit (rad/s).
+        lookahead_s: how far ahead on the plan the yaw rule and L1 guidance aim (s).
+        time_limit_factor: time limit = factor × straight-line distance / max speed.
+        goal_tolerance_m: success radius; None: 0.5 m quadrotor, 3 m fixed-wing.
+        vehicle: options of the vehicle's config (e.g. ``{"mode": "point_mass"}``).
+    """
+
+    planning_hz: int = 10
+    history: int = 10
+    depth_height: int = 64
+    depth_width: int = 112
+    depth_noise: bool = True
+    degree: int = 5
+    segments: int = 3
+    segment_duration_s: float = 0.5
+    yaw_rate_max: float = 2.0
+    lookahead_s: float = 1.0
+    time_limit_factor: float = 2.5
+    goal_tolerance_m: float | None = None
+    vehicle: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("planning_hz", "history", "depth_height", "depth_width", "segments"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"EpisodeConfig.{name} must be a positive integer, got {value!r}")
+        for name in ("segment_duration_s", "yaw_rate_max", "lookahead_s", "time_limit_factor"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"EpisodeConfig.{name} must be > 0")
+
+
+def constant_velocity_trajectory(basis: BezierBasis, position: np.ndarray,
+                                 velocity: np.ndarray) -> PiecewiseBezier:
+    """p(t) = position + velocity · t as a piecewise Bézier (exact: evenly spaced points)."""
+    m, T_s = basis.degree, basis.segment_duration
+    times = (np.arange(basis.num_segments)[:, None] + np.arange(m + 1)[None] / m) * T_s
+    return PiecewiseBezier(position + times[..., None] * velocity, T_s)
+
+
+class Episode:
+    """One trial, stepped one planning interval at a time (used by ``run_episode`` and the
+    Gymnasium environment, so both fly the same loop)."""
+
+    def __init__(self, arena: Arena, seed: int, platform: str | None = None,
+                 config: EpisodeConfig | None = None) -> None:
+        platform = platform or arena.platform
+        if platform != arena.platform:
+            raise ValueError(f"arena {arena.name!r} is a {arena.platform} arena, not {platform}")
+        self.arena, self.seed, self.platform = arena, int(seed), platform
+        self.config = cfg = config or EpisodeConfig()
+        self.vehicle: Vehicle = make_vehicle(platform, **cfg.vehicle)
+        if self.vehicle.rate_hz % cfg.planning_hz:
+            raise ValueError(f"physics rate {self.vehicle.rate_hz} Hz is not divisible by the "
+                             f"planning rate {cfg.planning_hz} Hz")
+        self.steps_per_plan = self.vehicle.rate_hz // cfg.planning_hz
+        self.camera = DepthCamera.for_platform(platform, height=cfg.depth_height,
+                                               width=cfg.depth_width)
+        self.basis = BezierBasis(cfg.degree, cfg.segments, cfg.segment_duration_s,
+                                 self.vehicle.plan_dim)
+        noise_seq, planner_seq = np.random.SeedSequence(self.seed).spawn(2)
+        self._noise_rng = np.random.default_rng(noise_seq) if cfg.depth_noise else None
+        self.planner_rng = np.random.default_rng(planner_seq)
+        distance = float(np.linalg.norm(arena.goal - arena.start))
+        self.time_limit_s = cfg.time_limit_factor * distance / self.vehicle.max_speed
+        self.goal_tolerance_m = cfg.goal_tolerance_m or GOAL_TOLERANCE_M[platform]
+        self._lo, self._hi = arena.bounds.lo, arena.bounds.hi
+        self.log: EpisodeLog | None = None
+
+    def context(self) -> EpisodeContext:
+        v = self.vehicle
+        return EpisodeContext(
+            platform=self.platform, goal_w=self.arena.goal.copy(), bounds=self.arena.bounds,
+            basis=self.basis, max_speed=v.max_speed, max_acceleration=v.max_acceleration,
+            min_speed=getattr(v.config, "min_speed", 0.0),
+            planning_period_s=1.0 / self.config.planning_hz, vehicle_radius_m=v.radius_m,
+            rng=self.planner_rng)
+
+    def reset(self) -> Observation:
+        """Place the vehicle at the start, facing the goal; return the first observation."""
+        arena = self.arena
+        to_goal = arena.goal - arena.start
+        self._yaw_ref = math.atan2(to_goal[1], to_goal[0])
+        state = self.vehicle.reset(arena.start, self._yaw_ref)
+        capacity = math.ceil(self.time_limit_s * self.vehicle.rate_hz) + 2
+        self.log = EpisodeLog.allocate(capacity, seed=self.seed, platform=self.platform,
+                                       arena=arena.name, start=arena.start, goal=arena.goal)
+        self.log.record(0.0, state, np.zeros(3), self._clearance(state.position_w))
+        self.outcome: str | None = None
+        self._step = 0
+        frame = self._render(state)
+        self._history = deque([frame] * self.config.history, maxlen=self.config.history)
+        return self._observation(state)
+
+    @property
+    def done(self) -> bool:
+        return self.outcome is not None
+
+    @property
+    def time_s(self) -> float:
+        return self._step * self.vehicle.dt
+
+    def advance(self, plan: Plan) -> Observation | None:
+        """Fly one planning interval on ``plan``; the next observation, or None when the trial
+        has ended (see ``outcome``)."""
+        if self.done:
+            raise RuntimeError("the episode has ended; call reset()")
+        trajectory = self._world_trajectory(plan)
+        self.log.record_plan(self._step, plan)
+        dt, n = self.vehicle.dt, self.basis.dim
+        taus = np.arange(self.steps_per_plan) * dt
+        ahead = taus + self.config.lookahead_s
+        p_ref, v_ref, a_ref = (trajectory.derivative(taus, d) for d in range(3))
+        p_ahead = trajectory.position(ahead)
+        if n == 2:  # the fixed-wing plans in the plane at its altitude
+            z = self.vehicle.state.position_w[2]
+            p_ref, p_ahead = (np.column_stack([p, np.full(len(p), z)]) for p in (p_ref, p_ahead))
+            v_ref, a_ref = (np.column_stack([x, np.zeros(len(x))]) for x in (v_ref, a_ref))
+        for k in range(self.steps_per_plan):
+            state = self.vehicle.state
+            yaw = self._yaw_rule(state.position_w, p_ahead[k], dt)
+            state = self.vehicle.step(Reference(p_ref[k], v_ref[k], a_ref[k], p_ahead[k], yaw))
+            self._step += 1
+            clearance = self._clearance(state.position_w)
+            self.log.record(self.time_s, state, a_ref[k], clearance)
+            self.outcome = self._judge(state.position_w, clearance)
+            if self.outcome:
+                self.log.finish(self.outcome)
+                return None
+        self._history.append(self._render(state))
+        return self._observation(state)
+
+    def _world_trajectory(self, plan: Plan) -> PiecewiseBezier:
+        n = self.basis.dim
+        if plan.trajectory is None:
+            command = np.asarray(plan.velocity_command_w, dtype=float).reshape(-1)
+            if command.shape != (n,) or not np.all(np.isfinite(command)):
+                raise ValueError(f"velocity command must be {n} finite numbers, got {command}")
+            return constant_velocity_trajectory(self.basis, self.vehicle.state.position_w[:n],
+                                                command)
+        if plan.trajectory.basis.dim != n:
+            raise ValueError(f"a {self.platform} plan has {n} dimensions, got "
+                             f"{plan.trajectory.basis.dim}")
+        return plan.trajectory
+
+    def _yaw_rule(self, position_w: np.ndarray, ahead_w: np.ndarray, dt: float) -> float:
+        """Aim at the planned position ``lookahead_s`` ahead, at most ``yaw_rate_max``."""
+        dx, dy = ahead_w[0] - position_w[0], ahead_w[1] - position_w[1]
+        if math.hypot(dx, dy) > 0.3:  # hold the heading when the plan is (nearly) stopped
+            error = math.remainder(math.atan2(dy, dx) - self._yaw_ref, 2 * math.pi)
+            limit = self.config.yaw_rate_max * dt
+            self._yaw_ref = math.remainder(self._yaw_ref + min(max(error, -limit), limit),
+                                           2 * math.pi)
+        return self._yaw_ref
+
+    def _clearance(self, position_w: np.ndarray) -> float:
+        return float(self.arena.sdf(position_w)[0])
+
+    def _judge(self, position_w: np.ndarray, clearance: float) -> str | None:
+        if clearance < self.vehicle.radius_m:
+            return "collision"
+        if np.any(position_w < self._lo) or np.any(position_w > self._hi):
+            return "out_of_bounds"
+        if np.linalg.norm(position_w - self.arena.goal) <= self.goal_tolerance_m:
+            return "success"
+        if self.time_s >= self.time_limit_s:
+            return "timeout"
+        return None
+
+    def _render(self, state) -> np.ndarray:
+        return self.camera.render(self.arena, state.position_w, state.rotation_wb,
+                                  self._noise_rng)
+
+    def _observation(self, state) -> Observation:
+        r_bw = state.rotation_wb.T
+        return Observation(
+            time_s=self.time_s, depth_m=np.stack(self._history),
+            velocity_b=r_bw @ state.velocity_w, acceleration_b=r_bw @ state.acceleration_w,
+            goal_b=r_bw @ (self.arena.goal - state.position_w),
+            position_w=state.position_w, rotation_wb=state.rotation_wb)
+
+
+def run_episode(planner: Planner, arena: Arena, seed: int, platform: str | None = None,
+                config: EpisodeConfig | None = None) -> EpisodeLog:
+    """Fly one trial of ``planner`` in ``arena``; ``seed`` drives the sensor noise and the
+    planner's generator. Returns the episode log."""
+    episode = Episode(arena, seed, platform, config)
+    observation = episode.reset()
+    planner.reset(episode.context())
+    privileged = arena if planner.needs_privileged else None
+    while observation is not None:
+        start = time.perf_counter()
+        plan = planner.plan(observation, privileged)
+        plan.compute_s = time.perf_counter() - start
+        observation = episode.advance(plan)
+    episode.log.planner = getattr(planner, "name", type(planner).__name__)
+    return episode.log

@@ -1,0 +1,130 @@
+"""The episode log: what one trial did, at the physics rate, plus one row per plan.
+
+Arrays (N physics samples, P plans), world frame, SI units:
+``t`` float[N] s; ``position``, ``velocity``, ``acceleration`` (actual), ``acceleration_cmd``
+(the plan's acceleration that the tracker was given) float[N, 3]; ``yaw`` float[N] rad;
+``clearance`` float[N] m (exact SDF of the vehicle centre); ``plan_index`` int[P] (the
+sample at which each plan was made) and ``plan_compute_s`` float[P] s.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+OUTCOMES = ("success", "collision", "timeout", "out_of_bounds")
+ARRAYS = ("t", "position", "velocity", "acceleration", "acceleration_cmd", "yaw", "clearance",
+          "plan_index", "plan_compute_s")
+
+
+@dataclass
+class EpisodeLog:
+    seed: int
+    platform: str
+    arena: str
+    start: np.ndarray
+    goal: np.ndarray
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    acceleration_cmd: np.ndarray
+    yaw: np.ndarray
+    clearance: np.ndarray
+    plan_index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    plan_compute_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    outcome: str | None = None
+    planner: str = ""
+    fallbacks: int = 0
+    _n: int = 0
+    _plans: list[tuple[int, float]] = field(default_factory=list)
+
+    @classmethod
+    def allocate(cls, capacity: int, *, seed: int, platform: str, arena: str,
+                 start: np.ndarray, goal: np.ndarray) -> EpisodeLog:
+        vec = lambda: np.zeros((capacity, 3))  # noqa: E731
+        return cls(seed, platform, arena, np.array(start), np.array(goal), np.zeros(capacity),
+                   vec(), vec(), vec(), vec(), np.zeros(capacity), np.zeros(capacity))
+
+    def record(self, t: float, state: Any, acceleration_cmd: np.ndarray,
+               clearance: float) -> None:
+        i = self._n
+        self.t[i] = t
+        self.position[i], self.velocity[i] = state.position_w, state.velocity_w
+        self.acceleration[i], self.acceleration_cmd[i] = state.acceleration_w, acceleration_cmd
+        self.yaw[i], self.clearance[i] = state.yaw, clearance
+        self._n += 1
+
+    def record_plan(self, step: int, plan: Any) -> None:
+        self._plans.append((step, plan.compute_s))
+        self.fallbacks += int(bool(plan.info.get("fallback", False)))
+
+    def finish(self, outcome: str) -> None:
+        """Trim the arrays to what was recorded and set the outcome."""
+        n = self._n
+        for name in ARRAYS[:7]:
+            setattr(self, name, getattr(self, name)[:n].copy())
+        self.plan_index = np.array([p[0] for p in self._plans], dtype=np.int64)
+        self.plan_compute_s = np.array([p[1] for p in self._plans], dtype=float)
+        self.outcome = outcome
+
+    @property
+    def success(self) -> bool:
+        return self.outcome == "success"
+
+    @property
+    def path_length_m(self) -> float:
+        return float(np.linalg.norm(np.diff(self.position, axis=0), axis=1).sum())
+
+    @property
+    def min_clearance_m(self) -> float:
+        """Closest approach of the vehicle centre to an obstacle surface (m)."""
+        return float(self.clearance.min()) if len(self.clearance) else float("inf")
+
+    @property
+    def mean_compute_s(self) -> float:
+        return float(self.plan_compute_s.mean()) if len(self.plan_compute_s) else 0.0
+
+    def summary(self) -> dict[str, Any]:
+        """One JSON-serialisable row (the ``trials.jsonl`` line)."""
+        clearance = self.min_clearance_m
+        return {"seed": self.seed, "outcome": self.outcome, "planner": self.planner,
+                "min_clearance_m": clearance if np.isfinite(clearance) else None,
+                "length_m": self.path_length_m, "duration_s": float(self.t[-1]),
+                "mean_compute_ms": 1e3 * self.mean_compute_s, "plans": len(self.plan_index),
+                "fallbacks": self.fallbacks}
+
+    def save_npz(self, path: str | Path) -> Path:
+        """Write the arrays and metadata atomically (a temporary file, then a rename)."""
+        path = Path(path)
+        meta = {"seed": self.seed, "platform": self.platform, "arena": self.arena,
+                "planner": self.planner, "outcome": self.outcome, "fallbacks": self.fallbacks,
+                "start": self.start.tolist(), "goal": self.goal.tolist()}
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, meta=json.dumps(meta), **{k: getattr(self, k) for k in ARRAYS})
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> EpisodeLog:
+        path = Path(path)
+        try:
+            with np.load(path) as data:
+                meta = json.loads(str(data["meta"]))
+                arrays = {k: data[k] for k in ARRAYS}
+        except (OSError, ValueError, KeyError) as err:
+            raise ValueError(f"{path}: not a readable episode log ({err})") from None
+        return cls(meta["seed"], meta["platform"], meta["arena"], np.array(meta["start"]),
+                   np.array(meta["goal"]), outcome=meta["outcome"], planner=meta["planner"],
+                   fallbacks=meta["fallbacks"], _n=len(arrays["t"]), **arrays)

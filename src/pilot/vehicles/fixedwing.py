@@ -1,0 +1,99 @@
+"""Fixed-wing aircraft: a unicycle at constant altitude tracked by L1 guidance (DESIGN §7).
+
+    ẋ = V cos ψ,  ẏ = V sin ψ,  ψ̇ = a_lat / V,  V ∈ [8, 12] m/s,  |a_lat| ≤ 16 m/s²
+
+L1 guidance (Park, Deyst & How 2004) steers toward the planned point 1 s ahead:
+``a_lat = 2 V² / L1 · sin η`` with L1 the distance to that point and η the angle from the
+velocity to it. The speed follows the planned speed (clipped to the band) with a first-order
+lag and at most ``max_longitudinal_acceleration``. The camera looks along the heading and
+the body is kept level (bank is not modelled).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pilot.geometry.frames import rotation_z
+from pilot.vehicles.base import Reference, Vehicle, VehicleState
+
+
+@dataclass(frozen=True)
+class FixedWingConfig:
+    """Fixed-wing parameters (SI units)."""
+
+    rate_hz: int = 100
+    altitude_m: float = 10.0
+    min_speed: float = 8.0
+    max_speed: float = 12.0
+    cruise_speed: float = 10.0
+    max_lateral_acceleration: float = 16.0
+    max_longitudinal_acceleration: float = 2.0
+    speed_lag_s: float = 0.5
+    radius_m: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not 0 < self.min_speed <= self.cruise_speed <= self.max_speed:
+            raise ValueError("FixedWingConfig needs 0 < min_speed ≤ cruise_speed ≤ max_speed")
+        for name in ("rate_hz", "max_lateral_acceleration", "max_longitudinal_acceleration",
+                     "speed_lag_s", "radius_m"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"FixedWingConfig.{name} must be > 0")
+
+
+def l1_lateral_acceleration(position: np.ndarray, heading: float, speed: float,
+                            target: np.ndarray) -> float:
+    """``2 V² / L1 · sin η`` toward ``target`` (float[2], m); 0 when on top of it."""
+    to_target = target - position
+    l1 = math.hypot(to_target[0], to_target[1])
+    if l1 < 1e-6:
+        return 0.0
+    c, s = math.cos(heading), math.sin(heading)
+    eta = math.atan2(c * to_target[1] - s * to_target[0], c * to_target[0] + s * to_target[1])
+    return 2.0 * speed**2 / l1 * math.sin(eta)
+
+
+class FixedWing(Vehicle):
+    plan_dim = 2
+
+    def __init__(self, config: FixedWingConfig | None = None) -> None:
+        self.config = c = config or FixedWingConfig()
+        self.rate_hz, self.radius_m = c.rate_hz, c.radius_m
+        self.max_speed = c.max_speed
+        self.max_acceleration = c.max_lateral_acceleration
+        self.reset(np.array([0.0, 0.0, c.altitude_m]), 0.0)
+
+    def reset(self, position_w: np.ndarray, yaw: float) -> VehicleState:
+        self._xy = np.array(position_w[:2], dtype=float)
+        self._heading, self._speed = float(yaw), self.config.cruise_speed
+        self._acc = np.zeros(2)
+        return self.state
+
+    @property
+    def state(self) -> VehicleState:
+        c, s = math.cos(self._heading), math.sin(self._heading)
+        z = self.config.altitude_m
+        return VehicleState(np.array([*self._xy, z]),
+                            np.array([self._speed * c, self._speed * s, 0.0]),
+                            np.array([*self._acc, 0.0]), rotation_z(self._heading),
+                            self._heading)
+
+    def step(self, reference: Reference) -> VehicleState:
+        c, dt = self.config, self.dt
+        a_lat = l1_lateral_acceleration(self._xy, self._heading, self._speed,
+                                        np.asarray(reference.position_ahead_w[:2]))
+        a_lat = float(np.clip(a_lat, -c.max_lateral_acceleration, c.max_lateral_acceleration))
+        speed_cmd = float(np.clip(np.hypot(*reference.velocity_w[:2]), c.min_speed,
+                                  c.max_speed))
+        a_long = float(np.clip((speed_cmd - self._speed) / c.speed_lag_s,
+                               -c.max_longitudinal_acceleration,
+                               c.max_longitudinal_acceleration))
+        cos_h, sin_h = math.cos(self._heading), math.sin(self._heading)
+        self._acc = np.array([a_long * cos_h - a_lat * sin_h, a_long * sin_h + a_lat * cos_h])
+        self._speed = float(np.clip(self._speed + a_long * dt, c.min_speed, c.max_speed))
+        self._heading = math.remainder(self._heading + a_lat / self._speed * dt, 2 * math.pi)
+        self._xy = self._xy + self._speed * dt * np.array([math.cos(self._heading),
+                                                            math.sin(self._heading)])
+        return self.state
