@@ -57,14 +57,17 @@ def computation_time_ms(logs: Sequence[EpisodeLog]) -> float | None:
     return _mean_over_successes(logs, lambda log: 1e3 * log.mean_compute_s)
 
 
-def _paper_mean_var(series: list[np.ndarray]) -> tuple[float | None, float | None]:
-    """μ = mean_k Σ x / (T_k − 1) and σ² = mean_k Σ (x − μ)² / (T_k − 1), where T_k is the
-    number of terms of trial k (trials with fewer than 2 terms are skipped)."""
-    series = [x for x in series if len(x) >= 2]
+def _paper_mean_var(series: list[np.ndarray], ddof: int) -> tuple[float | None, float | None]:
+    """μ = mean_k Σ x / (len(x) − ddof) and σ² = mean_k Σ (x − μ)² / (len(x) − ddof).
+
+    THS sums T_k ratios over T_k − 1 (``ddof=1``); TCS sums the T_k − 1 changes over
+    T_k − 1 (``ddof=0``). Trials with no usable term are skipped.
+    """
+    series = [x for x in series if len(x) - ddof >= 1]
     if not series:
         return None, None
-    mean = float(np.mean([x.sum() / (len(x) - 1) for x in series]))
-    var = float(np.mean([((x - mean) ** 2).sum() / (len(x) - 1) for x in series]))
+    mean = float(np.mean([x.sum() / (len(x) - ddof) for x in series]))
+    var = float(np.mean([((x - mean) ** 2).sum() / (len(x) - ddof) for x in series]))
     return mean, var
 
 
@@ -82,11 +85,11 @@ def control_changes(log: EpisodeLog) -> np.ndarray:
 
 
 def ths(logs: Sequence[EpisodeLog]) -> tuple[float | None, float | None]:
-    return _paper_mean_var([heading_ratios(log) for log in _successes(logs)])
+    return _paper_mean_var([heading_ratios(log) for log in _successes(logs)], ddof=1)
 
 
 def tcs(logs: Sequence[EpisodeLog]) -> tuple[float | None, float | None]:
-    return _paper_mean_var([control_changes(log) for log in _successes(logs)])
+    return _paper_mean_var([control_changes(log) for log in _successes(logs)], ddof=0)
 
 
 def summarize(logs: Sequence[EpisodeLog]) -> dict:
