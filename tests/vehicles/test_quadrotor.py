@@ -66,7 +66,7 @@ def test_attitude_stays_a_rotation_and_limits_hold():
         r = state.rotation_wb
         assert np.abs(r.T @ r - np.eye(3)).max() < 1e-9
     assert max(rates) <= quad.config.max_body_rate + 1e-12
-    thrust_acc = np.linalg.norm(state.acceleration_w + [0, 0, 9.81])
+    thrust_acc = np.linalg.norm(state.acceleration_w + np.array([0, 0, 9.81]))
     assert thrust_acc <= quad.config.thrust_to_weight * 9.81 + 1e-9
 
 
