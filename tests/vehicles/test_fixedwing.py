@@ -62,7 +62,8 @@ def test_speed_band_and_altitude_hold():
         state = plane.step(fast)
     assert state.velocity_w[0] == pytest.approx(12.0)
     assert state.position_w[2] == 10.0
-    slow = Reference(np.zeros(3), np.zeros(3), np.zeros(3), state.position_w + np.array([50.0, 0, 0]), 0.0)
+    ahead = state.position_w + np.array([50.0, 0, 0])
+    slow = Reference(np.zeros(3), np.zeros(3), np.zeros(3), ahead, 0.0)
     for _ in range(1000):
         state = plane.step(slow)
     assert np.linalg.norm(state.velocity_w) == pytest.approx(8.0)
