@@ -20,8 +20,8 @@ FIT_SAMPLES = 61
 def along_line_distance(times: np.ndarray, speed0: float, max_speed: float,
                         max_acceleration: float, length: float) -> np.ndarray:
     """Distance (m) covered at each time by an accelerate–cruise–brake profile that stops
-    at ``length``; float[T]. Integrated at 1 ms, exact enough for a reference planner."""
-    dt = 1e-3
+    at ``length``; float[T]. Integrated at 10 ms, enough for a reference planner."""
+    dt = 1e-2
     steps = int(np.ceil(times.max() / dt)) + 1
     s, v, out = 0.0, max(speed0, 0.0), np.empty(steps)
     for i in range(steps):

@@ -134,7 +134,7 @@ class Episode:
         self._step = 0
         frame = self._render(state)
         self._history = deque([frame] * self.config.history, maxlen=self.config.history)
-        return self._observation(state)
+        return self.observation()
 
     @property
     def done(self) -> bool:
@@ -172,7 +172,7 @@ class Episode:
                 self.log.finish(self.outcome)
                 return None
         self._history.append(self._render(state))
-        return self._observation(state)
+        return self.observation()
 
     def _world_trajectory(self, plan: Plan) -> PiecewiseBezier:
         n = self.basis.dim
@@ -215,7 +215,9 @@ class Episode:
         return self.camera.render(self.arena, state.position_w, state.rotation_wb,
                                   self._noise_rng)
 
-    def _observation(self, state) -> Observation:
+    def observation(self) -> Observation:
+        """The observation of the current state with the current depth history."""
+        state = self.vehicle.state
         r_bw = state.rotation_wb.T
         return Observation(
             time_s=self.time_s, depth_m=np.stack(self._history),

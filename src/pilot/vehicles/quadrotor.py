@@ -59,13 +59,19 @@ class QuadrotorConfig:
             raise ValueError("QuadrotorConfig.thrust_to_weight must exceed 1 to hover")
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b for 3-vectors (np.cross costs ~25 µs a call, this ~1 µs)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def desired_attitude(force_w: np.ndarray, yaw: float) -> np.ndarray:
     """R_d with body z along ``force_w`` and body x as close to heading ``yaw`` as it allows."""
-    b3 = force_w / np.linalg.norm(force_w)
+    b3 = force_w / math.sqrt(force_w @ force_w)
     b1c = np.array([math.cos(yaw), math.sin(yaw), 0.0])
-    b2 = np.cross(b3, b1c)
-    b2 /= np.linalg.norm(b2)
-    return np.column_stack([np.cross(b2, b3), b2, b3])
+    b2 = cross(b3, b1c)
+    b2 /= math.sqrt(b2 @ b2)
+    return np.column_stack([cross(b2, b3), b2, b3])
 
 
 def so3_exp(omega: np.ndarray) -> np.ndarray:
