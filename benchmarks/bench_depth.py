@@ -14,16 +14,12 @@ mesh error of Embree's depth against the exact one.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import time
-from pathlib import Path
 
-import numba
 import numpy as np
 import trimesh
 
+from common import machine, write_result
 from pilot.geometry.frames import look_at
 from pilot.sensors import DepthCamera
 from pilot.world import Box, Cylinder, make_arena
@@ -114,16 +110,6 @@ def bench_sdf(arena, repeats):
     }
 
 
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=30)
@@ -139,18 +125,12 @@ def main() -> None:
                    f"--poses {args.poses}",
         "arena": "quadrotor/dense seed 0", "obstacles": len(arena.obstacles),
         "poses": len(poses), "mesh_triangles": len(mesh.faces),
-        "machine": {"cpu": cpu_model(),
-                    "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
-                    "python": platform.python_version(), "numpy": np.__version__,
-                    "numba": numba.__version__, "trimesh": trimesh.__version__},
+        "machine": {**machine(), "trimesh": trimesh.__version__},
         "depth": [bench_resolution(arena, mesh, h, w, poses, args.repeats)
                   for h, w in RESOLUTIONS],
         "sdf": bench_sdf(arena, args.repeats),
     }
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1) + "\n")
-    print(json.dumps(result, indent=1))
+    write_result(result, args.out)
 
 
 if __name__ == "__main__":

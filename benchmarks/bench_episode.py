@@ -11,16 +11,12 @@ vehicle physics and the SDF collision check measured on the same steps.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import time
 from contextlib import contextmanager
-from pathlib import Path
 
-import numba
 import numpy as np
 
+from common import machine, write_result
 from pilot.planners import Plan, Planner
 from pilot.sensors import DepthCamera
 from pilot.sim import EpisodeConfig, run_episode
@@ -109,14 +105,10 @@ def main() -> None:
         "benchmark": "bench_episode",
         "command": f"python benchmarks/bench_episode.py --episodes {args.episodes}",
         "arena": "dense seed 0, 64x112 depth with noise, planner holding a constant command",
-        "machine": {"cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
-                    "python": platform.python_version(), "numpy": np.__version__},
+        "machine": machine(),
         "cases": [bench_case(p, m, args.episodes) for p, m in CASES],
     }
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1) + "\n")
-    print(json.dumps(result, indent=1))
+    write_result(result, args.out)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -83,8 +84,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         episode=EpisodeConfig(vehicle=parse_options(args.vehicle_option, "--vehicle-option")))
     try:
         result = evaluate(config)
-    except KeyboardInterrupt:
-        print(f"pilot: interrupted; finished trials are kept in {args.out}; re-run with "
+    except (KeyboardInterrupt, BrokenProcessPool) as err:
+        why = "interrupted" if isinstance(err, KeyboardInterrupt) else "a worker died"
+        print(f"pilot: {why}; finished trials are kept in {args.out}; re-run with "
               f"--resume to complete them", file=sys.stderr)
         return 130
     s = result.summary
