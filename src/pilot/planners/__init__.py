@@ -11,6 +11,7 @@ from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 #: osqp) load only when it is used
 REGISTRY: dict[str, str] = {
     "straight": "pilot.planners.straight:StraightPlanner",
+    "expert": "pilot.expert.mpc:MPCExpert",
 }
 
 
@@ -29,8 +30,9 @@ def make(name: str, **options) -> Planner:
     module, cls_name = REGISTRY[name].split(":")
     cls = getattr(importlib.import_module(module), cls_name)
     accepted = inspect.signature(cls).parameters
+    takes_any = any(p.kind is p.VAR_KEYWORD for p in accepted.values())  # checks its own
     unknown = sorted(set(options) - set(accepted))
-    if unknown:
+    if unknown and not takes_any:
         raise ValueError(f"planner {name!r} has no option(s) {unknown}; it takes: "
                          f"{', '.join(accepted) or 'none'}")
     return cls(**options)

@@ -1,0 +1,113 @@
+"""The MPC expert's parameters (paper Table III and DESIGN §9), per platform."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+OBSTACLE_POINT_MODES = ("nearest", "all")
+GUIDES = ("astar", "none")
+LINEARIZE = ("guide", "previous")
+
+
+@dataclass(frozen=True)
+class MPCExpertConfig:
+    """Weights, margins and solver settings of the privileged MPC expert.
+
+    The speed and acceleration bounds come from the vehicle (the planner's
+    ``EpisodeContext``); everything else is here. Units: metres, seconds.
+
+    Attributes:
+        weight_goal, weight_input: λ_g, λ_u of J_g and J_u (paper eqs. 13–14).
+        weight_slack_linear, weight_slack_quadratic: λ_s1, λ_s2 of J_s (eq. 15).
+        safety_distance_m: d_s, the clearance each sample keeps from each point (eq. 16).
+        perception_range_m: privileged points farther than this from the vehicle are unseen.
+        point_spacing_m: spacing of the privileged surface point cloud.
+        obstacle_points: ``nearest`` (the ``nearest_k`` points nearest each sample's
+            linearisation point, our fast default) or ``all`` (every point in range: the
+            paper's formulation).
+        nearest_k: K of the ``nearest`` mode.
+        horizon_samples: H, sample times every horizon / H s.
+        polytope_directions: N, facets around the vertical of the inner polyhedral
+            approximation of the norm balls (an N-gon in 2-D, an N-gon prism in 3-D).
+        vertical_fraction: the 3-D prism's half-height as a fraction of the bound (so the
+            quadrotor's climb rate is ≤ 0.35 × 3 m/s and its horizontal speed
+            ≤ cos(π/N) √(1 − 0.35²) × 3 m/s = 2.60 m/s with N = 8).
+        guide: ``astar`` (an upper-level path on the privileged map; its point
+            ``lookahead_m`` ahead is the goal of J_g) or ``none`` (the goal itself).
+        guide_resolution_m, guide_clearance_m, guide_preferred_clearance_m: the guide's grid
+            cell, the clearance a cell needs to be free, and the clearance below which the
+            path pays extra (edge cost × (1 + 2 (1 − sdf / preferred))).
+        lookahead_m: distance ahead on the guide used as the local goal.
+        linearize: where the obstacle constraints are linearised: ``previous`` (the previous
+            solution, the paper's choice) or ``guide`` (points ahead on the guide path; the
+            default, which keeps gaps open — see ``MPCExpert._linearisation_points``).
+        bounds_margin_m: the plan's control points keep this far inside the bounds.
+        max_iter, eps: OSQP's iteration cap and absolute/relative tolerances.
+    """
+
+    weight_goal: float = 8.0
+    weight_input: float = 0.4
+    weight_slack_linear: float = 70.0
+    weight_slack_quadratic: float = 50.0
+    safety_distance_m: float = 0.75
+    perception_range_m: float = 8.0
+    point_spacing_m: float = 0.2
+    obstacle_points: str = "nearest"
+    nearest_k: int = 10
+    horizon_samples: int = 15
+    polytope_directions: int = 8
+    vertical_fraction: float = 0.35
+    guide: str = "astar"
+    guide_resolution_m: float = 0.25
+    guide_clearance_m: float = 0.4
+    guide_preferred_clearance_m: float = 1.0
+    lookahead_m: float = 5.5
+    linearize: str = "guide"
+    bounds_margin_m: float = 0.2
+    max_iter: int = 4000
+    eps: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.obstacle_points not in OBSTACLE_POINT_MODES:
+            raise ValueError(f"unknown obstacle_points {self.obstacle_points!r}; choose one "
+                             f"of: {', '.join(OBSTACLE_POINT_MODES)}")
+        if self.linearize not in LINEARIZE:
+            raise ValueError(f"unknown linearize {self.linearize!r}; choose one of: "
+                             f"{', '.join(LINEARIZE)}")
+        if self.linearize == "guide" and self.guide == "none":
+            raise ValueError("linearize='guide' needs a guide; use linearize='previous'")
+        if self.guide not in GUIDES:
+            raise ValueError(f"unknown guide {self.guide!r}; choose one of: {', '.join(GUIDES)}")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and value <= 0:
+                raise ValueError(f"MPCExpertConfig.{f.name} must be > 0, got {value}")
+        if self.polytope_directions < 4:
+            raise ValueError("MPCExpertConfig.polytope_directions must be ≥ 4")
+        if not 0 < self.vertical_fraction < 1:
+            raise ValueError("MPCExpertConfig.vertical_fraction must be in (0, 1)")
+
+    @classmethod
+    def for_platform(cls, platform: str, **overrides: Any) -> MPCExpertConfig:
+        """The paper's preset of a platform, with ``overrides`` applied."""
+        if platform == "quadrotor":
+            base = cls()
+        elif platform == "fixedwing":
+            base = cls(weight_slack_linear=100.0, weight_slack_quadratic=70.0,
+                       safety_distance_m=2.0, perception_range_m=40.0, point_spacing_m=1.0,
+                       guide_resolution_m=1.0, guide_clearance_m=1.0,
+                       guide_preferred_clearance_m=6.0, lookahead_m=15.0,
+                       bounds_margin_m=2.0)
+        else:
+            raise ValueError(f"unknown platform {platform!r}; choose one of: quadrotor, "
+                             f"fixedwing")
+        check_overrides(overrides)
+        return replace(base, **overrides)
+
+
+def check_overrides(overrides: dict[str, Any]) -> None:
+    names = {f.name for f in fields(MPCExpertConfig)}
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise ValueError(f"expert has no option(s) {unknown}; it takes: {', '.join(sorted(names))}")

@@ -1,0 +1,293 @@
+"""The privileged MPC expert (paper §III-B): ``pilot.planners.make("expert")``.
+
+At every planning step it solves the QP of :mod:`pilot.expert.qp` in the world frame
+(n = 3 for the quadrotor; n = 2, the horizontal plane at its altitude, for the fixed-wing):
+
+1. the previous plan, shifted by the time elapsed, gives the warm start (primal and, shifted
+   one sample, the duals), the linearisation points p̄_i of the obstacle constraints, the
+   initial velocity and acceleration (projected into the bounds, so that the control points
+   the initial state fixes stay feasible) and, with a minimum speed, the headings;
+2. the privileged surface point cloud (``point_spacing_m``; for the fixed-wing the slice at
+   its altitude) within ``perception_range_m`` of the vehicle gives the half-spaces
+   n_ikᵀ(p − p_o) ≥ d_s − σ with n_ik = (p̄_i − p_o)/‖p̄_i − p_o‖: the ``nearest_k`` points
+   nearest each p̄_i (``obstacle_points="nearest"``) or all of them (``"all"``);
+3. the goal of J_g is the guide's local goal (:mod:`pilot.expert.guide`), or the goal;
+4. OSQP updates and warm-starts the fixed-pattern problem. If it does not solve (or returns
+   non-finite values) the plan is a fallback — the quadrotor brakes to a stop at the
+   horizon with constant deceleration ‖v0‖/T_h, the fixed-wing holds its heading at its
+   speed — flagged ``info["fallback"]`` and counted by the episode log.
+
+Each plan's ``info["constraints"]`` holds what the student's constraint loss needs: the
+half-spaces and the dynamic bounds (:class:`ExpertConstraints`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from pilot.expert.config import MPCExpertConfig, check_overrides
+from pilot.expert.guide import GuideFollower, grid_path
+from pilot.expert.polytope import inner_polytope
+from pilot.expert.qp import ExpertQP
+from pilot.geometry.bezier import PiecewiseBezier, fit_positions
+from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
+from pilot.world import Arena
+
+
+@dataclass(frozen=True)
+class ExpertConstraints:
+    """One step's constraints, world frame.
+
+    Attributes:
+        sample_times: float[H] s after the planning time.
+        normals: float[H, K, n] unit normals (zero rows: unused slots).
+        offsets: float[H, K]: the constraint is normalsᵀ p(t_i) ≥ offsets (m; −inf unused).
+        velocity_normals, acceleration_normals: float[F, n] facet normals of the polytopes.
+        velocity_bound, acceleration_bound: float[F] their right-hand sides (m/s, m/s²).
+        min_speed: lower speed bound along ``headings`` (m/s; 0: none).
+        headings: float[J, n] per free velocity control point, or None.
+    """
+
+    sample_times: np.ndarray
+    normals: np.ndarray
+    offsets: np.ndarray
+    velocity_normals: np.ndarray
+    velocity_bound: np.ndarray
+    acceleration_normals: np.ndarray
+    acceleration_bound: np.ndarray
+    min_speed: float
+    headings: np.ndarray | None
+
+
+def project_into(x: np.ndarray, normals: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """Scale ``x`` toward 0 until it satisfies normals x ≤ bounds."""
+    worst = float(np.max(normals @ x / bounds))
+    return x if worst <= 1.0 else x / worst
+
+
+def largest_step(x: np.ndarray, w: np.ndarray, normals: np.ndarray,
+                 bound: np.ndarray) -> float:
+    """The largest s ∈ [0, 1] with normals (x + s w) ≤ bound, for x inside."""
+    rate = normals @ w
+    slack = bound - normals @ x
+    limits = np.where(rate > 1e-12, slack / np.where(rate > 1e-12, rate, 1.0), np.inf)
+    return float(np.clip(limits.min(initial=1.0), 0.0, 1.0))
+
+
+class MPCExpert(Planner):
+    """The privileged MPC expert; options are :class:`MPCExpertConfig` fields."""
+
+    name = "expert"
+    needs_privileged = True
+
+    def __init__(self, **options) -> None:
+        check_overrides(options)
+        MPCExpertConfig(**options)  # validate values now
+        self.options = options
+
+    def reset(self, context: EpisodeContext) -> None:
+        super().reset(context)
+        cfg = self.config = MPCExpertConfig.for_platform(context.platform, **self.options)
+        basis = context.basis
+        self.dim = n = basis.dim
+        self.sample_times = np.arange(1, cfg.horizon_samples + 1) * (
+            basis.horizon / cfg.horizon_samples)
+        normals, bounds = inner_polytope(n, cfg.polytope_directions, cfg.vertical_fraction)
+        self.velocity_normals = self.acceleration_normals = normals
+        self.velocity_bound = context.max_speed * bounds  # float[F], per facet
+        self.acceleration_bound = context.max_acceleration * bounds
+        self.min_speed = context.min_speed
+        fit_times = np.linspace(0.0, basis.horizon, 4 * basis.num_points)
+        self._fit_times = fit_times
+        self._qp: ExpertQP | None = None
+        self._arena: Arena | None = None
+        self._previous: tuple[PiecewiseBezier, float, np.ndarray] | None = None
+        self.fallbacks = 0
+
+    # --- per-trial preparation -------------------------------------------------------
+    def _prepare(self, arena: Arena, position: np.ndarray) -> None:
+        cfg, n, ctx = self.config, self.dim, self.context
+        cloud = arena.surface_points(cfg.point_spacing_m)
+        self.altitude = float(position[2])
+        if n == 2:  # the fixed-wing meets only the slice at its altitude
+            cloud = cloud[np.abs(cloud[:, 2] - self.altitude) <= cfg.point_spacing_m / 2, :2]
+        self.cloud = cloud
+        self.tree = cKDTree(cloud) if len(cloud) else None
+        if cfg.guide == "astar":
+            waypoints = grid_path(arena, position, ctx.goal_w, n, cfg.guide_resolution_m,
+                                  cfg.guide_clearance_m, cfg.guide_preferred_clearance_m,
+                                  plane_z=self.altitude, forward_only=self.min_speed > 0,
+                                  margin=cfg.bounds_margin_m + 0.1)
+        else:
+            waypoints = np.stack([position[:n], ctx.goal_w[:n]])
+        self.guide = GuideFollower(waypoints, cfg.lookahead_m)
+        margin = cfg.bounds_margin_m
+        self.bounds_lo = arena.bounds.lo[:n] + margin
+        self.bounds_hi = arena.bounds.hi[:n] - margin
+        self._arena = arena
+        if cfg.obstacle_points == "nearest":
+            self._build_qp(cfg.nearest_k)
+
+    def _build_qp(self, slots: int) -> None:
+        cfg = self.config
+        self._qp = ExpertQP(
+            self.context.basis, self.sample_times, slots,
+            weights=(cfg.weight_goal, cfg.weight_input, cfg.weight_slack_linear,
+                     cfg.weight_slack_quadratic),
+            velocity_normals=self.velocity_normals, velocity_bound=self.velocity_bound,
+            acceleration_normals=self.acceleration_normals,
+            acceleration_bound=self.acceleration_bound, min_speed=self.min_speed,
+            max_iter=cfg.max_iter, eps=cfg.eps)
+        self._previous = None if self._previous is None else (*self._previous[:2], None)
+
+    # --- the planning step -----------------------------------------------------------
+    def plan(self, observation: Observation, privileged: Arena | None = None) -> Plan:
+        if privileged is None:
+            raise ValueError("the expert is privileged: it needs the arena")
+        n, ctx = self.dim, self.context
+        basis = ctx.basis
+        p0 = observation.position_w[:n].copy()
+        if privileged is not self._arena:
+            self._prepare(privileged, observation.position_w)
+        v0, a0, previous = self._initial_state(observation)
+        v0 = project_into(v0, self.velocity_normals, self.velocity_bound)
+        a0 = project_into(a0, self.acceleration_normals, self.acceleration_bound)
+        # v_1 = v0 + a0 T_s/(m−1) is fixed by the initial state too: keep it inside
+        a0 = a0 * largest_step(v0, a0 * basis.segment_duration / (basis.degree - 1),
+                               self.velocity_normals, self.velocity_bound)
+        goal = self.guide.local_goal(p0)
+        p_bar = self._linearisation_points(p0, v0, goal, previous)
+        normals, offsets = self._halfspaces(p0, p_bar)
+        v1 = v0 + a0 * basis.segment_duration / (basis.degree - 1)
+        headings = self._headings(v1) if self.min_speed > 0 else None
+        qp = self._qp
+        # the QP works relative to p0: n·(p − p_o) ≥ d_s  ⇔  n·(p − p0) ≥ offset − n·p0
+        relative = offsets - np.einsum("hkn,n->hk", normals, p0)
+        qp.set_problem(goal - p0, np.concatenate([np.zeros(n), v0, a0]), normals, relative,
+                       self.bounds_lo - p0, self.bounds_hi - p0, headings)
+        x0 = y0 = None
+        if previous is not None:
+            x0 = np.concatenate([previous.stacked - np.tile(p0, basis.num_points),
+                                 np.zeros(qp.ns)])
+            y0 = self._shifted_duals()
+        points, info, x, y = qp.solve(x0, y0)
+        constraints = ExpertConstraints(self.sample_times, normals, offsets,
+                                        self.velocity_normals, self.velocity_bound,
+                                        self.acceleration_normals, self.acceleration_bound,
+                                        self.min_speed, headings)
+        plan_info = {"constraints": constraints, "iterations": int(info.iter),
+                     "status": str(info.status), "local_goal": goal}
+        if points is None:
+            self.fallbacks += 1
+            trajectory = self._fallback(p0, v0)
+            plan_info["fallback"] = True
+            self._previous = None
+        else:
+            trajectory = PiecewiseBezier(points + p0, basis.segment_duration)
+            self._previous = (trajectory, observation.time_s, y)
+        return Plan(trajectory=trajectory, info=plan_info)
+
+    def _initial_state(self, observation: Observation):
+        """(v0, a0, the previous plan shifted to now — or None on the first step)."""
+        n = self.dim
+        if self._previous is None:
+            return observation.velocity_w[:n].copy(), np.zeros(n), None
+        trajectory, made_at, _ = self._previous
+        elapsed = observation.time_s - made_at
+        shifted_samples = trajectory.position(self._fit_times + elapsed)
+        shifted = PiecewiseBezier(fit_positions(self.context.basis, self._fit_times,
+                                                shifted_samples), trajectory.basis.segment_duration)
+        v0 = trajectory.velocity(elapsed)
+        a0 = trajectory.acceleration(elapsed)
+        return v0, a0, shifted
+
+    def _linearisation_points(self, p0: np.ndarray, v0: np.ndarray, goal: np.ndarray,
+                              previous: PiecewiseBezier | None) -> np.ndarray:
+        """p̄_i, float[H, n]: where the obstacle constraints are linearised.
+
+        ``linearize="previous"`` (the paper): the previous solution at t_i (on the first step,
+        a straight line toward the goal at full speed). ``"guide"``: the guide path at
+        ``speed × t_i`` beyond the progress, with speed ≥ half the maximum, so that the
+        half-spaces of a gap's edges open along the guide instead of closing it (linearised
+        about a plan stopped before a wall, the points of the wall's face forbid crossing
+        its plane, opening included).
+        """
+        ctx = self.context
+        if self.config.linearize == "guide":
+            speed = max(float(np.linalg.norm(v0)), 0.5 * ctx.max_speed)
+            return self.guide.ahead(speed * self.sample_times)
+        if previous is not None:
+            return previous.position(self.sample_times)
+        heading = goal - p0
+        length = np.linalg.norm(heading)
+        reach = np.minimum(ctx.max_speed * self.sample_times, length)
+        return p0 + reach[:, None] * (heading / max(length, 1e-9))
+
+    def _shifted_duals(self) -> np.ndarray | None:
+        if self._previous is None or self._previous[2] is None:
+            return None
+        y = self._previous[2].copy()
+        qp = self._qp
+        obs = qp.blocks["obs"].start
+        block = y[obs:obs + qp.ns].reshape(qp.H, qp.slots)
+        block[:-1] = block[1:].copy()  # sample i+1 of the last step is sample i now
+        return y
+
+    def _halfspaces(self, p0: np.ndarray, p_bar: np.ndarray):
+        """Normals float[H, K, n] and offsets float[H, K] of the obstacle half-spaces."""
+        cfg, n, H = self.config, self.dim, len(self.sample_times)
+        if self.tree is None:
+            slots = self._qp.slots if self._qp is not None else 1
+            if self._qp is None:
+                self._build_qp(slots)
+            return np.zeros((H, slots, n)), np.full((H, slots), -np.inf)
+        if cfg.obstacle_points == "nearest":
+            k = min(cfg.nearest_k, len(self.cloud))
+            _, index = self.tree.query(p_bar, k=k)
+            index = index.reshape(H, k)
+            points = self.cloud[index]  # [H, k, n]
+            used = np.linalg.norm(points - p0, axis=-1) <= cfg.perception_range_m
+            slots = cfg.nearest_k
+        else:
+            in_range = np.array(self.tree.query_ball_point(p0, cfg.perception_range_m),
+                                dtype=np.int64)
+            k = len(in_range)
+            if self._qp is None or k > self._qp.slots:
+                self._build_qp(max(16, math.ceil(1.3 * k)))
+            slots = self._qp.slots
+            points = np.broadcast_to(self.cloud[in_range], (H, k, n))
+            used = np.ones((H, k), dtype=bool)
+        delta = p_bar[:, None, :] - points
+        distance = np.linalg.norm(delta, axis=-1, keepdims=True)
+        unit = np.where(distance > 1e-9, delta / np.maximum(distance, 1e-9), 0.0)
+        unit[~used] = 0.0
+        normals = np.zeros((H, slots, n))
+        offsets = np.full((H, slots), -np.inf)
+        normals[:, :k] = unit
+        rhs = cfg.safety_distance_m + np.einsum("hkn,hkn->hk", unit, points)
+        offsets[:, :k] = np.where(used & (distance[..., 0] > 1e-9), rhs, -np.inf)
+        return normals, offsets
+
+    def _headings(self, v1: np.ndarray) -> np.ndarray:
+        """The heading along which ‖v‖ ≥ v_min is linearised, for each free velocity point:
+        the direction of v_1, the last velocity point the initial state fixes. (Headings
+        taken from the previous plan's points made the QP infeasible in sharp turns; from
+        v_1 every free point can reach the bound, and re-planning at 10 Hz lets the heading
+        turn.)"""
+        basis = self.context.basis
+        count = basis.num_segments * basis.degree - 2
+        return np.tile(v1 / max(np.linalg.norm(v1), 1e-9), (count, 1))
+
+    def _fallback(self, p0: np.ndarray, v0: np.ndarray) -> PiecewiseBezier:
+        basis, t = self.context.basis, self._fit_times
+        if self.min_speed > 0:  # cannot stop: hold the heading at (at least) the minimum
+            speed = max(np.linalg.norm(v0), self.min_speed)
+            velocity = v0 / max(np.linalg.norm(v0), 1e-9) * speed
+            samples = p0 + t[:, None] * velocity
+        else:  # brake to rest at the horizon: a = −v0 / T_h, inside the bounds
+            samples = p0 + t[:, None] * v0 - 0.5 * (t**2)[:, None] * v0 / basis.horizon
+        return PiecewiseBezier(fit_positions(basis, t, samples, p0), basis.segment_duration)

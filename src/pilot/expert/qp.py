@@ -1,0 +1,220 @@
+"""The expert's QP (paper eq. 10) with a fixed sparsity pattern, solved by OSQP.
+
+Decision vector ``x = [U; σ]``: the stacked control points U (world frame, m) and one slack
+per (sample time, obstacle-point slot), H·K in all. Minimise
+
+    J_g + J_u + J_s = Σ_i λ_g ‖S_i U − g‖² + Σ_i λ_u ‖A_i U‖² + Σ λ_s1 σ + λ_s2 σ²
+
+with S_i, A_i the position and acceleration sampling rows at t_i = i·T_h/H, i = 1..H, and
+
+- ``A_c U = c``: the initial position, velocity and acceleration, and C² junctions;
+- d_kᵀ v_j ≤ c_v,k and d_kᵀ a_j ≤ c_a,k for every velocity / acceleration control point
+  that the initial state does not fix (inner polytopes of the norm balls), and, with a minimum
+  speed (fixed-wing), h_jᵀ v_j ≥ v_min along the previous heading h_j;
+- the free position control points inside the bounds (less a margin);
+- n_ikᵀ S_i U + σ_ik ≥ d_s + n_ikᵀ p_ik for each slot (eq. 16–17 linearised); an unused
+  slot has n = 0 and no lower bound;
+- σ ≥ 0.
+
+P never changes; each step updates q, l, u and the values of A (the obstacle rows and the
+heading rows) in place and warm-starts, so OSQP's factorisation pattern is reused.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import osqp
+from scipy import sparse
+
+from pilot.geometry.bezier import BezierBasis
+
+ACCEPTED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+
+
+@dataclass
+class _Block:
+    """A group of constraint rows: COO positions and where their values live."""
+
+    start: int  # first row
+    rows: np.ndarray
+    cols: np.ndarray
+    values: np.ndarray
+
+
+def _block_rows(matrix: np.ndarray, groups: list[np.ndarray], weights: np.ndarray,
+                start: int, keep_zeros: bool = False) -> tuple[np.ndarray, np.ndarray,
+                                                               np.ndarray]:
+    """Rows Σ_c w[k, c] · matrix[group_c] for every group (an n-row slice) and weight row k;
+    returns (rows, cols, values) in COO order. Constant rows keep only their nonzeros;
+    with ``keep_zeros`` (rows whose values change) the group's whole support is kept."""
+    rows, cols, values = [], [], []
+    r = start
+    for group in groups:
+        block = matrix[group]  # [n, N]
+        support = np.flatnonzero(np.abs(block).sum(axis=0))
+        for w in weights:
+            v = w @ block[:, support]
+            keep = np.ones(len(v), bool) if keep_zeros else np.abs(v) > 1e-12
+            rows.append(np.full(keep.sum(), r))
+            cols.append(support[keep])
+            values.append(v[keep])
+            r += 1
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(values)
+
+
+class ExpertQP:
+    """Builds and solves the expert's QP; one instance per (basis, slot capacity)."""
+
+    def __init__(self, basis: BezierBasis, sample_times: np.ndarray, slots: int, *,
+                 weights: tuple[float, float, float, float], velocity_normals: np.ndarray,
+                 velocity_bound: np.ndarray, acceleration_normals: np.ndarray,
+                 acceleration_bound: np.ndarray, min_speed: float, max_iter: int,
+                 eps: float) -> None:
+        self.basis, self.slots = basis, slots
+        n, H = basis.dim, len(sample_times)
+        self.n, self.H = n, H
+        m = basis.degree
+        nu = basis.num_variables
+        self.nu, self.ns = nu, H * slots
+        lam_g, lam_u, lam_s1, lam_s2 = weights
+        self.lam_g, self.lam_s1 = lam_g, lam_s1
+        self.S = basis.sampling_matrix(sample_times, 0)  # [H n, nu]
+        accel = basis.sampling_matrix(sample_times, 2)
+        p_u = 2.0 * (lam_g * self.S.T @ self.S + lam_u * accel.T @ accel)
+        self.P = sparse.block_diag([sparse.csc_matrix(p_u),
+                                    2.0 * lam_s2 * sparse.identity(self.ns)],
+                                   format="csc")
+        self.P = sparse.triu(self.P, format="csc")
+        a_c, _ = basis.continuity_map(np.zeros(n), np.zeros(n), np.zeros(n))
+        d1, d2 = basis.derivative_map(1), basis.derivative_map(2)
+
+        def groups(count: int, skip: set[int]) -> list[np.ndarray]:
+            return [np.arange(j * n, (j + 1) * n) for j in range(count) if j not in skip]
+
+        # control points fixed by the initial state: v_0, v_1 and a_0 of segment 0, P_0..P_2
+        vel_groups = groups(basis.num_segments * m, {0, 1})
+        acc_groups = groups(basis.num_segments * (m - 1), {0})
+        pos_cps = [j for j in range(basis.num_points) if j not in (0, 1, 2)]
+        blocks: dict[str, _Block] = {}
+        row = 0
+
+        def add(name: str, rows, cols, values) -> None:
+            nonlocal row
+            blocks[name] = _Block(row, rows, cols, values)
+            row = int(rows.max()) + 1
+
+        eq_r, eq_c = np.nonzero(a_c)
+        add("eq", eq_r, eq_c, a_c[eq_r, eq_c])
+        add("vel", *_block_rows(d1, vel_groups, velocity_normals, row))
+        add("acc", *_block_rows(d2, acc_groups, acceleration_normals, row))
+        self.min_speed = float(min_speed)
+        if self.min_speed > 0:
+            typical = np.full((1, n), 1.0 / np.sqrt(n))  # a placeholder heading at setup
+            add("speed", *_block_rows(d1, vel_groups, typical, row, keep_zeros=True))
+            self._speed_groups = vel_groups
+            self._speed_support = [np.flatnonzero(np.abs(d1[g]).sum(axis=0)) for g in vel_groups]
+            self._d1 = d1
+        pos_cols = np.array([j * n + c for j in pos_cps for c in range(n)])
+        add("pos", row + np.arange(len(pos_cols)), pos_cols, np.ones(len(pos_cols)))
+        # obstacle rows: one per (i, slot): S_i's support, then the slot's slack
+        obs_rows, obs_cols, obs_values = [], [], []
+        self._obs_support = []
+        typical = np.full(n, 1.0 / np.sqrt(n))  # a placeholder normal at setup
+        for i in range(H):
+            s_i = self.S[i * n:(i + 1) * n]
+            support = np.flatnonzero(np.abs(s_i).sum(axis=0))
+            self._obs_support.append(support)
+            for k in range(slots):
+                r = row + i * slots + k
+                obs_rows.append(np.full(len(support) + 1, r))
+                obs_cols.append(np.append(support, nu + i * slots + k))
+                obs_values.append(np.append(typical @ s_i[:, support], 1.0))
+        add("obs", np.concatenate(obs_rows), np.concatenate(obs_cols),
+            np.concatenate(obs_values))
+        add("slack", row + np.arange(self.ns), nu + np.arange(self.ns), np.ones(self.ns))
+        self.blocks, self.num_rows = blocks, row
+
+        rows = np.concatenate([b.rows for b in blocks.values()])
+        cols = np.concatenate([b.cols for b in blocks.values()])
+        self._values = np.concatenate([b.values for b in blocks.values()])
+        offsets = np.cumsum([0] + [len(b.rows) for b in blocks.values()])
+        self._slices = {name: slice(offsets[i], offsets[i + 1])
+                        for i, name in enumerate(blocks)}
+        order = sparse.coo_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
+                                  shape=(row, nu + self.ns)).tocsc()
+        self._csc_order = order.data.astype(np.int64) - 1  # COO index of each CSC entry
+        # set up with representative, nonzero values: OSQP keeps this pattern and scales the
+        # problem from these numbers; every step then overwrites the changing values
+        pattern = order.copy()
+        pattern.data = self._csc_values()
+
+        self.l = np.full(row, -np.inf)
+        self.u = np.full(row, np.inf)
+        vel, acc = blocks["vel"], blocks["acc"]
+        self.u[vel.start:vel.start + len(vel_groups) * len(velocity_normals)] = np.tile(
+            velocity_bound, len(vel_groups))
+        self.u[acc.start:acc.start + len(acc_groups) * len(acceleration_normals)] = np.tile(
+            acceleration_bound, len(acc_groups))
+        if self.min_speed > 0:
+            s = blocks["speed"].start
+            self.l[s:s + len(vel_groups)] = self.min_speed
+        self._pos_rows = slice(blocks["pos"].start, blocks["pos"].start + len(pos_cols))
+        self._pos_count = len(pos_cps)
+        sl = blocks["slack"].start
+        self.l[sl:sl + self.ns] = 0.0
+        self.q = np.concatenate([np.zeros(nu), np.full(self.ns, lam_s1)])
+
+        self.solver = osqp.OSQP()
+        self.solver.setup(self.P, self.q, pattern, self.l, self.u, max_iter=max_iter,
+                          eps_abs=eps, eps_rel=eps, polishing=False, verbose=False,
+                          warm_starting=True)
+        self._pushed = False
+
+    def _csc_values(self) -> np.ndarray:
+        return self._values[self._csc_order]
+
+    def set_problem(self, goal: np.ndarray, initial: np.ndarray, normals: np.ndarray,
+                    offsets: np.ndarray, bounds_lo: np.ndarray, bounds_hi: np.ndarray,
+                    headings: np.ndarray | None = None) -> None:
+        """Load one step's data. Positions are relative to the vehicle (``p0`` = 0 in the
+        initial rows), which keeps the problem well scaled.
+
+        Args:
+            goal: float[n] the goal of J_g (m).
+            initial: float[3n] (p0, v0, a0), the right-hand side of the initial rows of A_c.
+            normals: float[H, K, n] unit half-space normals n_ik (0 for an unused slot).
+            offsets: float[H, K] right-hand sides d_s + n_ikᵀ p_ik (−inf for an unused slot).
+            bounds_lo, bounds_hi: float[n] the box the free position control points keep to.
+            headings: float[J, n] unit heading per free velocity point (minimum speed only).
+        """
+        n, H, K = self.n, self.H, self.slots
+        self.q[:self.nu] = -2.0 * self.lam_g * (self.S.T @ np.tile(goal, H))
+        eq = self.blocks["eq"].start
+        self.l[eq:eq + 3 * n] = self.u[eq:eq + 3 * n] = initial
+        rest = slice(eq + 3 * n, eq + 3 * n * self.basis.num_segments)
+        self.l[rest] = self.u[rest] = 0.0
+        values = [np.concatenate([normals[i] @ self.S[i * n:(i + 1) * n][:, self._obs_support[i]],
+                                  np.ones((K, 1))], axis=1).ravel() for i in range(H)]
+        self._values[self._slices["obs"]] = np.concatenate(values)
+        obs = self.blocks["obs"].start
+        self.l[obs:obs + H * K] = offsets.ravel()
+        self.l[self._pos_rows] = np.tile(bounds_lo, self._pos_count)
+        self.u[self._pos_rows] = np.tile(bounds_hi, self._pos_count)
+        if self.min_speed > 0:
+            rows = [h @ self._d1[g][:, s] for h, g, s in
+                    zip(headings, self._speed_groups, self._speed_support, strict=True)]
+            self._values[self._slices["speed"]] = np.concatenate(rows)
+        self.solver.update(q=self.q, l=self.l, u=self.u, Ax=self._csc_values())
+
+    def solve(self, x0: np.ndarray | None = None, y0: np.ndarray | None = None):
+        """Solve; returns (control points float[M, m+1, n] or None, OSQP info, x, y)."""
+        if x0 is not None:
+            self.solver.warm_start(x=x0, y=y0)
+        result = self.solver.solve()
+        x = result.x
+        ok = (result.info.status_val in ACCEPTED and x is not None
+              and np.all(np.isfinite(x)))
+        points = x[:self.nu].reshape(self.basis.shape) if ok else None
+        return points, result.info, x, result.y
