@@ -38,11 +38,18 @@ class MPCExpertConfig:
         guide_resolution_m, guide_clearance_m, guide_preferred_clearance_m: the guide's grid
             cell, the clearance a cell needs to be free, and the clearance below which the
             path pays extra (edge cost × (1 + 2 (1 − sdf / preferred))).
+        guide_margin_m: the guide keeps this much farther inside the bounds than the plan.
         lookahead_m: distance ahead on the guide used as the local goal.
+        length_scale_m: the unit of length the weights apply to: J_g and J_u are divided by
+            L², the slack terms by L and L² (our choice: the paper's weights with lengths in
+            units of L; 1 m for the quadrotor, 5 m for the fixed-wing, whose arena is 5 ×
+            larger — in metres, its goal pull outweighs the slack penalty and it cuts through
+            obstacles).
         linearize: where the obstacle constraints are linearised: ``previous`` (the previous
             solution, the paper's choice) or ``guide`` (points ahead on the guide path; the
             default, which keeps gaps open — see ``MPCExpert._linearisation_points``).
-        bounds_margin_m: the plan's control points keep this far inside the bounds.
+        bounds_margin_m: the plan's control points keep this far inside the bounds (a solve
+            found infeasible is retried once without these rows, ``info["relaxed"]``).
         max_iter, eps: OSQP's iteration cap and absolute/relative tolerances.
     """
 
@@ -62,8 +69,10 @@ class MPCExpertConfig:
     guide_resolution_m: float = 0.25
     guide_clearance_m: float = 0.4
     guide_preferred_clearance_m: float = 1.0
+    guide_margin_m: float = 0.3
     lookahead_m: float = 5.5
     linearize: str = "guide"
+    length_scale_m: float = 1.0
     bounds_margin_m: float = 0.2
     max_iter: int = 4000
     eps: float = 1e-3
@@ -97,7 +106,7 @@ class MPCExpertConfig:
             base = cls(weight_slack_linear=100.0, weight_slack_quadratic=70.0,
                        safety_distance_m=2.0, perception_range_m=40.0, point_spacing_m=1.0,
                        guide_resolution_m=1.0, guide_clearance_m=1.0,
-                       guide_preferred_clearance_m=6.0, lookahead_m=15.0,
+                       guide_preferred_clearance_m=6.0, lookahead_m=15.0, length_scale_m=5.0,
                        bounds_margin_m=2.0)
         else:
             raise ValueError(f"unknown platform {platform!r}; choose one of: quadrotor, "

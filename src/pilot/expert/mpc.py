@@ -121,7 +121,7 @@ class MPCExpert(Planner):
             waypoints = grid_path(arena, position, ctx.goal_w, n, cfg.guide_resolution_m,
                                   cfg.guide_clearance_m, cfg.guide_preferred_clearance_m,
                                   plane_z=self.altitude, forward_only=self.min_speed > 0,
-                                  margin=cfg.bounds_margin_m + 0.1)
+                                  margin=cfg.bounds_margin_m + cfg.guide_margin_m)
         else:
             waypoints = np.stack([position[:n], ctx.goal_w[:n]])
         self.guide = GuideFollower(waypoints, cfg.lookahead_m)
@@ -134,10 +134,11 @@ class MPCExpert(Planner):
 
     def _build_qp(self, slots: int) -> None:
         cfg = self.config
+        L = cfg.length_scale_m
         self._qp = ExpertQP(
             self.context.basis, self.sample_times, slots,
-            weights=(cfg.weight_goal, cfg.weight_input, cfg.weight_slack_linear,
-                     cfg.weight_slack_quadratic),
+            weights=(cfg.weight_goal / L**2, cfg.weight_input / L**2,
+                     cfg.weight_slack_linear / L, cfg.weight_slack_quadratic / L**2),
             velocity_normals=self.velocity_normals, velocity_bound=self.velocity_bound,
             acceleration_normals=self.acceleration_normals,
             acceleration_bound=self.acceleration_bound, min_speed=self.min_speed,
@@ -174,13 +175,17 @@ class MPCExpert(Planner):
             x0 = np.concatenate([previous.stacked - np.tile(p0, basis.num_points),
                                  np.zeros(qp.ns)])
             y0 = self._shifted_duals()
-        points, info, x, y = qp.solve(x0, y0)
+        points, info, _, y = qp.solve(x0, y0)
+        relaxed = points is None and "infeasible" in str(info.status)
+        if relaxed:  # near a bound and heading out: retry without the position bounds
+            qp.relax_bounds()
+            points, info, _, y = qp.solve(x0, y0)
         constraints = ExpertConstraints(self.sample_times, normals, offsets,
                                         self.velocity_normals, self.velocity_bound,
                                         self.acceleration_normals, self.acceleration_bound,
                                         self.min_speed, headings)
         plan_info = {"constraints": constraints, "iterations": int(info.iter),
-                     "status": str(info.status), "local_goal": goal}
+                     "status": str(info.status), "local_goal": goal, "relaxed": relaxed}
         if points is None:
             self.fallbacks += 1
             trajectory = self._fallback(p0, v0)

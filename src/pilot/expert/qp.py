@@ -208,11 +208,17 @@ class ExpertQP:
             self._values[self._slices["speed"]] = np.concatenate(rows)
         self.solver.update(q=self.q, l=self.l, u=self.u, Ax=self._csc_values())
 
+    def relax_bounds(self) -> None:
+        """Drop the position-bound rows for the next solve (after an infeasible one: the
+        vehicle near a bound, moving toward it, cannot always turn back in time)."""
+        self.l[self._pos_rows], self.u[self._pos_rows] = -np.inf, np.inf
+        self.solver.update(l=self.l, u=self.u)
+
     def solve(self, x0: np.ndarray | None = None, y0: np.ndarray | None = None):
         """Solve; returns (control points float[M, m+1, n] or None, OSQP info, x, y)."""
         if x0 is not None:
             self.solver.warm_start(x=x0, y=y0)
-        result = self.solver.solve()
+        result = self.solver.solve(raise_error=False)
         x = result.x
         ok = (result.info.status_val in ACCEPTED and x is not None
               and np.all(np.isfinite(x)))
