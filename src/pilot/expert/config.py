@@ -22,7 +22,10 @@ class MPCExpertConfig:
         weight_slack_linear, weight_slack_quadratic: λ_s1, λ_s2 of J_s (eq. 15).
         safety_distance_m: d_s, the clearance each sample keeps from each point (eq. 16).
         perception_range_m: privileged points farther than this from the vehicle are unseen.
-        point_spacing_m: spacing of the privileged surface point cloud.
+        point_spacing_m: spacing of the privileged surface point cloud; None: 0.2 m with
+            ``nearest`` and 0.5 m with ``all`` (quadrotor; 1 m and 2.5 m for the fixed-wing) —
+            at 0.2 m, ``all`` meets ~6000 points within 8 m in the Dense arena, 90 000
+            constraints, and OSQP takes ~10 s a step.
         obstacle_points: ``nearest`` (the ``nearest_k`` points nearest each sample's
             linearisation point, our fast default) or ``all`` (every point in range: the
             paper's formulation).
@@ -59,7 +62,7 @@ class MPCExpertConfig:
     weight_slack_quadratic: float = 50.0
     safety_distance_m: float = 0.75
     perception_range_m: float = 8.0
-    point_spacing_m: float = 0.2
+    point_spacing_m: float | None = None
     obstacle_points: str = "nearest"
     nearest_k: int = 10
     horizon_samples: int = 15
@@ -97,6 +100,13 @@ class MPCExpertConfig:
         if not 0 < self.vertical_fraction < 1:
             raise ValueError("MPCExpertConfig.vertical_fraction must be in (0, 1)")
 
+    def spacing_m(self, platform: str) -> float:
+        """The point-cloud spacing in use (m)."""
+        if self.point_spacing_m is not None:
+            return self.point_spacing_m
+        scale = 5.0 if platform == "fixedwing" else 1.0
+        return scale * (0.2 if self.obstacle_points == "nearest" else 0.5)
+
     @classmethod
     def for_platform(cls, platform: str, **overrides: Any) -> MPCExpertConfig:
         """The paper's preset of a platform, with ``overrides`` applied."""
@@ -104,7 +114,7 @@ class MPCExpertConfig:
             base = cls()
         elif platform == "fixedwing":
             base = cls(weight_slack_linear=100.0, weight_slack_quadratic=70.0,
-                       safety_distance_m=2.0, perception_range_m=40.0, point_spacing_m=1.0,
+                       safety_distance_m=2.0, perception_range_m=40.0,
                        guide_resolution_m=1.0, guide_clearance_m=1.0,
                        guide_preferred_clearance_m=6.0, lookahead_m=15.0, length_scale_m=5.0,
                        bounds_margin_m=2.0)

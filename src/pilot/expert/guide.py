@@ -79,13 +79,22 @@ def grid_path(arena: Arena, start: np.ndarray, goal: np.ndarray, dim: int, resol
 
 
 class GuideFollower:
-    """Tracks progress along a polyline and gives the local goal ``lookahead`` ahead."""
+    """Tracks progress along a polyline and gives the local goal ``lookahead`` ahead.
 
-    def __init__(self, waypoints: np.ndarray, lookahead: float) -> None:
+    With ``clearance`` (float[P], the SDF at each waypoint) the lookahead shrinks in
+    proportion to the smallest clearance within it below ``preferred`` (to at least
+    ``min_fraction``): the goal pull, hence the speed, drops through narrow passages.
+    """
+
+    def __init__(self, waypoints: np.ndarray, lookahead: float,
+                 clearance: np.ndarray | None = None, preferred: float = 1.0,
+                 min_fraction: float = 0.4) -> None:
         self.points = np.asarray(waypoints, dtype=float)
         steps = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
         self.arc = np.concatenate([[0.0], np.cumsum(steps)])
         self.lookahead = float(lookahead)
+        self.clearance = None if clearance is None else np.asarray(clearance, dtype=float)
+        self.preferred, self.min_fraction = float(preferred), float(min_fraction)
         self.progress = 0.0
 
     def local_goal(self, position: np.ndarray, window: float = 5.0) -> np.ndarray:
@@ -101,7 +110,15 @@ class GuideFollower:
         if candidate.any():
             distance = np.where(candidate, np.linalg.norm(foot - position, axis=1), np.inf)
             self.progress = max(self.progress, float(along[np.argmin(distance)]))
-        return self.point_at(self.progress + self.lookahead)
+        return self.point_at(self.progress + self.current_lookahead())
+
+    def current_lookahead(self) -> float:
+        if self.clearance is None:
+            return self.lookahead
+        ahead = (self.arc >= self.progress) & (self.arc <= self.progress + self.lookahead)
+        tightest = self.clearance[ahead].min() if ahead.any() else self.preferred
+        fraction = np.clip(tightest / self.preferred, self.min_fraction, 1.0)
+        return self.lookahead * float(fraction)
 
     def ahead(self, distances: np.ndarray) -> np.ndarray:
         """Points float[T, dim] at ``distances`` (m) beyond the current progress."""

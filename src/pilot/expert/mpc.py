@@ -111,10 +111,11 @@ class MPCExpert(Planner):
     # --- per-trial preparation -------------------------------------------------------
     def _prepare(self, arena: Arena, position: np.ndarray) -> None:
         cfg, n, ctx = self.config, self.dim, self.context
-        cloud = arena.surface_points(cfg.point_spacing_m)
+        spacing = cfg.spacing_m(ctx.platform)
+        cloud = arena.surface_points(spacing)
         self.altitude = float(position[2])
         if n == 2:  # the fixed-wing meets only the slice at its altitude
-            cloud = cloud[np.abs(cloud[:, 2] - self.altitude) <= cfg.point_spacing_m / 2, :2]
+            cloud = cloud[np.abs(cloud[:, 2] - self.altitude) <= spacing / 2, :2]
         self.cloud = cloud
         self.tree = cKDTree(cloud) if len(cloud) else None
         if cfg.guide == "astar":
@@ -124,7 +125,11 @@ class MPCExpert(Planner):
                                   margin=cfg.bounds_margin_m + cfg.guide_margin_m)
         else:
             waypoints = np.stack([position[:n], ctx.goal_w[:n]])
-        self.guide = GuideFollower(waypoints, cfg.lookahead_m)
+        points = waypoints if n == 3 else np.column_stack([waypoints,
+                                                           np.full(len(waypoints), self.altitude)])
+        clearance = arena.sdf(points) if arena.obstacles else None
+        self.guide = GuideFollower(waypoints, cfg.lookahead_m, clearance,
+                                   cfg.guide_preferred_clearance_m)
         margin = cfg.bounds_margin_m
         self.bounds_lo = arena.bounds.lo[:n] + margin
         self.bounds_hi = arena.bounds.hi[:n] - margin

@@ -1,0 +1,102 @@
+import numpy as np
+import pytest
+
+from pilot.expert import ExpertConstraints
+from pilot.planners import make
+from pilot.sim import Episode, EpisodeConfig, run_episode
+from pilot.world import Arena, Cylinder, make_arena
+from pilot.world.arenas import LAYOUTS
+
+SMALL = EpisodeConfig(depth_height=16, depth_width=28)
+DENSE_T = np.linspace(0.0, 1.5, 301)
+
+
+def fly(planner, arena, seed, steps):
+    """Plans (with the state each was made from) of the first ``steps`` planning steps."""
+    episode = Episode(arena, seed, config=SMALL)
+    observation = episode.reset()
+    planner.reset(episode.context())
+    out = []
+    while observation is not None and len(out) < steps:
+        plan = planner.plan(observation, arena)
+        out.append((observation, plan))
+        observation = episode.advance(plan)
+    return out
+
+
+@pytest.mark.parametrize("mode", ["nearest", "all"])
+def test_real_plans_respect_the_bounds_and_are_c2(mode):
+    arena = make_arena("quadrotor", "dense", 3)
+    plans = fly(make("expert", obstacle_points=mode), arena, 3, 25)
+    assert len(plans) == 25
+    for observation, plan in plans:
+        assert not plan.info.get("fallback")
+        curve = plan.trajectory
+        speed = np.linalg.norm(curve.velocity(DENSE_T), axis=1)
+        accel = np.linalg.norm(curve.acceleration(DENSE_T), axis=1)
+        assert speed.max() <= 3.0 * 1.005 and accel.max() <= 4.0 * 1.005
+        np.testing.assert_allclose(curve.position(0.0), observation.position_w, atol=1e-3)
+        for junction in (0.5, 1.0):
+            for order in range(3):
+                left = curve.derivative(junction - 1e-7, order)
+                right = curve.derivative(junction, order)
+                np.testing.assert_allclose(left, right, atol=1e-2)
+
+
+def test_plans_expose_the_constraints_for_the_student():
+    arena = make_arena("quadrotor", "moderate", 0)
+    ((_, plan),) = fly(make("expert"), arena, 0, 1)
+    c = plan.info["constraints"]
+    assert isinstance(c, ExpertConstraints)
+    assert c.normals.shape == (15, 10, 3) and c.offsets.shape == (15, 10)
+    used = np.isfinite(c.offsets)
+    np.testing.assert_allclose(np.linalg.norm(c.normals[used], axis=-1), 1.0)
+    assert c.velocity_normals.shape[1] == 3 and c.velocity_bound.shape == (10,)
+    assert c.min_speed == 0.0 and c.headings is None
+
+
+def test_fixed_wing_plans_keep_the_speed_band():
+    arena = make_arena("fixedwing", "sparse", 1)
+    for _, plan in fly(make("expert"), arena, 1, 15):
+        c = plan.info["constraints"]
+        assert c.min_speed == 8.0 and c.headings.shape[1] == 2
+        speed = np.linalg.norm(plan.trajectory.velocity(DENSE_T[100:]), axis=1)
+        assert speed.min() >= 8.0 - 0.05 and speed.max() <= 12.0 * 1.005
+
+
+@pytest.mark.parametrize("mode", ["nearest", "all"])
+def test_expert_avoids_the_cylinder_that_straight_hits(mode):
+    lay = LAYOUTS["quadrotor"]
+    pole = Cylinder((10.0, 0.0, 2.0), (0, 0, 1), 0.3, 4.0)
+    arena = Arena("quadrotor", "hand", 0, [0, 0, 1.5], [20, 0, 1.5], lay.bounds, [pole])
+    assert run_episode(make("straight"), arena, 0, config=SMALL).outcome == "collision"
+    log = run_episode(make("expert", obstacle_points=mode), arena, 0, config=SMALL)
+    assert log.outcome == "success" and log.fallbacks == 0
+    assert log.min_clearance_m > 0.5
+
+
+def test_solver_failure_is_a_counted_braking_fallback():
+    arena = make_arena("quadrotor", "sparse", 0)
+    plans = fly(make("expert", max_iter=1), arena, 0, 12)
+    assert all(plan.info["fallback"] for _, plan in plans)
+    for _, plan in plans:
+        speed = np.linalg.norm(plan.trajectory.velocity(DENSE_T), axis=1)
+        assert speed[-1] < 1e-6 and np.all(np.diff(speed) <= 1e-9)  # brakes to rest
+        assert np.linalg.norm(plan.trajectory.acceleration(DENSE_T), axis=1).max() <= 4.0
+    log = run_episode(make("expert", max_iter=1), arena, 0, config=SMALL)
+    assert log.fallbacks == len(log.plan_index) > 0
+
+
+def test_bad_options_and_missing_arena_are_refused():
+    with pytest.raises(ValueError, match="choose one of: nearest, all"):
+        make("expert", obstacle_points="some")
+    with pytest.raises(ValueError, match="no option"):
+        make("expert", colour=1)
+    with pytest.raises(ValueError, match="must be > 0"):
+        make("expert", nearest_k=0)
+    expert = make("expert")
+    episode = Episode(make_arena("quadrotor", "sparse", 0), 0, config=SMALL)
+    observation = episode.reset()
+    expert.reset(episode.context())
+    with pytest.raises(ValueError, match="needs the arena"):
+        expert.plan(observation, None)
