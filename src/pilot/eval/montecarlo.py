@@ -30,6 +30,7 @@ from pilot.eval.metrics import summarize
 from pilot.planners import make as make_planner
 from pilot.sim.episode import EpisodeConfig, run_episode
 from pilot.sim.log import EpisodeLog
+from pilot.validation import check_choice
 from pilot.vehicles import make_vehicle
 from pilot.world import PLATFORMS, Arena, make_arena
 
@@ -61,12 +62,8 @@ class EvaluateConfig:
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
 
     def __post_init__(self) -> None:
-        if self.platform not in PLATFORMS:
-            raise ValueError(f"unknown platform {self.platform!r}; choose one of: "
-                             f"{', '.join(PLATFORMS)}")
-        if self.executor not in EXECUTORS:
-            raise ValueError(f"unknown executor {self.executor!r}; choose one of: "
-                             f"{', '.join(EXECUTORS)}")
+        check_choice(self.platform, PLATFORMS, "platform")
+        check_choice(self.executor, EXECUTORS, "executor")
         if not (isinstance(self.trials, int) and self.trials >= 1):
             raise ValueError(f"trials must be a positive integer, got {self.trials!r}")
         if not (isinstance(self.workers, int) and self.workers >= 1):

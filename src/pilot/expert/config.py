@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+from pilot.validation import check_choice
+
 OBSTACLE_POINT_MODES = ("nearest", "all")
 GUIDES = ("astar", "none")
 LINEARIZE = ("guide", "previous")
@@ -81,16 +83,11 @@ class MPCExpertConfig:
     eps: float = 1e-3
 
     def __post_init__(self) -> None:
-        if self.obstacle_points not in OBSTACLE_POINT_MODES:
-            raise ValueError(f"unknown obstacle_points {self.obstacle_points!r}; choose one "
-                             f"of: {', '.join(OBSTACLE_POINT_MODES)}")
-        if self.linearize not in LINEARIZE:
-            raise ValueError(f"unknown linearize {self.linearize!r}; choose one of: "
-                             f"{', '.join(LINEARIZE)}")
+        check_choice(self.obstacle_points, OBSTACLE_POINT_MODES, "obstacle_points")
+        check_choice(self.linearize, LINEARIZE, "linearize")
+        check_choice(self.guide, GUIDES, "guide")
         if self.linearize == "guide" and self.guide == "none":
             raise ValueError("linearize='guide' needs a guide; use linearize='previous'")
-        if self.guide not in GUIDES:
-            raise ValueError(f"unknown guide {self.guide!r}; choose one of: {', '.join(GUIDES)}")
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, (int, float)) and not isinstance(value, bool) and value <= 0:
@@ -119,8 +116,7 @@ class MPCExpertConfig:
                        guide_preferred_clearance_m=6.0, lookahead_m=15.0, length_scale_m=5.0,
                        bounds_margin_m=2.0)
         else:
-            raise ValueError(f"unknown platform {platform!r}; choose one of: quadrotor, "
-                             f"fixedwing")
+            check_choice(platform, ("quadrotor", "fixedwing"), "platform")
         check_overrides(overrides)
         return replace(base, **overrides)
 

@@ -101,12 +101,10 @@ class MPCExpert(Planner):
         self.velocity_bound = context.max_speed * bounds  # float[F], per facet
         self.acceleration_bound = context.max_acceleration * bounds
         self.min_speed = context.min_speed
-        fit_times = np.linspace(0.0, basis.horizon, 4 * basis.num_points)
-        self._fit_times = fit_times
+        self._fit_times = np.linspace(0.0, basis.horizon, 4 * basis.num_points)
         self._qp: ExpertQP | None = None
         self._arena: Arena | None = None
         self._previous: tuple[PiecewiseBezier, float, np.ndarray] | None = None
-        self.fallbacks = 0
 
     # --- per-trial preparation -------------------------------------------------------
     def _prepare(self, arena: Arena, position: np.ndarray) -> None:
@@ -192,7 +190,6 @@ class MPCExpert(Planner):
         plan_info = {"constraints": constraints, "iterations": int(info.iter),
                      "status": str(info.status), "local_goal": goal, "relaxed": relaxed}
         if points is None:
-            self.fallbacks += 1
             trajectory = self._fallback(p0, v0)
             plan_info["fallback"] = True
             self._previous = None
@@ -209,8 +206,9 @@ class MPCExpert(Planner):
         trajectory, made_at, _ = self._previous
         elapsed = observation.time_s - made_at
         shifted_samples = trajectory.position(self._fit_times + elapsed)
-        shifted = PiecewiseBezier(fit_positions(self.context.basis, self._fit_times,
-                                                shifted_samples), trajectory.basis.segment_duration)
+        basis = self.context.basis
+        shifted = PiecewiseBezier(fit_positions(basis, self._fit_times, shifted_samples),
+                                  basis.segment_duration)
         v0 = trajectory.velocity(elapsed)
         a0 = trajectory.acceleration(elapsed)
         return v0, a0, shifted

@@ -6,6 +6,7 @@ import importlib
 import inspect
 
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
+from pilot.validation import check_choice
 
 #: name → "module:Class"; imported on demand so that a planner's heavy dependencies (torch,
 #: osqp) load only when it is used
@@ -25,8 +26,7 @@ def make(name: str, **options) -> Planner:
     Raises:
         ValueError: unknown name (the message lists the valid ones) or unknown option.
     """
-    if name not in REGISTRY:
-        raise ValueError(f"unknown planner {name!r}; choose one of: {', '.join(REGISTRY)}")
+    check_choice(name, REGISTRY, "planner")
     module, cls_name = REGISTRY[name].split(":")
     cls = getattr(importlib.import_module(module), cls_name)
     accepted = inspect.signature(cls).parameters

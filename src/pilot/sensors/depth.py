@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pilot.geometry.frames import R_BODY_OPTICAL, check_rotation
+from pilot.validation import check_choice, field_vector
 from pilot.world import Arena, kernels
-from pilot.world.validation import field_vector
 
 NATIVE_WIDTH, NATIVE_HEIGHT = 848, 480
 NATIVE_FX = NATIVE_FY = 424.2
@@ -102,9 +102,7 @@ class DepthCamera:
     def for_platform(cls, platform: str, **options) -> DepthCamera:
         """The camera of a platform (its range from ``PLATFORM_RANGE_M``); ``options`` as
         for the constructor."""
-        if platform not in PLATFORM_RANGE_M:
-            raise ValueError(f"unknown platform {platform!r}; choose one of: "
-                             f"{', '.join(PLATFORM_RANGE_M)}")
+        check_choice(platform, PLATFORM_RANGE_M, "platform")
         return cls(max_range_m=PLATFORM_RANGE_M[platform], **options)
 
     @property

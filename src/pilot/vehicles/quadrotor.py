@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pilot.geometry.frames import rotation_z
+from pilot.validation import check_choice
 from pilot.vehicles.base import Reference, Vehicle, VehicleState
 
 E3 = np.array([0.0, 0.0, 1.0])
@@ -46,9 +47,7 @@ class QuadrotorConfig:
     max_acceleration: float = 4.0
 
     def __post_init__(self) -> None:
-        if self.mode not in MODES:
-            raise ValueError(f"unknown quadrotor mode {self.mode!r}; choose one of: "
-                             f"{', '.join(MODES)}")
+        check_choice(self.mode, MODES, "quadrotor mode")
         positive = ("rate_hz", "mass_kg", "gravity", "max_body_rate", "position_bandwidth",
                     "attitude_bandwidth", "damping", "point_mass_lag_s", "radius_m",
                     "max_speed", "max_acceleration")

@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
+from pilot.validation import check_choice, check_points, check_rays, field_vector
 from pilot.world import kernels
 from pilot.world.primitives import Primitive, primitive_from_dict
-from pilot.world.validation import check_points, check_rays, field_vector
 
 SCHEMA_VERSION = 1
 PLATFORMS = ("quadrotor", "fixedwing")
@@ -79,9 +79,7 @@ class Arena:
 
     def __init__(self, platform: str, name: str, seed: int, start: np.ndarray,
                  goal: np.ndarray, bounds: Bounds, obstacles: list[Primitive]) -> None:
-        if platform not in PLATFORMS:
-            raise ValueError(f"unknown platform {platform!r}; choose one of: "
-                             f"{', '.join(PLATFORMS)}")
+        check_choice(platform, PLATFORMS, "platform")
         self.platform, self.name, self.seed = platform, str(name), int(seed)
         self.start = field_vector(start, "start", 3)
         self.goal = field_vector(goal, "goal", 3)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pilot.validation import check_choice
 from pilot.world.arena import PLATFORMS, Arena, Bounds
 from pilot.world.primitives import Box, Cylinder, Primitive
 
@@ -172,8 +173,7 @@ def arena_names(platform: str) -> tuple[str, ...]:
 
 
 def _check_platform(platform: str) -> None:
-    if platform not in PLATFORMS:
-        raise ValueError(f"unknown platform {platform!r}; choose one of: {', '.join(PLATFORMS)}")
+    check_choice(platform, PLATFORMS, "platform")
 
 
 def arena_rng(platform: str, name: str, seed: int) -> np.random.Generator:
@@ -190,9 +190,7 @@ def make_arena(platform: str, name: str, seed: int) -> Arena:
             that is not a non-negative integer.
     """
     _check_platform(platform)
-    if name not in ARENAS[platform]:
-        raise ValueError(f"unknown {platform} arena {name!r}; choose one of: "
-                         f"{', '.join(ARENAS[platform])}")
+    check_choice(name, ARENAS[platform], f"{platform} arena")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     spec, lay = ARENAS[platform][name], LAYOUTS[platform]

@@ -15,8 +15,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from pilot.validation import check_points, check_rays, field_number, field_vector
 from pilot.world import kernels
-from pilot.world.validation import check_points, check_rays, field_number, field_vector
 
 
 def _orthonormal_pair(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -54,3 +54,9 @@ def field_vector(value: Any, name: str, length: int) -> np.ndarray:
                          f"got {value!r}")
     v.setflags(write=False)
     return v
+
+
+def check_choice(value: Any, choices: tuple[str, ...] | list[str] | dict, what: str) -> None:
+    """ValueError ``unknown {what} {value!r}; choose one of: …`` unless value is a choice."""
+    if value not in choices:
+        raise ValueError(f"unknown {what} {value!r}; choose one of: {', '.join(choices)}")
