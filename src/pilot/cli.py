@@ -23,6 +23,7 @@ from pilot.world import PLATFORMS, Arena, make_arena
 class ArenaOutputs:
     """What ``pilot arena`` wrote."""
 
+    arena: Arena
     arena_json: Path
     top_view_png: Path
     depth_png: Path
@@ -45,14 +46,15 @@ def write_arena(platform: str, name: str, seed: int, out_dir: str | Path,
     h, w = camera.shape
     title = (f"{platform}/{name} seed {seed}: depth at the start, facing the goal "
              f"({h}×{w}{', noise on' if noise else ''})")
-    return ArenaOutputs(arena.save(out / "arena.json"), plot_top_view(arena, out / "top_view.png"),
+    return ArenaOutputs(arena, arena.save(out / "arena.json"),
+                        plot_top_view(arena, out / "top_view.png"),
                         plot_depth(depth, camera.max_range_m, out / "depth.png", title))
 
 
 def _cmd_arena(args: argparse.Namespace) -> int:
     outputs = write_arena(args.platform, args.name, args.seed, args.out, noise=not args.no_noise)
-    arena = Arena.load(outputs.arena_json)
-    print(f"{arena}: wrote {outputs.arena_json}, {outputs.top_view_png}, {outputs.depth_png}")
+    print(f"{outputs.arena}: wrote {outputs.arena_json}, {outputs.top_view_png}, "
+          f"{outputs.depth_png}")
     return 0
 
 

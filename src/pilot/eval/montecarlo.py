@@ -101,12 +101,12 @@ class EvaluationResult:
 _PLANNER_CACHE: dict[str, Any] = {}
 
 
-def run_trial(config: EvaluateConfig, seed: int, saved: dict | None) -> EpisodeLog:
+def run_trial(config: EvaluateConfig, seed: int, saved: Arena | None) -> EpisodeLog:
     """Fly one trial (in this process or a worker); planners are built once per process."""
     key = json.dumps([config.planner, config.options()], sort_keys=True, default=str)
     if key not in _PLANNER_CACHE:
         _PLANNER_CACHE[key] = make_planner(config.planner, **config.options())
-    arena = config.arena_for(seed, Arena.from_dict(saved) if saved is not None else None)
+    arena = config.arena_for(seed, saved)
     return run_episode(_PLANNER_CACHE[key], arena, seed, config.platform, config.episode)
 
 
@@ -129,13 +129,14 @@ def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
             shutil.rmtree(path) if path.is_dir() else path.unlink()
     (out / "trials").mkdir(parents=True, exist_ok=True)
     config_path = out / "config.json"
+    fingerprint = config.fingerprint()
     if config.resume and config_path.exists():
         previous = json.loads(config_path.read_text())
-        if previous != config.fingerprint():
-            changed = sorted(k for k in previous if previous.get(k) != config.fingerprint().get(k))
+        if previous != fingerprint:
+            changed = sorted(k for k in previous if previous.get(k) != fingerprint.get(k))
             raise ValueError(f"{out} was evaluated with other settings ({', '.join(changed)}); "
                              f"use another --out or --overwrite")
-    config_path.write_text(json.dumps(config.fingerprint(), indent=1) + "\n")
+    config_path.write_text(json.dumps(fingerprint, indent=1) + "\n")
     done = set()
     jsonl = out / "trials.jsonl"
     if config.resume and jsonl.exists():
@@ -158,7 +159,7 @@ def _record(out: Path, log: EpisodeLog) -> None:
         os.fsync(f.fileno())
 
 
-def _execute(config: EvaluateConfig, seeds: list[int], saved: dict | None, out: Path) -> None:
+def _execute(config: EvaluateConfig, seeds: list[int], saved: Arena | None, out: Path) -> None:
     from tqdm import tqdm
 
     bar = tqdm(total=len(seeds), desc=f"{config.planner} @ {config.arena}", unit="trial",
@@ -188,7 +189,7 @@ def _execute(config: EvaluateConfig, seeds: list[int], saved: dict | None, out: 
         bar.close()
 
 
-def _execute_ray(config: EvaluateConfig, seeds: list[int], saved: dict | None, out: Path,
+def _execute_ray(config: EvaluateConfig, seeds: list[int], saved: Arena | None, out: Path,
                  bar) -> None:
     import ray
 
@@ -208,11 +209,11 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
     from pilot.eval.report import plot_profiles, plot_trajectories, write_table
 
     make_planner(config.planner, **config.options())  # fail fast on a bad name or option
-    saved = Arena.load(config.arena).to_dict() if config.arena_is_file else None
+    saved = Arena.load(config.arena) if config.arena_is_file else None
     if saved is None:
         make_arena(config.platform, config.arena, config.seed)  # fail fast on a bad name
-    elif saved["platform"] != config.platform:
-        raise ValueError(f"{config.arena} is a {saved['platform']} arena, not "
+    elif saved.platform != config.platform:
+        raise ValueError(f"{config.arena} is a {saved.platform} arena, not "
                          f"{config.platform}")
     out, done = _prepare_out(config)
     seeds = [config.seed + i for i in range(config.trials)]
@@ -227,7 +228,7 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
                "trials": config.trials, "seed": config.seed, **summarize(logs)}
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     write_table([summary], out / "table.md")
-    first = config.arena_for(seeds[0], Arena.from_dict(saved) if saved else None)
+    first = config.arena_for(seeds[0], saved)
     plot_trajectories(first, logs, out / "trajectories.png")
     vehicle = make_vehicle(config.platform, **config.episode.vehicle)
     plot_profiles(next((log for log in logs if log.success), logs[0]), vehicle,
