@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from pilot.sim import EpisodeConfig
 from pilot.world import PLATFORMS, Arena, make_arena
 
 
@@ -75,7 +76,6 @@ def parse_options(pairs: Sequence[str], flag: str) -> dict[str, Any]:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from pilot.eval.montecarlo import EvaluateConfig, evaluate
-    from pilot.sim import EpisodeConfig
 
     config = EvaluateConfig(
         planner=args.planner, platform=args.platform, arena=args.arena, trials=args.trials,
@@ -94,6 +94,46 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     s = result.summary
     print(f"{s['planner']} on {s['platform']}/{s['arena']}: SR {s['sr']:.0f} % over "
           f"{s['trials']} trials {s['outcomes']}; wrote {result.out}")
+    return 0
+
+
+def _cmd_collect(args: argparse.Namespace) -> int:
+    from pilot.data import CollectConfig, collect
+    from pilot.data.store import describe
+
+    config = CollectConfig(
+        platform=args.platform, arena=args.arena, episodes=args.episodes, seed=args.seed,
+        workers=args.workers, out=args.out,
+        planner_options=parse_options(args.planner_option, "--planner-option"),
+        slots=args.slots, executor=args.executor, ray_address=args.ray_address,
+        progress=not args.no_progress,
+        episode=EpisodeConfig(vehicle=parse_options(args.vehicle_option, "--vehicle-option")))
+    try:
+        result = collect(config)
+    except (KeyboardInterrupt, BrokenProcessPool) as err:
+        why = "interrupted" if isinstance(err, KeyboardInterrupt) else "a worker died"
+        print(f"pilot: {why}; committed episodes are kept in {args.out}; re-run the same "
+              f"command to resume", file=sys.stderr)
+        return 130
+    print(f"collected {result.collected} episodes ({result.steps} steps); "
+          f"{describe(result.store.info())}")
+    return 0
+
+
+def _cmd_dataset(args: argparse.Namespace) -> int:
+    from pilot.data.store import DemoStore, describe
+
+    store = DemoStore(args.path)
+    if args.action == "info":
+        print(describe(store.info()))
+        return 0
+    problems = store.check()
+    for line in problems:
+        print(f"{args.path}: {line}")
+    if problems:
+        return 1
+    print(f"{args.path}: ok ({store.committed.episodes} episodes, {store.committed.steps} "
+          f"steps, every chunk read)")
     return 0
 
 
@@ -127,6 +167,31 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--resume", action="store_true", help="complete an interrupted run")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.set_defaults(func=_cmd_evaluate)
+
+    co = sub.add_parser("collect", help="record expert demonstrations into a zarr dataset")
+    co.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")
+    co.add_argument("--arena", default="train", help="arena name (default: train)")
+    co.add_argument("--episodes", type=int, default=400, help="episodes the store should hold")
+    co.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED + i")
+    co.add_argument("--workers", type=int, default=1, help="processes (the store does not "
+                    "change)")
+    co.add_argument("--out", default="data/quadrotor.zarr", help="the store (a directory)")
+    co.add_argument("--planner-option", action="append", default=[], metavar="KEY=VALUE",
+                    help="expert option (repeatable), e.g. obstacle_points=all")
+    co.add_argument("--vehicle-option", action="append", default=[], metavar="KEY=VALUE",
+                    help="vehicle config field (repeatable)")
+    co.add_argument("--slots", type=int, default=10, help="obstacle half-spaces kept per "
+                    "sample time")
+    co.add_argument("--executor", default="process", choices=["process", "ray"])
+    co.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
+    co.add_argument("--no-progress", action="store_true", help="no progress bar")
+    co.set_defaults(func=_cmd_collect)
+
+    ds = sub.add_parser("dataset", help="inspect a demonstration dataset")
+    ds.add_argument("action", choices=["info", "check"],
+                    help="info: a summary; check: verify lengths and read every chunk")
+    ds.add_argument("path", help="the store (a .zarr directory)")
+    ds.set_defaults(func=_cmd_dataset)
     return parser
 
 

@@ -20,13 +20,13 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from contextlib import closing
 from dataclasses import asdict, dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 from pilot.eval.metrics import summarize
+from pilot.parallel import EXECUTORS, map_unordered
 from pilot.planners import make as make_planner
 from pilot.sim.episode import EpisodeConfig, run_episode
 from pilot.sim.log import EpisodeLog
@@ -34,7 +34,6 @@ from pilot.validation import check_choice
 from pilot.vehicles import make_vehicle
 from pilot.world import PLATFORMS, Arena, make_arena
 
-EXECUTORS = ("process", "ray")
 RESULT_FILES = ("config.json", "trials.jsonl", "trials", "summary.json", "table.md",
                 "trajectories.png", "profiles.png")
 # settings that do not change the results, so a resumed run may differ in them
@@ -110,12 +109,6 @@ def run_trial(config: EvaluateConfig, seed: int, saved: Arena | None) -> Episode
     return run_episode(_PLANNER_CACHE[key], arena, seed, config.platform, config.episode)
 
 
-def _init_worker() -> None:
-    import numba
-
-    numba.set_num_threads(1)  # one process per core already
-
-
 def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
     """Create or check the output directory; returns it and the seeds already done."""
     out = Path(config.out)
@@ -162,46 +155,14 @@ def _record(out: Path, log: EpisodeLog) -> None:
 def _execute(config: EvaluateConfig, seeds: list[int], saved: Arena | None, out: Path) -> None:
     from tqdm import tqdm
 
-    bar = tqdm(total=len(seeds), desc=f"{config.planner} @ {config.arena}", unit="trial",
-               disable=not config.progress)
-    try:
-        if config.executor == "ray":
-            _execute_ray(config, seeds, saved, out, bar)
-        elif config.workers == 1:
-            for seed in seeds:
-                _record(out, run_trial(config, seed, saved))
-                bar.update()
-        else:
-            with ProcessPoolExecutor(config.workers, mp_context=get_context("spawn"),
-                                     initializer=_init_worker) as pool:
-                pending = {pool.submit(run_trial, config, s, saved) for s in seeds}
-                try:
-                    while pending:
-                        finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                        for future in finished:
-                            _record(out, future.result())
-                            bar.update()
-                except BaseException:
-                    for future in pending:
-                        future.cancel()
-                    raise
-    finally:
-        bar.close()
-
-
-def _execute_ray(config: EvaluateConfig, seeds: list[int], saved: Arena | None, out: Path,
-                 bar) -> None:
-    import ray
-
-    if not ray.is_initialized():
-        ray.init(address=config.ray_address, include_dashboard=False,
-                 log_to_driver=False)
-    remote = ray.remote(run_trial)
-    pending = [remote.remote(config, s, saved) for s in seeds]
-    while pending:
-        finished, pending = ray.wait(pending, num_returns=1)
-        _record(out, ray.get(finished[0]))
-        bar.update()
+    jobs = [(config, seed, saved) for seed in seeds]
+    results = map_unordered(run_trial, jobs, config.workers, config.executor,
+                            config.ray_address)
+    with closing(results), tqdm(total=len(seeds), desc=f"{config.planner} @ {config.arena}",
+                                unit="trial", disable=not config.progress) as bar:
+        for log in results:
+            _record(out, log)
+            bar.update()
 
 
 def evaluate(config: EvaluateConfig) -> EvaluationResult:

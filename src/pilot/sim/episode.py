@@ -110,6 +110,8 @@ class Episode:
         self.goal_tolerance_m = cfg.goal_tolerance_m or GOAL_TOLERANCE_M[platform]
         self._lo, self._hi = arena.bounds.lo, arena.bounds.hi
         self.log: EpisodeLog | None = None
+        #: wall time (s) spent rendering depth and stepping the vehicle since ``reset``
+        self.render_s = self.physics_s = 0.0
 
     def context(self) -> EpisodeContext:
         v = self.vehicle
@@ -132,6 +134,7 @@ class Episode:
         self.log.record(0.0, state, np.zeros(3), self._clearance(state.position_w))
         self.outcome: str | None = None
         self._step = 0
+        self.render_s = self.physics_s = 0.0
         frame = self._render(state)
         self._history = deque([frame] * self.config.history, maxlen=self.config.history)
         return self.observation()
@@ -160,6 +163,7 @@ class Episode:
             z = self.vehicle.state.position_w[2]
             p_ref, p_ahead = (np.column_stack([p, np.full(len(p), z)]) for p in (p_ref, p_ahead))
             v_ref, a_ref = (np.column_stack([x, np.zeros(len(x))]) for x in (v_ref, a_ref))
+        started = time.perf_counter()
         for k in range(self.steps_per_plan):
             state = self.vehicle.state
             yaw = self._yaw_rule(state.position_w, p_ahead[k], dt)
@@ -170,7 +174,9 @@ class Episode:
             self.outcome = self._judge(state.position_w, clearance)
             if self.outcome:
                 self.log.finish(self.outcome)
+                self.physics_s += time.perf_counter() - started
                 return None
+        self.physics_s += time.perf_counter() - started
         self._history.append(self._render(state))
         return self.observation()
 
@@ -212,8 +218,11 @@ class Episode:
         return None
 
     def _render(self, state) -> np.ndarray:
-        return self.camera.render(self.arena, state.position_w, state.rotation_wb,
-                                  self._noise_rng)
+        started = time.perf_counter()
+        frame = self.camera.render(self.arena, state.position_w, state.rotation_wb,
+                                   self._noise_rng)
+        self.render_s += time.perf_counter() - started
+        return frame
 
     def observation(self) -> Observation:
         """The observation of the current state with the current depth history."""

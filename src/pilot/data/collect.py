@@ -1,0 +1,161 @@
+"""``pilot collect``: fly the expert through training arenas and record demonstrations.
+
+Episode ``i`` flies ``make_arena(platform, arena, seed + i)`` with sensor-noise seed
+``seed + i`` (noise on, as the student will see it) and is committed to the store in
+episode order, whatever the number of workers or the executor, so the store's bytes do not
+depend on them. Re-running the same command on an existing store resumes after its last
+committed episode; a larger ``--episodes`` extends it; any other change of settings is
+refused. Episodes that end in a collision are kept and marked (``meta/episode_outcome``).
+
+Beside the store, ``<out>.log`` gets one line per committed episode (with timings, which
+are not part of the store).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from contextlib import closing
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pilot.data.record import Demonstration, record_demonstration
+from pilot.data.store import DatasetError, DemoStore
+from pilot.parallel import EXECUTORS, map_unordered
+from pilot.planners import make as make_planner
+from pilot.sim.episode import EpisodeConfig
+from pilot.validation import check_choice
+from pilot.world import PLATFORMS, make_arena
+
+# settings that do not change the store's contents
+RUN_ONLY = ("episodes", "workers", "executor", "ray_address", "progress", "out")
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """One collection run.
+
+    Attributes:
+        platform, arena: what to fly (``train`` is the randomised training arena).
+        episodes: total episodes the store should hold when done.
+        seed: episode ``i`` uses seed ``seed + i``.
+        workers: processes (``executor="process"``); the store does not depend on it.
+        out: the store's directory (``.zarr``).
+        planner: the demonstrator (a planner that reports its constraints: ``expert``).
+        planner_options: its options (e.g. ``{"obstacle_points": "all"}``).
+        slots: K, obstacle half-spaces kept per sample time.
+        episode: how episodes are flown (sensor noise on by default).
+    """
+
+    platform: str = "quadrotor"
+    arena: str = "train"
+    episodes: int = 400
+    seed: int = 0
+    workers: int = 1
+    out: str = "data/quadrotor.zarr"
+    planner: str = "expert"
+    planner_options: dict[str, Any] = field(default_factory=dict)
+    slots: int = 10
+    executor: str = "process"
+    ray_address: str | None = None
+    progress: bool = True
+    episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+
+    def __post_init__(self) -> None:
+        check_choice(self.platform, PLATFORMS, "platform")
+        check_choice(self.executor, EXECUTORS, "executor")
+        for name in ("episodes", "workers", "slots"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+
+    def fingerprint(self) -> dict[str, Any]:
+        """What the store records and a resumed run must match."""
+        d = asdict(self)
+        for key in RUN_ONLY:
+            d.pop(key)
+        return json.loads(json.dumps(d, default=str))
+
+
+@dataclass
+class CollectResult:
+    store: DemoStore
+    collected: int  # episodes added by this run
+    expert_s: float  # summed over this run's episodes (s)
+    render_s: float
+    physics_s: float
+    steps: int  # steps added by this run
+
+
+_PLANNERS: dict[str, Any] = {}
+
+
+def collect_episode(config: CollectConfig, index: int) -> Demonstration:
+    """Fly episode ``index`` (in this process or a worker; planners built once per
+    process)."""
+    key = json.dumps([config.planner, config.planner_options], sort_keys=True)
+    if key not in _PLANNERS:
+        _PLANNERS[key] = make_planner(config.planner, **config.planner_options)
+    seed = config.seed + index
+    arena = make_arena(config.platform, config.arena, seed)
+    return record_demonstration(_PLANNERS[key], arena, seed, config.episode, config.slots)
+
+
+def _log_line(index: int, demo: Demonstration) -> str:
+    plans = max(demo.length, 1)
+    return (f"{time.strftime('%Y-%m-%dT%H:%M:%S')} episode {index} seed {demo.seed} "
+            f"arena {demo.arena} steps {demo.length} outcome {demo.outcome} fallbacks "
+            f"{int(demo.steps['fallback'].sum())} expert {1e3 * demo.expert_s / plans:.2f} "
+            f"ms/step render {1e3 * demo.render_s / plans:.2f} ms/step physics "
+            f"{1e3 * demo.physics_s / plans:.2f} ms/step\n")
+
+
+def collect(config: CollectConfig) -> CollectResult:
+    """Collect (or resume collecting) demonstrations into ``config.out``."""
+    from tqdm import tqdm
+
+    make_planner(config.planner, **config.planner_options)  # fail fast on a bad name
+    make_arena(config.platform, config.arena, config.seed)
+    out = Path(config.out)
+    fingerprint = config.fingerprint()
+    if (out / "zarr.json").is_file():
+        store = DemoStore.create_or_resume(out, fingerprint)
+    elif out.exists() and any(out.iterdir()):
+        raise DatasetError(f"{out} exists and is not a pilot dataset; use another --out")
+    else:
+        store = None
+    done = store.committed.episodes if store else 0
+    todo = list(range(done, config.episodes))
+    result = CollectResult(store, 0, 0.0, 0.0, 0.0, 0)
+    if not todo:
+        return result
+    out.parent.mkdir(parents=True, exist_ok=True)
+    log_path = out.with_suffix(".log")
+    waiting: dict[int, Demonstration] = {}
+    next_index = todo[0]
+    results = map_unordered(collect_episode, [(config, i) for i in todo], config.workers,
+                            config.executor, config.ray_address)
+    with closing(results), open(log_path, "a") as log, \
+            tqdm(total=config.episodes, initial=done, desc=f"collect {config.arena}",
+                 unit="episode", disable=not config.progress) as bar:
+        for demo in results:
+            waiting[demo.seed - config.seed] = demo
+            while next_index in waiting:  # commit in episode order
+                demo = waiting.pop(next_index)
+                if store is None:
+                    store = DemoStore.create_or_resume(out, fingerprint, demo)
+                store.append(demo)
+                log.write(_log_line(next_index, demo))
+                log.flush()
+                result.collected += 1
+                result.steps += demo.length
+                result.expert_s += demo.expert_s
+                result.render_s += demo.render_s
+                result.physics_s += demo.physics_s
+                next_index += 1
+                bar.update()
+    result.store = store
+    return result

@@ -1,0 +1,110 @@
+"""The training view of a demonstration store: a ``torch.utils.data.Dataset`` of steps.
+
+A sample is one planning step ``t`` of one episode, with the last ``history`` steps of
+that episode (padded at the episode's start by repeating its first step, as the episode
+loop pads the observation). Every tensor is float32 (frames as in
+:mod:`pilot.data.record`: body frame relative to the vehicle at step ``t``):
+
+================================  ================  ==============================================
+key                               shape             meaning
+================================  ================  ==============================================
+``depth_m``                       [k, h, w]         depth history, oldest first (m; 0 invalid)
+``velocity_b``                    [k, 3]            velocity at each history step, its own body
+                                                    frame (m/s); the last row is the current one
+``goal_direction_b``              [3]               unit vector to the goal
+``goal_distance_m``               [1]               distance to the goal (m)
+``control_points_b``              [M, m+1, n]       the expert's plan (m)
+``accel_cmd_b``                   [H, n]            the expert's acceleration commands (m/s²)
+``halfspace_normals_b``           [H, K, n]         obstacle half-spaces nᵀp(t_i) ≥ o
+``halfspace_offsets_b``           [H, K]            their offsets (m)
+``velocity_normals_b``            [F, n]            velocity polytope facets
+``acceleration_normals_b``        [F, n]            acceleration polytope facets
+``headings_b``                    [J, n]            min-speed headings (zeros: none)
+================================  ================  ==============================================
+
+The polytope right-hand sides and the minimum speed are the same for every step:
+:attr:`DemoDataset.bounds`. The arrays are read into memory once (chunk by chunk; a
+corrupt chunk raises :class:`~pilot.data.store.DatasetError` naming it).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from pilot.data.store import DemoStore
+from pilot.sim.log import OUTCOMES
+
+PER_STEP = ("control_points_b", "accel_cmd_b", "halfspace_normals_b", "halfspace_offsets_b",
+            "velocity_normals_b", "acceleration_normals_b", "headings_b")
+
+
+class DemoDataset(torch.utils.data.Dataset):
+    """Steps of a store, optionally restricted to some episodes.
+
+    Args:
+        path: the store.
+        history: k, frames per sample.
+        episodes: indices of the episodes to use (e.g. a train/validation split); all if None.
+        success_only: drop episodes that did not end in success.
+        skip_fallbacks: drop steps at which the expert fell back (its plan is a brake).
+    """
+
+    def __init__(self, path: str | Path, history: int = 10, episodes=None,
+                 success_only: bool = False, skip_fallbacks: bool = True) -> None:
+        if not isinstance(history, int) or history < 1:
+            raise ValueError(f"history must be a positive integer, got {history!r}")
+        self.store = store = DemoStore(path)
+        self.history = history
+        ends = store.episode_ends()
+        starts = np.concatenate([[0], ends[:-1]])
+        chosen = np.arange(len(ends)) if episodes is None else np.asarray(episodes, dtype=int)
+        if len(chosen) and (chosen.min() < 0 or chosen.max() >= len(ends)):
+            raise ValueError(f"{store.path} has {len(ends)} episodes; asked for {chosen.max()}")
+        if success_only:
+            outcomes = store.read("episode_outcome")
+            chosen = chosen[outcomes[chosen] == OUTCOMES.index("success")]
+        self.episodes = chosen
+        self.depth_mm = store.read("depth_mm")
+        self.velocity_b = store.read("velocity_b")
+        self.goal_b = store.read("goal_b")
+        self.per_step = {name: store.read(name) for name in PER_STEP}
+        fallback = store.read("fallback")
+        self._episode_start = np.zeros(store.committed.steps, dtype=np.int64)
+        steps = []
+        for e in chosen:
+            self._episode_start[starts[e]:ends[e]] = starts[e]
+            steps.append(np.arange(starts[e], ends[e]))
+        index = np.concatenate(steps) if steps else np.zeros(0, dtype=np.int64)
+        self.index = index[~fallback[index]] if skip_fallbacks else index
+        bounds = store.attrs["bounds"]
+        #: velocity and acceleration facet bounds (float[F]) and the minimum speed (m/s)
+        self.bounds = {"velocity": np.asarray(bounds["velocity"], dtype=np.float32),
+                       "acceleration": np.asarray(bounds["acceleration"], dtype=np.float32),
+                       "min_speed": float(bounds["min_speed"])}
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def history_steps(self, step: int) -> np.ndarray:
+        """int[k] store steps of the history of ``step``, oldest first, padded at the
+        episode start."""
+        return np.maximum(np.arange(step - self.history + 1, step + 1),
+                          self._episode_start[step])
+
+    def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
+        t = int(self.index[i])
+        past = self.history_steps(t)
+        goal = self.goal_b[t].astype(np.float32)
+        distance = float(np.linalg.norm(goal))
+        sample = {
+            "depth_m": torch.from_numpy(self.depth_mm[past].astype(np.float32) / 1000.0),
+            "velocity_b": torch.from_numpy(self.velocity_b[past].astype(np.float32)),
+            "goal_direction_b": torch.from_numpy(goal / max(distance, 1e-6)),
+            "goal_distance_m": torch.tensor([distance], dtype=torch.float32),
+        }
+        for name, values in self.per_step.items():
+            sample[name] = torch.from_numpy(values[t].astype(np.float32))
+        return sample
