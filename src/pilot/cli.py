@@ -137,6 +137,36 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train(args: argparse.Namespace) -> int:
+    from pilot.policy.config import TrainConfig
+    from pilot.policy.train import train
+
+    config = TrainConfig.load(args.config, dataset=args.dataset, out=args.out,
+                              epochs=args.epochs)
+    try:
+        result = train(config, resume=args.resume, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"pilot: interrupted; finished epochs are kept in {config.out}; re-run with "
+              f"--resume to continue", file=sys.stderr)
+        return 130
+    last = result.history[-1] if result.history else {}
+    scores = ", ".join(f"{k} {v:.4f}" for k, v in last.items() if k.startswith("val_"))
+    print(f"trained {result.epochs} epochs in {result.wall_s:.0f} s; {scores}; wrote "
+          f"{result.checkpoint}")
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from pilot.demo import run_demo
+
+    summary = run_demo(args.out, trials=args.trials, seed=args.seed, arena=args.arena,
+                       checkpoint=args.checkpoint, workers=args.workers,
+                       progress=not args.no_progress)
+    print(summary["table"], end="")
+    print(f"wrote {Path(args.out) / 'demo.png'} and {Path(args.out) / 'summary.json'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pilot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -192,6 +222,26 @@ def build_parser() -> argparse.ArgumentParser:
                     help="info: a summary; check: verify lengths and read every chunk")
     ds.add_argument("path", help="the store (a .zarr directory)")
     ds.set_defaults(func=_cmd_dataset)
+
+    tr = sub.add_parser("train", help="train the student on a demonstration dataset")
+    tr.add_argument("--config", required=True, help="training config (YAML), e.g. "
+                    "configs/pilot-cpu.yaml")
+    tr.add_argument("--dataset", help="override the config's dataset")
+    tr.add_argument("--out", help="override the config's run directory")
+    tr.add_argument("--epochs", type=int, help="override the config's epochs")
+    tr.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    tr.set_defaults(func=_cmd_train)
+
+    de = sub.add_parser("demo", help="the shipped student beside the expert, with a figure")
+    de.add_argument("--out", default="pilot-demo", help="output directory")
+    de.add_argument("--trials", type=int, default=5)
+    de.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
+    de.add_argument("--arena", default="dense", help="quadrotor arena name")
+    de.add_argument("--checkpoint", help="a student checkpoint (default: the shipped model)")
+    de.add_argument("--workers", type=int, default=1)
+    de.add_argument("--no-progress", action="store_true", help="no progress bar")
+    de.set_defaults(func=_cmd_demo)
     return parser
 
 

@@ -12,9 +12,12 @@ EXECUTORS = ("process", "ray")
 
 
 def _init_worker() -> None:
+    import os
+
     import numba
 
     numba.set_num_threads(1)  # one process per core already
+    os.environ.setdefault("OMP_NUM_THREADS", "1")  # read by torch when a planner imports it
 
 
 def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 1,

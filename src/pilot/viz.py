@@ -39,10 +39,14 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def plot_top_view(arena: Arena, path: str | Path | None):
+def plot_top_view(arena: Arena, path: str | Path | None, ax=None):
     """Top view: obstacle footprints (their exact xy projections), bounds, start and goal.
-    Written to ``path``; with ``path=None`` the open ``(figure, axes)`` are returned."""
-    fig, ax = plt.subplots(figsize=(9, 6), dpi=120)
+    Written to ``path``; with ``path=None`` the open ``(figure, axes)`` are returned.
+    ``ax``: draw into these axes instead of a new figure."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(9, 6), dpi=120)
+    else:
+        fig = ax.figure
     lo, hi = arena.bounds.lo, arena.bounds.hi
     ax.add_patch(Rectangle(lo[:2], *(hi - lo)[:2], fill=False, ls="--", color="0.4",
                            label="flight region (bounds)"))

@@ -7,29 +7,26 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from pilot.data import CollectConfig, DemoStore, collect  # noqa: E402
-from pilot.data.dataset import DemoDataset  # noqa: E402
+from pilot.data import DemoStore  # noqa: E402
+from pilot.data.dataset import DemoDataset, WindowDataset  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def store_path(tmp_path_factory):
-    out = tmp_path_factory.mktemp("ds") / "q.zarr"
-    collect(CollectConfig(episodes=2, out=str(out), progress=False))
-    return out
+def store_path(small_store):
+    return small_store
 
 
 def test_sample_shapes_and_dtypes(store_path):
     ds = DemoDataset(store_path, history=10)
     sample = ds[0]
     k, M, m1, n, H, K = 10, 3, 6, 3, 15, 10
-    expected = {"depth_m": (k, 64, 112), "velocity_b": (k, 3), "goal_direction_b": (3,),
-                "goal_distance_m": (1,), "control_points_b": (M, m1, n),
+    expected = {"depth_m": (k, 64, 112), "velocity_b": (k, 3), "goal_b": (3,),
+                "control_points_b": (M, m1, n),
                 "accel_cmd_b": (H, n), "halfspace_normals_b": (H, K, n),
                 "halfspace_offsets_b": (H, K), "velocity_normals_b": (10, n),
                 "acceleration_normals_b": (10, n), "headings_b": (M * 5 - 2, n)}
     assert {key: tuple(v.shape) for key, v in sample.items()} == expected
     assert all(v.dtype == torch.float32 for v in sample.values())
-    assert torch.isclose(sample["goal_direction_b"].norm(), torch.tensor(1.0))
     assert float(sample["depth_m"].max()) <= 7.0 + 1e-3
 
 
@@ -55,3 +52,22 @@ def test_episode_selection(store_path):
     assert len(first) == ends[0] and len(second) == ends[1] - ends[0]
     with pytest.raises(ValueError, match="has 2 episodes"):
         DemoDataset(store_path, episodes=[5])
+
+
+def test_windows_hold_their_history_and_equal_the_per_step_samples(store_path):
+    steps = DemoDataset(store_path, history=4, skip_fallbacks=False)
+    windows = WindowDataset(store_path, history=4, window=5)
+    ends = DemoStore(store_path).episode_ends()
+    # the tiling covers every step of every episode, windows never cross an episode
+    covered = np.unique(np.concatenate([np.arange(f, f + 5) for f in windows.firsts]))
+    assert covered.tolist() == list(range(int(ends[-1])))
+    assert all(np.searchsorted(ends, f, side="right") == np.searchsorted(ends, f + 4,
+                                                                        side="right")
+               for f in windows.firsts)
+    item = windows[1]
+    first = int(windows.firsts[1])
+    assert item["depth_m"].shape[0] == 5 + 4 - 1
+    for j in range(5):  # frames j .. j+k-1 of the window are step first+j's history
+        sample = steps[first + j]
+        assert torch.equal(item["depth_m"][j:j + 4], sample["depth_m"])
+        assert torch.equal(item["control_points_b"][j], sample["control_points_b"])

@@ -11,8 +11,7 @@ key                               shape             meaning
 ``depth_m``                       [k, h, w]         depth history, oldest first (m; 0 invalid)
 ``velocity_b``                    [k, 3]            velocity at each history step, its own body
                                                     frame (m/s); the last row is the current one
-``goal_direction_b``              [3]               unit vector to the goal
-``goal_distance_m``               [1]               distance to the goal (m)
+``goal_b``                        [3]               the goal relative to the vehicle (m)
 ``control_points_b``              [M, m+1, n]       the expert's plan (m)
 ``accel_cmd_b``                   [H, n]            the expert's acceleration commands (m/s²)
 ``halfspace_normals_b``           [H, K, n]         obstacle half-spaces nᵀp(t_i) ≥ o
@@ -97,14 +96,58 @@ class DemoDataset(torch.utils.data.Dataset):
     def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
         t = int(self.index[i])
         past = self.history_steps(t)
-        goal = self.goal_b[t].astype(np.float32)
-        distance = float(np.linalg.norm(goal))
         sample = {
             "depth_m": torch.from_numpy(self.depth_mm[past].astype(np.float32) / 1000.0),
             "velocity_b": torch.from_numpy(self.velocity_b[past].astype(np.float32)),
-            "goal_direction_b": torch.from_numpy(goal / max(distance, 1e-6)),
-            "goal_distance_m": torch.tensor([distance], dtype=torch.float32),
+            "goal_b": torch.from_numpy(self.goal_b[t].astype(np.float32)),
         }
         for name, values in self.per_step.items():
             sample[name] = torch.from_numpy(values[t].astype(np.float32))
+        return sample
+
+
+class WindowDataset(DemoDataset):
+    """Windows of ``window`` consecutive steps of one episode, for training: the frames
+    consecutive samples share are returned (and encoded) once.
+
+    Item shapes: ``depth_m`` [W + k − 1, h, w] and ``velocity_b`` [W + k − 1, 3] (the k − 1
+    history steps before the window, padded at the episode start, then the window);
+    ``goal_b`` [W, 3]; the per-step targets and constraints with a leading W axis;
+    ``valid`` [W] (0 where the expert fell back: leave those out of the loss). Each episode
+    is tiled from its start; its last window is shifted back to end at the episode's end
+    (episodes shorter than ``window`` are left out).
+    """
+
+    def __init__(self, path: str | Path, history: int = 10, window: int = 8, episodes=None,
+                 success_only: bool = False) -> None:
+        super().__init__(path, history, episodes, success_only, skip_fallbacks=False)
+        if not isinstance(window, int) or window < 1:
+            raise ValueError(f"window must be a positive integer, got {window!r}")
+        self.window = window
+        self.fallback = self.store.read("fallback")
+        ends = self.store.episode_ends()
+        starts = np.concatenate([[0], ends[:-1]])
+        firsts = []
+        for e in self.episodes:
+            s, t = int(starts[e]), int(ends[e])
+            if t - s >= window:
+                firsts += [min(a, t - window) for a in range(s, t, window)]
+        self.firsts = np.asarray(sorted(set(firsts)), dtype=np.int64)
+
+    def __len__(self) -> int:
+        return len(self.firsts)
+
+    def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
+        first = int(self.firsts[i])
+        steps = np.arange(first, first + self.window)
+        frames = np.concatenate([self.history_steps(first)[:-1], steps])
+        goal = self.goal_b[steps].astype(np.float32)
+        sample = {
+            "depth_m": torch.from_numpy(self.depth_mm[frames].astype(np.float32) / 1000.0),
+            "velocity_b": torch.from_numpy(self.velocity_b[frames].astype(np.float32)),
+            "goal_b": torch.from_numpy(goal),
+            "valid": torch.from_numpy((~self.fallback[steps]).astype(np.float32)),
+        }
+        for name, values in self.per_step.items():
+            sample[name] = torch.from_numpy(values[steps].astype(np.float32))
         return sample

@@ -13,6 +13,11 @@ from pilot.validation import check_choice
 REGISTRY: dict[str, str] = {
     "straight": "pilot.planners.straight:StraightPlanner",
     "expert": "pilot.expert.mpc:MPCExpert",
+    "pilot": "pilot.policy.planner:StudentPlanner",
+    "pilot-s": "pilot.policy.planner:PilotS",
+    "pilot-a": "pilot.policy.planner:PilotA",
+    "pilot-h5": "pilot.policy.planner:PilotH5",
+    "pilot-h15": "pilot.policy.planner:PilotH15",
 }
 
 

@@ -1,0 +1,18 @@
+# The shipped quadrotor student: the `pilot` variant (k = 10, TCN) with the CPU preset
+# (ResNet-18 at base width 16), trained on 2 CPU cores.
+#   pilot collect --platform quadrotor --arena train --episodes 400 --seed 0 --workers 2 \
+#       --out data/quadrotor.zarr
+#   pilot train --config configs/pilot-cpu.yaml
+dataset: data/quadrotor.zarr
+out: runs/pilot-cpu
+preset: cpu
+policy: {variant: pilot}
+epochs: 12
+batch_size: 64        # samples (paper Table II)
+window: 8             # consecutive steps per sequence; 8 sequences per batch
+learning_rate: 0.0005 # paper: 1e-4 over 200 epochs; our CPU budget allows ~12
+validation_fraction: 0.1
+success_only: true
+seed: 0
+loss: {lower: 1.0, upper: 1.0, continuity: 1.0, obstacle: 1.0}
+threads: 1             # the machine is shared; 2 threads stall when another process runs

@@ -1,0 +1,89 @@
+"""Checkpoints: safetensors weights whose header carries the resolved policy config.
+
+A checkpoint is one ``.safetensors`` file (weights and normalisation buffers); its metadata
+holds ``format``, ``schema_version`` and ``policy_config`` (JSON), plus free-form
+``training`` information. Training runs also keep ``train_state.pt`` (optimizer and RNG
+state) beside it for ``--resume``; a planner needs only the ``.safetensors`` file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from pilot.policy.config import PolicyConfig
+from pilot.policy.model import PilotPolicy
+
+FORMAT = "pilot-policy"
+SCHEMA_VERSION = 1
+#: the model ``pilot.planners.make("pilot")`` flies when given no checkpoint
+SHIPPED = Path(__file__).parent / "models" / "pilot-quadrotor-cpu.safetensors"
+
+
+class CheckpointError(ValueError):
+    """A missing, unreadable or incompatible checkpoint."""
+
+
+def save_checkpoint(model: PilotPolicy, path: str | Path,
+                    training: dict[str, Any] | None = None) -> Path:
+    """Write ``model`` atomically (a temporary file, then a rename)."""
+    from safetensors.torch import save_file
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    metadata = {"format": FORMAT, "schema_version": str(SCHEMA_VERSION),
+                "policy_config": json.dumps(model.config.to_dict(), sort_keys=True),
+                "training": json.dumps(training or {}, sort_keys=True)}
+    tensors = {k: v.detach().contiguous().clone() for k, v in model.state_dict().items()}
+    tmp = path.with_suffix(".tmp")
+    save_file(tensors, str(tmp), metadata=metadata)
+    os.replace(tmp, path)
+    return path
+
+
+def read_metadata(path: str | Path) -> dict[str, str]:
+    from safetensors import safe_open
+
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such checkpoint")
+    try:
+        with safe_open(str(path), framework="pt") as f:
+            metadata = f.metadata() or {}
+    except Exception as err:  # safetensors raises its own error types
+        raise CheckpointError(f"{path}: not a readable safetensors file ({err})") from None
+    if metadata.get("format") != FORMAT:
+        raise CheckpointError(f"{path}: not a pilot policy checkpoint (format "
+                              f"{metadata.get('format')!r})")
+    if metadata.get("schema_version") != str(SCHEMA_VERSION):
+        raise CheckpointError(f"{path}: checkpoint schema {metadata.get('schema_version')!r}; "
+                              f"this pilot reads {SCHEMA_VERSION}")
+    return metadata
+
+
+def load_checkpoint(path: str | Path, expect: dict[str, Any] | None = None
+                    ) -> tuple[PilotPolicy, dict[str, Any]]:
+    """The model (in eval mode) and its training information.
+
+    ``expect``: policy-config fields the caller needs (e.g. ``{"variant": "pilot-a",
+    "depth_height": 64}``); any difference raises :class:`CheckpointError` naming it.
+    """
+    from safetensors.torch import load_file
+
+    metadata = read_metadata(path)
+    try:
+        config = PolicyConfig.from_dict(json.loads(metadata["policy_config"]))
+    except (KeyError, ValueError, TypeError) as err:
+        raise CheckpointError(f"{path}: bad policy config in the checkpoint ({err})") from None
+    for key, value in (expect or {}).items():
+        if getattr(config, key) != value:
+            raise CheckpointError(f"{path}: checkpoint has {key}={getattr(config, key)!r}, "
+                                  f"expected {value!r}")
+    model = PilotPolicy(config)
+    try:
+        model.load_state_dict(load_file(str(path)))
+    except (RuntimeError, OSError) as err:
+        raise CheckpointError(f"{path}: weights do not fit the config ({err})") from None
+    return model.eval(), json.loads(metadata.get("training", "{}"))

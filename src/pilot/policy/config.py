@@ -1,0 +1,220 @@
+"""The student's configuration: variant, encoder, input resolution, loss weights.
+
+Variants (paper §IV, ablations), all one class (:class:`~pilot.policy.model.PilotPolicy`):
+
+=============  =====  ========  ===========================================================
+variant        k      temporal  predicts
+=============  =====  ========  ===========================================================
+``pilot``      10     TCN       Bézier control points (body frame, relative)
+``pilot-s``    1      none      control points from the current frame only
+``pilot-a``    10     TCN       the expert's acceleration commands (integrated to a plan)
+``pilot-h5``   5      TCN       control points
+``pilot-h15``  15     TCN       control points
+=============  =====  ========  ===========================================================
+
+Presets: ``paper`` is the full ResNet-18 (base width 64) at the camera's 64 × 112;
+``cpu`` is the same network at base width 16 (1/16 of the multiply-adds), trainable on
+two CPU cores in well under an hour.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from pilot.validation import check_choice
+
+VARIANTS: dict[str, dict[str, Any]] = {
+    "pilot": {"history": 10, "temporal": "tcn", "target": "control_points"},
+    "pilot-s": {"history": 1, "temporal": "none", "target": "control_points"},
+    "pilot-a": {"history": 10, "temporal": "tcn", "target": "acceleration"},
+    "pilot-h5": {"history": 5, "temporal": "tcn", "target": "control_points"},
+    "pilot-h15": {"history": 15, "temporal": "tcn", "target": "control_points"},
+}
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {"encoder_width": 64},
+    "cpu": {"encoder_width": 16},
+}
+TARGETS = ("control_points", "acceleration")
+TEMPORAL = ("tcn", "none")
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """The network and what it consumes and produces.
+
+    Attributes:
+        variant: a key of :data:`VARIANTS` (sets the defaults of history/temporal/target).
+        platform: the vehicle it was trained for.
+        history: k, depth frames in the input window.
+        temporal: ``tcn`` (3 dilated causal layers, dilations 1, 2, 4) or ``none``.
+        target: ``control_points`` ([M, m+1, n]) or ``acceleration`` ([H, n]).
+        depth_height, depth_width: input resolution (px); must equal the camera's.
+        max_depth_m: depth scaling (the camera's range).
+        max_speed_mps: velocity scaling.
+        encoder_width: base channels of the ResNet-18 (64: the standard network).
+        tcn_channels, tcn_kernel: TCN width and kernel size.
+        mlp_hidden: units of each of the 2 hidden MLP layers.
+        segments, degree, segment_duration_s: the plan's Bézier shape (M, m, T_s).
+        plan_dim: n.
+        horizon_samples: H (the acceleration target's length; Δt = T_h / H).
+    """
+
+    variant: str = "pilot"
+    platform: str = "quadrotor"
+    history: int = 10
+    temporal: str = "tcn"
+    target: str = "control_points"
+    depth_height: int = 64
+    depth_width: int = 112
+    max_depth_m: float = 7.0
+    max_speed_mps: float = 3.0
+    encoder_width: int = 16
+    tcn_channels: int = 128
+    tcn_kernel: int = 3
+    mlp_hidden: int = 256
+    segments: int = 3
+    degree: int = 5
+    segment_duration_s: float = 0.5
+    plan_dim: int = 3
+    horizon_samples: int = 15
+
+    def __post_init__(self) -> None:
+        check_choice(self.variant, VARIANTS, "variant")
+        check_choice(self.temporal, TEMPORAL, "temporal")
+        check_choice(self.target, TARGETS, "target")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type == "int" and (isinstance(value, bool) or not isinstance(value, int)
+                                    or value < 1):
+                raise ValueError(f"PolicyConfig.{f.name} must be a positive integer, "
+                                 f"got {value!r}")
+            if f.type == "float" and not (isinstance(value, (int, float)) and value > 0):
+                raise ValueError(f"PolicyConfig.{f.name} must be > 0, got {value!r}")
+        if self.temporal == "none" and self.history != 1:
+            raise ValueError("a policy without a TCN sees one frame: history must be 1")
+        field_ = 1 + (self.tcn_kernel - 1) * 7  # dilations 1 + 2 + 4
+        if self.temporal == "tcn" and field_ < self.history:
+            raise ValueError(f"the TCN's receptive field ({field_}) is shorter than the "
+                             f"history ({self.history})")
+
+    @classmethod
+    def from_variant(cls, variant: str, preset: str = "cpu", **overrides) -> PolicyConfig:
+        check_choice(variant, VARIANTS, "variant")
+        check_choice(preset, PRESETS, "preset")
+        return cls(**{"variant": variant, **VARIANTS[variant], **PRESETS[preset],
+                      **overrides})
+
+    @property
+    def output_shape(self) -> tuple[int, ...]:
+        if self.target == "acceleration":
+            return (self.horizon_samples, self.plan_dim)
+        return (self.segments, self.degree + 1, self.plan_dim)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> PolicyConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown policy config field(s) {unknown}")
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class LossWeights:
+    """λ of the constraint terms (paper eq. 21): lower and upper dynamic bounds, C²
+    continuity, obstacle clearance."""
+
+    lower: float = 1.0
+    upper: float = 1.0
+    continuity: float = 1.0
+    obstacle: float = 1.0
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run (``pilot train --config FILE.yaml``).
+
+    Attributes:
+        dataset: the demonstration store.
+        out: the run directory (checkpoints, TensorBoard events, config).
+        preset: ``cpu`` or ``paper`` (the encoder); ``policy`` entries override it.
+        policy: :class:`PolicyConfig` fields.
+        epochs, batch_size (samples), window (consecutive steps per sequence: frames they
+        share are encoded once), learning_rate: Adam (paper Table II: 1e-4, 64).
+        validation_fraction: share of the episodes held out (the last ones).
+        success_only: train on successful episodes only.
+        seed: initialisation, shuffling.
+        loss: :class:`LossWeights` fields.
+        threads: torch intra-op threads (0: torch's default).
+        bf16: bfloat16 autocast for the encoder (faster on CPUs with AMX/AVX-512 BF16).
+    """
+
+    dataset: str = "data/quadrotor.zarr"
+    out: str = "runs/pilot"
+    preset: str = "cpu"
+    policy: dict[str, Any] = field(default_factory=lambda: {"variant": "pilot"})
+    epochs: int = 10
+    batch_size: int = 64
+    window: int = 8
+    learning_rate: float = 1e-4
+    validation_fraction: float = 0.1
+    success_only: bool = True
+    seed: int = 0
+    loss: dict[str, float] = field(default_factory=dict)
+    threads: int = 0
+    bf16: bool = False
+
+    def __post_init__(self) -> None:
+        check_choice(self.preset, PRESETS, "preset")
+        for name in ("epochs", "batch_size", "window"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if self.batch_size % self.window:
+            raise ValueError(f"batch_size ({self.batch_size}) must be a multiple of window "
+                             f"({self.window})")
+        if not 0 <= self.validation_fraction < 1:
+            raise ValueError("validation_fraction must be in [0, 1)")
+        if not self.learning_rate > 0:
+            raise ValueError("learning_rate must be > 0")
+        LossWeights(**self.loss)  # unknown names raise TypeError → re-raised by load
+        self.policy_config()
+
+    def policy_config(self) -> PolicyConfig:
+        options = dict(self.policy)
+        variant = options.pop("variant", "pilot")
+        return PolicyConfig.from_variant(variant, self.preset, **options)
+
+    def loss_weights(self) -> LossWeights:
+        return LossWeights(**self.loss)
+
+    def to_dict(self) -> dict[str, Any]:
+        return json.loads(json.dumps(asdict(self)))
+
+    @classmethod
+    def load(cls, path: str | Path, **overrides) -> TrainConfig:
+        """Read a YAML (or JSON) training config; ``overrides`` replace its fields."""
+        import yaml
+
+        path = Path(path)
+        try:
+            data = yaml.safe_load(path.read_text()) or {}
+        except (OSError, yaml.YAMLError) as err:
+            raise ValueError(f"{path}: cannot read the training config ({err})") from None
+        if not isinstance(data, dict):
+            raise ValueError(f"{path}: a training config is a mapping of fields")
+        data.update({k: v for k, v in overrides.items() if v is not None})
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"{path}: unknown field(s) {unknown}; known: {sorted(known)}")
+        try:
+            return cls(**data)
+        except TypeError as err:
+            raise ValueError(f"{path}: {err}") from None

@@ -1,0 +1,216 @@
+"""``pilot train``: fit the student to a demonstration store (paper Algorithm 1, phase 2).
+
+Batches are ``batch_size / window`` windows of ``window`` consecutive steps
+(:class:`~pilot.data.dataset.WindowDataset`): the frames they share are encoded once. The
+last ``validation_fraction`` of the episodes are held out. Every epoch ends with a
+validation pass and a checkpoint; the run directory holds::
+
+    config.json           the resolved TrainConfig and PolicyConfig (checked on --resume)
+    model.safetensors     the latest weights (pilot.policy.checkpoint)
+    train_state.pt        optimizer state, epoch, RNG state (for --resume)
+    history.jsonl         one line of mean loss terms per epoch (train and validation)
+    tb/                   TensorBoard scalars: every loss term per step, validation per epoch
+
+The shuffling of epoch e is seeded by (seed, e), so ``resume`` after a kill continues to
+the same weights as an uninterrupted run (same machine, same thread count). A resumed run
+must have the same settings except ``epochs``, which may grow to train longer.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from contextlib import nullcontext
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from pilot.data.dataset import WindowDataset
+from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
+from pilot.policy.config import TrainConfig
+from pilot.policy.loss import TERMS, PilotLoss
+from pilot.policy.model import PilotPolicy
+
+
+@dataclass
+class TrainResult:
+    out: Path
+    checkpoint: Path
+    epochs: int  # completed
+    history: list[dict[str, Any]]
+    wall_s: float  # of this call
+
+
+def split_episodes(episodes: int, fraction: float) -> tuple[np.ndarray, np.ndarray]:
+    """(training, validation) episode indices: the last ``fraction`` held out."""
+    held = round(episodes * fraction) if episodes > 1 else 0
+    held = min(held, episodes - 1)
+    return np.arange(episodes - held), np.arange(episodes - held, episodes)
+
+
+def _batches(dataset: WindowDataset, windows: int, seed: int, epoch: int, shuffle: bool):
+    generator = torch.Generator().manual_seed(seed * 100_003 + epoch)
+    order = (torch.randperm(len(dataset), generator=generator) if shuffle
+             else torch.arange(len(dataset)))
+    for start in range(0, len(order), windows):
+        items = [dataset[int(i)] for i in order[start:start + windows]]
+        yield {key: torch.stack([item[key] for item in items]) for key in items[0]}
+
+
+def _flatten(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """Window items [B, W, ...] → per-step [B·W, ...], valid steps only."""
+    valid = batch["valid"].flatten() > 0
+    return {key: value.flatten(0, 1)[valid] for key, value in batch.items()
+            if key not in ("depth_m", "velocity_b", "goal_b", "valid")}
+
+
+def _step_loss(model: PilotPolicy, loss_fn: PilotLoss, batch, bf16: bool):
+    autocast = torch.autocast("cpu", dtype=torch.bfloat16) if bf16 else nullcontext()
+    with autocast:
+        prediction = model.forward_windows(batch["depth_m"], batch["velocity_b"],
+                                           batch["goal_b"])
+    prediction = prediction.float().flatten(0, 1)[batch["valid"].flatten() > 0]
+    total, terms = loss_fn(prediction, _flatten(batch))
+    return total, terms, prediction
+
+
+def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
+    """Refuse to resume with other settings; ``epochs`` may grow (train longer)."""
+    saved = json.loads((out / "config.json").read_text())
+    ignore = lambda d: {**d, "train": {**d["train"], "epochs": None}}  # noqa: E731
+    if ignore(saved) != ignore(resolved):
+        changed = sorted(k for k in saved["train"]
+                         if k != "epochs" and saved["train"][k] != resolved["train"].get(k))
+        changed = changed or ["policy"]
+        raise ValueError(f"{out} was trained with other settings ({', '.join(changed)}); use "
+                         f"another --out")
+
+
+def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> TrainResult:
+    """Train (or, with ``resume``, continue training) and return the run's outputs."""
+    from tqdm import tqdm
+
+    started = time.perf_counter()
+    out = Path(config.out)
+    policy_config = config.policy_config()
+    resolved = {"train": config.to_dict(), "policy": policy_config.to_dict()}
+    checkpoint, state_path = out / "model.safetensors", out / "train_state.pt"
+    if resume and (out / "config.json").exists():
+        _check_resume(out, resolved)
+    elif (out / "config.json").exists():
+        raise ValueError(f"{out} already holds a run; pass --resume to continue it or use "
+                         f"another --out")
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    torch.manual_seed(config.seed)
+
+    probe = WindowDataset(config.dataset, policy_config.history, config.window)
+    train_ep, val_ep = split_episodes(probe.store.committed.episodes,
+                                      config.validation_fraction)
+    common = {"history": policy_config.history, "window": config.window,
+              "success_only": config.success_only}
+    train_set = WindowDataset(config.dataset, episodes=train_ep, **common)
+    val_set = WindowDataset(config.dataset, episodes=val_ep, **common) if len(val_ep) else None
+    if len(train_set) == 0:
+        raise ValueError(f"{config.dataset}: no training windows (episodes too short or none "
+                         f"successful)")
+    bounds = train_set.bounds
+    loss_fn = PilotLoss(policy_config, config.loss_weights(), bounds["velocity"],
+                        bounds["acceleration"], bounds["min_speed"])
+
+    model = PilotPolicy(policy_config)
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+    first_epoch, history = 0, []
+    if resume and state_path.exists():
+        model, _ = load_checkpoint(checkpoint)
+        optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+        state = torch.load(state_path, weights_only=False)
+        optimizer.load_state_dict(state["optimizer"])
+        torch.set_rng_state(state["torch_rng"])
+        first_epoch, history = state["epoch"], state["history"]
+    else:
+        target = "accel_cmd_b" if policy_config.target == "acceleration" else "control_points_b"
+        steps = np.concatenate([np.arange(s, s + config.window) for s in train_set.firsts])
+        values = train_set.per_step[target][steps].astype(np.float64)
+        model.set_target_statistics(values.mean(0), values.std(0))
+        out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(resolved, indent=1) + "\n")
+
+    writer = _writer(out)
+    windows = config.batch_size // config.window
+    per_epoch = -(-len(train_set) // windows)
+    for epoch in range(first_epoch, config.epochs):
+        model.train()
+        sums = dict.fromkeys(TERMS, 0.0)
+        count = 0
+        bar = tqdm(_batches(train_set, windows, config.seed, epoch, shuffle=True),
+                   total=per_epoch, desc=f"epoch {epoch + 1}/{config.epochs}", unit="batch",
+                   disable=not progress)
+        for i, batch in enumerate(bar):
+            total, terms, _ = _step_loss(model, loss_fn, batch, config.bf16)
+            optimizer.zero_grad(set_to_none=True)
+            total.backward()
+            optimizer.step()
+            count += 1
+            for key, value in terms.items():
+                sums[key] += value.item()
+            if writer:
+                step = epoch * per_epoch + i
+                for key, value in terms.items():
+                    writer.add_scalar(f"train/{key}", value.item(), step)
+                writer.add_scalar("train/total", total.item(), step)
+            bar.set_postfix(loss=f"{total.item():.4f}")
+        row = {"epoch": epoch + 1, **{f"train_{k}": v / max(count, 1) for k, v in sums.items()
+                                      if k in terms}}
+        if val_set is not None:
+            row.update({f"val_{k}": v for k, v in evaluate_loss(model, loss_fn, val_set,
+                                                                windows, config.bf16).items()})
+            if writer:
+                for key, value in row.items():
+                    if key.startswith("val_"):
+                        writer.add_scalar(f"val/{key[4:]}", value, epoch + 1)
+        history.append(row)
+        save_checkpoint(model, checkpoint, {"epochs": epoch + 1, "dataset": config.dataset,
+                                            "seed": config.seed, **row})
+        torch.save({"optimizer": optimizer.state_dict(), "torch_rng": torch.get_rng_state(),
+                    "epoch": epoch + 1, "history": history}, state_path.with_suffix(".tmp"))
+        state_path.with_suffix(".tmp").replace(state_path)
+        (out / "history.jsonl").write_text("".join(json.dumps(r) + "\n" for r in history))
+    if writer:
+        writer.close()
+    return TrainResult(out, checkpoint, config.epochs, history, time.perf_counter() - started)
+
+
+@torch.no_grad()
+def evaluate_loss(model: PilotPolicy, loss_fn: PilotLoss, dataset: WindowDataset,
+                  windows: int, bf16: bool = False) -> dict[str, float]:
+    """Mean loss terms over ``dataset`` (eval mode), plus ``final_error_m``: the mean
+    distance between the predicted and the expert's last control point (control-point
+    targets only)."""
+    model.eval()
+    sums: dict[str, float] = {}
+    count = 0
+    for batch in _batches(dataset, windows, 0, 0, shuffle=False):
+        _, terms, prediction = _step_loss(model, loss_fn, batch, bf16)
+        if model.config.target == "control_points":
+            expert = _flatten(batch)["control_points_b"]
+            error = (prediction[:, -1, -1] - expert[:, -1, -1]).norm(dim=-1).mean()
+            terms = {**terms, "final_error_m": error}
+        for key, value in terms.items():
+            sums[key] = sums.get(key, 0.0) + float(value)
+        count += 1
+    return {key: value / max(count, 1) for key, value in sums.items()}
+
+
+def _writer(out: Path):
+    """A TensorBoard writer, or None (with one line saying so) without tensorboard."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        print("pilot train: tensorboard is not installed; no event files (pip install "
+              "tensorboard)")
+        return None
+    return SummaryWriter(str(out / "tb"))
