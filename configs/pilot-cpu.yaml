@@ -14,5 +14,5 @@ learning_rate: 0.0005 # paper: 1e-4 over 200 epochs; our CPU budget allows ~12
 validation_fraction: 0.1
 success_only: true
 seed: 0
-loss: {lower: 1.0, upper: 1.0, continuity: 1.0, obstacle: 1.0}
+loss: {lower: 0.1, upper: 0.1, continuity: 0.1, obstacle: 1.0}  # see README (lambda sweep)
 threads: 1             # the machine is shared; 2 threads stall when another process runs

@@ -128,11 +128,12 @@ class PolicyConfig:
 @dataclass(frozen=True)
 class LossWeights:
     """λ of the constraint terms (paper eq. 21): lower and upper dynamic bounds, C²
-    continuity, obstacle clearance."""
+    continuity, obstacle clearance. The paper gives no values; ours come from a short sweep
+    (README): 1.0 on the bound and continuity terms cost imitation accuracy, 0.1 did not."""
 
-    lower: float = 1.0
-    upper: float = 1.0
-    continuity: float = 1.0
+    lower: float = 0.1
+    upper: float = 0.1
+    continuity: float = 0.1
     obstacle: float = 1.0
 
 

@@ -15,7 +15,10 @@ data (:mod:`pilot.data.dataset` keys):
   times (unused slots have n = 0, o = 0 and cost nothing).
 
 Each constraint term is a mean over its entries, so it is zero exactly when U_θ satisfies
-every constraint. For ``pilot-a`` the imitation is on the H acceleration commands and the
+every constraint. Velocity and acceleration residuals are expressed as the control-point
+displacements that cause them (× T_s/m and × T_s²/(m(m−1)), metres), so that every term
+is in metres like the imitation term: in raw m/s² the acceleration rows (80 × the
+control-point error) drowned the imitation gradient and the network learnt nothing. For ``pilot-a`` the imitation is on the H acceleration commands and the
 constraint terms are not used (the plan is formed after the network).
 """
 
@@ -47,6 +50,12 @@ class PilotLoss:
         self.velocity_bound = torch.as_tensor(velocity_bound, dtype=torch.float32)
         self.acceleration_bound = torch.as_tensor(acceleration_bound, dtype=torch.float32)
         self.min_speed = float(min_speed)
+        # residuals of the d-th derivative as control-point displacements (m): × T_s^d / m!/(m−d)!
+        m, T_s = config.degree, config.segment_duration_s
+        self.scale = (1.0, T_s / m, T_s**2 / (m * (m - 1)))
+        orders = torch.arange(3 * config.segments) % 3
+        self.continuity_scale = torch.tensor(self.scale)[orders].repeat_interleave(
+            config.plan_dim)  # [3n·M], the row order of A_c
 
     def constraint_terms(self, points: torch.Tensor, batch: dict[str, torch.Tensor]
                          ) -> dict[str, torch.Tensor]:
@@ -58,16 +67,18 @@ class PilotLoss:
         headings = batch["headings_b"]  # [B, J, n]
         free = velocity[:, 2:2 + headings.shape[1]]
         lower = F.relu(self.min_speed * headings.norm(dim=-1)
-                       - (headings * free).sum(-1)).mean(-1)
+                       - (headings * free).sum(-1)).mean(-1) * self.scale[1]
         upper_v = F.relu(torch.einsum("bfn,bjn->bjf", batch["velocity_normals_b"], velocity)
-                         - self.velocity_bound).mean((-1, -2))
+                         - self.velocity_bound).mean((-1, -2)) * self.scale[1]
         upper_a = F.relu(torch.einsum("bfn,bjn->bjf", batch["acceleration_normals_b"],
                                       acceleration) - self.acceleration_bound).mean((-1, -2))
+        upper_a = upper_a * self.scale[2]
         expert = batch["control_points_b"]
         p0 = expert[:, 0, 0]
         v0 = maps.derivative_points(expert, 1)[:, 0]
         a0 = maps.derivative_points(expert, 2)[:, 0]
-        continuity = maps.continuity_residual(points, p0, v0, a0).abs().mean(-1)
+        residual = maps.continuity_residual(points, p0, v0, a0) * self.continuity_scale
+        continuity = residual.abs().mean(-1)
         positions = maps.sample(points)  # [B, H, n]
         margin = (batch["halfspace_offsets_b"]
                   - torch.einsum("bhkn,bhn->bhk", batch["halfspace_normals_b"], positions))
