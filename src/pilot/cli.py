@@ -80,7 +80,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     config = EvaluateConfig(
         planner=args.planner, platform=args.platform, arena=args.arena, trials=args.trials,
         seed=args.seed, workers=args.workers, out=args.out,
-        planner_options=parse_options(args.planner_option, "--planner-option"),
+        planner_options={**parse_options(args.planner_option, "--planner-option"),
+                         **({"backend": args.backend} if args.backend else {})},
         checkpoint=args.checkpoint, executor=args.executor, ray_address=args.ray_address,
         overwrite=args.overwrite, resume=args.resume, progress=not args.no_progress,
         episode=EpisodeConfig(vehicle=parse_options(args.vehicle_option, "--vehicle-option")))
@@ -167,6 +168,17 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from pilot.deploy import Runtime
+    from pilot.deploy.export import export_onnx
+
+    path = export_onnx(args.checkpoint, args.out)
+    runtime = Runtime(path)
+    print(f"wrote {path} ({runtime.config['variant']}, depth {runtime.depth_shape}, weights "
+          f"sha256 {runtime.weights_sha256[:12]}…)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pilot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -187,6 +199,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--workers", type=int, default=1, help="processes (results do not change)")
     ev.add_argument("--out", default="out/evaluate", help="output directory")
     ev.add_argument("--checkpoint", help="model checkpoint, passed to the planner")
+    ev.add_argument("--backend", choices=["torch", "onnx"],
+                    help="student planners: run in torch or on onnxruntime")
     ev.add_argument("--planner-option", action="append", default=[], metavar="KEY=VALUE",
                     help="planner option (repeatable), e.g. speed_fraction=0.5")
     ev.add_argument("--vehicle-option", action="append", default=[], metavar="KEY=VALUE",
@@ -242,6 +256,12 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--workers", type=int, default=1)
     de.add_argument("--no-progress", action="store_true", help="no progress bar")
     de.set_defaults(func=_cmd_demo)
+
+    ex = sub.add_parser("export", help="export a student to ONNX (one streaming step)")
+    ex.add_argument("--checkpoint", help="a .safetensors checkpoint (default: the shipped "
+                    "model)")
+    ex.add_argument("--out", default="model.onnx", help="the ONNX file to write")
+    ex.set_defaults(func=_cmd_export)
     return parser
 
 

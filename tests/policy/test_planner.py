@@ -32,13 +32,16 @@ def test_streaming_equals_the_full_recomputation(checkpoint):
     planner.reset(episode.context())
     flyer.reset(episode.context())
     frames, velocities = [], []
+    k = planner.model.config.history
+
+    def pad(xs):  # the first frame repeated before the history, as the episode pads it
+        return ([xs[0]] * k + xs)[-k:]
+
     for _ in range(14):  # past the history length: the ring buffer wraps
         streamed, _ = planner.step(observation.depth_m[-1], observation.velocity_b,
                                    observation.goal_b)
         frames.append(observation.depth_m[-1])
         velocities.append(observation.velocity_b)
-        k = planner.model.config.history
-        pad = lambda xs: ([xs[0]] * k + xs)[-k:]  # noqa: E731
         with torch.no_grad():
             full = planner.model(torch.tensor(np.stack(pad(frames)))[None],
                                  torch.tensor(np.stack(pad(velocities)),

@@ -18,8 +18,10 @@ Each constraint term is a mean over its entries, so it is zero exactly when U_θ
 every constraint. Velocity and acceleration residuals are expressed as the control-point
 displacements that cause them (× T_s/m and × T_s²/(m(m−1)), metres), so that every term
 is in metres like the imitation term: in raw m/s² the acceleration rows (80 × the
-control-point error) drowned the imitation gradient and the network learnt nothing. For ``pilot-a`` the imitation is on the H acceleration commands and the
-constraint terms are not used (the plan is formed after the network).
+control-point error) drowned the imitation gradient and the network learnt nothing.
+
+For ``pilot-a`` the imitation is on the H acceleration commands and the constraint terms
+are not used (the plan is formed after the network).
 """
 
 from __future__ import annotations

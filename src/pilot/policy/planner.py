@@ -14,6 +14,7 @@ counted: ``plan.info["nonfinite_pixels"]`` per step, ``nonfinite_pixels`` per tr
 from __future__ import annotations
 
 from collections import deque
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
@@ -22,17 +23,24 @@ import torch
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 from pilot.policy.checkpoint import SHIPPED, CheckpointError, load_checkpoint
+from pilot.validation import check_choice
 from pilot.world import Arena
+
+BACKENDS = ("torch", "onnx")
 
 
 class StudentPlanner(Planner):
     """Options: ``checkpoint`` (a ``.safetensors`` file; the shipped model when omitted,
-    for ``pilot`` only) and ``threads`` (torch threads; default 1, one per trial worker)."""
+    for ``pilot`` only), ``threads`` (default 1, one per trial worker) and ``backend``:
+    ``torch`` (eager) or ``onnx`` (the checkpoint exported to a temporary ONNX file and run
+    by :class:`pilot.deploy.Runtime`, i.e. what would fly onboard)."""
 
     name: ClassVar[str] = "pilot"
     variant: ClassVar[str] = "pilot"
 
-    def __init__(self, checkpoint: str | None = None, threads: int = 1) -> None:
+    def __init__(self, checkpoint: str | None = None, threads: int = 1,
+                 backend: str = "torch") -> None:
+        check_choice(backend, BACKENDS, "backend")
         if checkpoint is None:
             if self.variant != "pilot":
                 raise CheckpointError(f"planner {self.name!r} needs --checkpoint (only the "
@@ -42,6 +50,17 @@ class StudentPlanner(Planner):
         self.model, self.training = load_checkpoint(checkpoint, {"variant": self.variant})
         self.threads = int(threads)
         self.nonfinite_pixels = 0
+        self.backend = backend
+        self.runtime = None
+        if backend == "onnx":
+            import tempfile
+
+            from pilot.deploy import Runtime
+            from pilot.deploy.export import export_onnx
+
+            self._tmp = tempfile.TemporaryDirectory(prefix="pilot-onnx-")
+            path = export_onnx(checkpoint, Path(self._tmp.name) / "model.onnx")
+            self.runtime = Runtime(path, threads=self.threads)
 
     def reset(self, context: EpisodeContext) -> None:
         super().reset(context)
@@ -55,6 +74,8 @@ class StudentPlanner(Planner):
             raise CheckpointError(f"{self.checkpoint}: trained for the {c.platform}, not the "
                                   f"{context.platform}")
         torch.set_num_threads(self.threads)
+        if self.runtime is not None:
+            self.runtime.reset()
         self._buffer: deque[torch.Tensor] = deque(maxlen=c.history)
         self.nonfinite_pixels = 0
         horizon = c.segments * c.segment_duration_s
@@ -66,6 +87,10 @@ class StudentPlanner(Planner):
              ) -> tuple[np.ndarray, int]:
         """One streaming step: the network output (body frame) and the count of non-finite
         pixels replaced."""
+        if self.runtime is not None:
+            before = self.runtime.nonfinite_pixels
+            output = self.runtime.step(depth_m, velocity_b, goal_b)
+            return output, self.runtime.nonfinite_pixels - before
         c = self.model.config
         depth = np.asarray(depth_m, dtype=np.float32)
         bad = ~np.isfinite(depth)

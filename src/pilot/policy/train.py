@@ -29,6 +29,7 @@ import numpy as np
 import torch
 
 from pilot.data.dataset import WindowDataset
+from pilot.data.store import DemoStore
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
 from pilot.policy.config import TrainConfig
 from pilot.policy.loss import TERMS, PilotLoss
@@ -107,8 +108,7 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
         torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
 
-    probe = WindowDataset(config.dataset, policy_config.history, config.window)
-    train_ep, val_ep = split_episodes(probe.store.committed.episodes,
+    train_ep, val_ep = split_episodes(DemoStore(config.dataset).committed.episodes,
                                       config.validation_fraction)
     common = {"history": policy_config.history, "window": config.window,
               "success_only": config.success_only}

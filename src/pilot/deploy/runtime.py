@@ -1,0 +1,145 @@
+"""The onboard piece: ``Runtime(model.onnx).step(depth_m, velocity_b, goal_b)``.
+
+The ONNX graph (written by :func:`pilot.deploy.export.export_onnx`) is one streaming step
+with its state made explicit: it encodes the newest frame and runs the TCN + MLP head on
+the last k features, returning the output and the updated feature buffer, which this class
+keeps between calls (``reset()`` between flights: the first step of a flight fills the
+buffer with its own feature, as training pads the history). Depends on numpy and
+onnxruntime only.
+
+Units and frames: ``depth_m`` float[H, W] z-depth in metres (0: invalid pixel; NaN/inf are
+read as no return, i.e. the model's max range, and counted in ``nonfinite_pixels``);
+``velocity_b`` float[3] m/s and ``goal_b`` float[3] m (goal relative to the vehicle), body
+frame. The output is float[M, m+1, n] control points in metres, body frame relative to the
+vehicle (``pilot-a``: float[H, n] accelerations, m/s²).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pilot.geometry.bezier import PiecewiseBezier
+
+ONNX_FORMAT = "pilot-onnx"
+ONNX_SCHEMA_VERSION = 1
+#: finite depth beyond this many times the max range is taken for a unit mistake (mm)
+UNIT_FACTOR = 10.0
+
+
+class RuntimeInputError(ValueError):
+    """An input of the wrong shape, dtype or units, or an incompatible ONNX file."""
+
+
+class Runtime:
+    """Streaming inference of an exported student.
+
+    Args:
+        path: the ``.onnx`` file.
+        threads: onnxruntime intra-op threads.
+        expect: config fields the caller needs (e.g. ``{"variant": "pilot"}``); a
+            difference raises :class:`RuntimeInputError` naming it.
+    """
+
+    def __init__(self, path: str | Path, threads: int = 1,
+                 expect: dict[str, Any] | None = None) -> None:
+        import onnxruntime as ort
+
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise RuntimeInputError(f"{self.path}: no such ONNX file")
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = threads
+        options.inter_op_num_threads = 1
+        try:
+            self.session = ort.InferenceSession(str(self.path), options,
+                                                providers=["CPUExecutionProvider"])
+        except Exception as err:  # onnxruntime raises its own exception types
+            raise RuntimeInputError(f"{self.path}: not a loadable ONNX model ({err})") from None
+        meta = self.session.get_modelmeta().custom_metadata_map
+        if meta.get("format") != ONNX_FORMAT:
+            raise RuntimeInputError(f"{self.path}: not a pilot ONNX export (format "
+                                    f"{meta.get('format')!r})")
+        if meta.get("schema_version") != str(ONNX_SCHEMA_VERSION):
+            raise RuntimeInputError(f"{self.path}: export schema {meta.get('schema_version')!r}"
+                                    f"; this pilot reads {ONNX_SCHEMA_VERSION}")
+        self.config: dict[str, Any] = json.loads(meta["policy_config"])
+        self.weights_sha256 = meta.get("weights_sha256", "")
+        for key, value in (expect or {}).items():
+            if self.config.get(key) != value:
+                raise RuntimeInputError(f"{self.path}: exported with {key}="
+                                        f"{self.config.get(key)!r}, expected {value!r}")
+        inputs = {i.name: i for i in self.session.get_inputs()}
+        self._inputs = set(inputs)  # pilot-s (k = 1) has no use for the state inputs
+        self._state_shape = tuple(inputs["features_in"].shape) if "features_in" in inputs \
+            else (1, 1, 1)
+        self.nonfinite_pixels = 0
+        self.reset()
+
+    @property
+    def depth_shape(self) -> tuple[int, int]:
+        """(H, W) of the depth frames the model takes (px)."""
+        return (self.config["depth_height"], self.config["depth_width"])
+
+    @property
+    def output_shape(self) -> tuple[int, ...]:
+        c = self.config
+        if c["target"] == "acceleration":
+            return (c["horizon_samples"], c["plan_dim"])
+        return (c["segments"], c["degree"] + 1, c["plan_dim"])
+
+    def reset(self) -> None:
+        """Start a new flight: the feature buffer is refilled by the next step."""
+        self._state = np.zeros(self._state_shape, dtype=np.float32)
+        self._first = np.ones(1, dtype=np.float32)
+
+    def _check(self, depth_m, velocity_b, goal_b) -> tuple[np.ndarray, ...]:
+        depth = np.asarray(depth_m)
+        if depth.shape != self.depth_shape:
+            raise RuntimeInputError(f"depth must be float[{self.depth_shape[0]}, "
+                                    f"{self.depth_shape[1]}] (m), got shape {depth.shape}")
+        if not np.issubdtype(depth.dtype, np.floating):
+            raise RuntimeInputError(f"depth must be floating-point metres, got {depth.dtype} "
+                                    f"(millimetres? divide by 1000)")
+        depth = depth.astype(np.float32)
+        bad = ~np.isfinite(depth)
+        count = int(bad.sum())
+        if count:
+            depth = np.where(bad, np.float32(self.config["max_depth_m"]), depth)
+        limit = UNIT_FACTOR * self.config["max_depth_m"]
+        if depth.max() > limit or depth.min() < 0:
+            raise RuntimeInputError(f"depth must be metres in [0, {self.config['max_depth_m']}]"
+                                    f"; got values in [{depth.min():g}, {depth.max():g}] "
+                                    f"(millimetres? divide by 1000)")
+        vectors = []
+        for name, x in (("velocity_b", velocity_b), ("goal_b", goal_b)):
+            x = np.asarray(x, dtype=np.float32).reshape(-1)
+            if x.shape != (3,) or not np.all(np.isfinite(x)):
+                raise RuntimeInputError(f"{name} must be 3 finite numbers (body frame), got "
+                                        f"{np.asarray(x).tolist()}")
+            vectors.append(x[None])
+        self.nonfinite_pixels += count
+        return depth[None], vectors[0], vectors[1]
+
+    def step(self, depth_m: np.ndarray, velocity_b: np.ndarray,
+             goal_b: np.ndarray) -> np.ndarray:
+        """One planning step (see the module docstring for units): the output, float64."""
+        depth, velocity, goal = self._check(depth_m, velocity_b, goal_b)
+        feed = {"depth_m": depth, "velocity_b": velocity, "goal_b": goal,
+                "features_in": self._state, "first": self._first}
+        output, state = self.session.run(None, {k: v for k, v in feed.items()
+                                                 if k in self._inputs})
+        self._state = state.astype(np.float32, copy=False)
+        self._first = np.zeros(1, dtype=np.float32)
+        return output[0].astype(np.float64)
+
+    def trajectory(self, control_points: np.ndarray) -> PiecewiseBezier:
+        """The output of ``step`` as a curve (body frame at the planning time, relative):
+        ``.position(t)``, ``.velocity(t)``, ``.acceleration(t)`` for a tracking controller."""
+        if self.config["target"] != "control_points":
+            raise RuntimeInputError("this model predicts accelerations, not control points")
+        return PiecewiseBezier(np.asarray(control_points, dtype=float),
+                               self.config["segment_duration_s"])

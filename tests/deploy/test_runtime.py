@@ -1,0 +1,124 @@
+"""ONNX export and the streaming runtime: parity with torch, metadata, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("onnxruntime")
+
+from pilot.cli import main  # noqa: E402
+from pilot.deploy import Runtime, RuntimeInputError  # noqa: E402
+from pilot.deploy.export import export_onnx, weights_sha256  # noqa: E402
+from pilot.planners import make  # noqa: E402
+from pilot.policy.checkpoint import load_checkpoint, save_checkpoint  # noqa: E402
+from pilot.policy.config import PolicyConfig  # noqa: E402
+from pilot.policy.model import PilotPolicy  # noqa: E402
+from pilot.sim import Episode  # noqa: E402
+from pilot.world import make_arena  # noqa: E402
+
+TINY = {"encoder_width": 4, "tcn_channels": 16, "mlp_hidden": 32}
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("onnx")
+    torch.manual_seed(0)
+    model = PilotPolicy(PolicyConfig.from_variant("pilot", **TINY))
+    model.set_target_statistics(torch.rand(3, 6, 3), 0.5 + torch.rand(3, 6, 3))
+    checkpoint = save_checkpoint(model, tmp / "m.safetensors")
+    return checkpoint, export_onnx(checkpoint, tmp / "m.onnx")
+
+
+def recorded_inputs(steps: int = 13):
+    """Depth, velocity and goal of a real flight (the straight planner flies it)."""
+    episode = Episode(make_arena("quadrotor", "dense", 2), 2)
+    observation = episode.reset()
+    flyer = make("straight")
+    flyer.reset(episode.context())
+    out = []
+    for _ in range(steps):
+        out.append((observation.depth_m[-1], observation.velocity_b, observation.goal_b))
+        observation = episode.advance(flyer.plan(observation))
+    return out
+
+
+def test_onnxruntime_agrees_with_torch_streaming(exported):
+    checkpoint, onnx_path = exported
+    runtime = Runtime(onnx_path)
+    planner = make("pilot", checkpoint=str(checkpoint))
+    episode = Episode(make_arena("quadrotor", "dense", 2), 2)
+    planner.reset(episode.context())
+    for depth, velocity, goal in recorded_inputs():
+        torch_out, _ = planner.step(depth, velocity, goal)
+        onnx_out = runtime.step(depth, velocity, goal)
+        assert onnx_out.shape == runtime.output_shape
+        np.testing.assert_allclose(onnx_out, torch_out, atol=1e-4)
+    # reset starts a new flight: the first step again fills the buffer with its feature
+    runtime.reset()
+    planner.reset(episode.context())
+    depth, velocity, goal = recorded_inputs(1)[0]
+    np.testing.assert_allclose(runtime.step(depth, velocity, goal),
+                               planner.step(depth, velocity, goal)[0], atol=1e-4)
+
+
+def test_metadata_records_the_config_and_the_weights(exported):
+    checkpoint, onnx_path = exported
+    runtime = Runtime(onnx_path)
+    model, _ = load_checkpoint(checkpoint)
+    assert runtime.config == model.config.to_dict()
+    assert runtime.weights_sha256 == weights_sha256(model)
+    assert runtime.depth_shape == (64, 112)
+    curve = runtime.trajectory(runtime.step(*recorded_inputs(1)[0]))
+    assert curve.position(np.array([0.0, 0.5])).shape == (2, 3)
+
+
+def test_bad_inputs_fail_before_inference(exported):
+    runtime = Runtime(exported[1])
+    depth, velocity, goal = recorded_inputs(1)[0]
+    with pytest.raises(RuntimeInputError, match=r"float\[64, 112\]"):
+        runtime.step(depth[:32], velocity, goal)
+    with pytest.raises(RuntimeInputError, match="millimetres"):
+        runtime.step((depth * 1000).astype(np.uint16), velocity, goal)
+    with pytest.raises(RuntimeInputError, match="millimetres"):
+        runtime.step(depth * 1000, velocity, goal)
+    with pytest.raises(RuntimeInputError, match="velocity_b"):
+        runtime.step(depth, [np.nan, 0, 0], goal)
+    noisy = depth.copy()
+    noisy[0, :3] = np.nan
+    assert np.all(np.isfinite(runtime.step(noisy, velocity, goal)))
+    assert runtime.nonfinite_pixels == 3
+
+
+def test_incompatible_files_are_named(exported, tmp_path):
+    with pytest.raises(RuntimeInputError, match="variant='pilot', expected 'pilot-a'"):
+        Runtime(exported[1], expect={"variant": "pilot-a"})
+    junk = tmp_path / "junk.onnx"
+    junk.write_bytes(b"\x00garbage")
+    with pytest.raises(RuntimeInputError, match="not a loadable ONNX"):
+        Runtime(junk)
+    with pytest.raises(RuntimeInputError, match="no such ONNX"):
+        Runtime(tmp_path / "missing.onnx")
+
+
+def test_pilot_s_exports_and_streams(tmp_path):
+    model = PilotPolicy(PolicyConfig.from_variant("pilot-s", **TINY)).eval()
+    path = export_onnx(save_checkpoint(model, tmp_path / "s.safetensors"), tmp_path / "s.onnx")
+    depth, velocity, goal = recorded_inputs(1)[0]
+    with torch.no_grad():
+        expected = model(torch.tensor(depth)[None, None],
+                         torch.tensor(velocity, dtype=torch.float32)[None, None],
+                         torch.tensor(goal, dtype=torch.float32)[None])[0].numpy()
+    np.testing.assert_allclose(Runtime(path).step(depth, velocity, goal), expected, atol=1e-4)
+
+
+def test_export_cli_and_onnx_backend(exported, tmp_path, capsys):
+    checkpoint, _ = exported
+    assert main(["export", "--checkpoint", str(checkpoint), "--out",
+                 str(tmp_path / "c.onnx")]) == 0
+    assert "wrote" in capsys.readouterr().out
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--planner", "pilot", "--checkpoint", str(checkpoint),
+                 "--backend", "onnx", "--arena", "sparse", "--trials", "1", "--out", str(out),
+                 "--no-progress"]) == 0
