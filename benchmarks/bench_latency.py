@@ -1,0 +1,175 @@
+"""Planning-step latency: the expert against the student in torch and on onnxruntime.
+
+Per planning step, median and p95 over the steps of one Dense-arena flight (seed 1000):
+(a) the expert, ``obstacle_points=nearest`` (default) and ``all`` (paper-faithful), as
+timed by the episode loop; on that flight's recorded observations, for the CPU and the
+paper presets, (b) the student in torch eager, full recomputation of the k-frame window,
+(c) the same full recomputation on onnxruntime, (d) the streaming runtime
+(:class:`pilot.deploy.Runtime`: one frame encoded per step). The student ratios are against
+both expert modes, all measured in this one run, 1 thread each (as in a trial worker).
+The arithmetic floor: the encoder's multiply-adds per frame × 2 over the machine's
+measured single-thread float32 GEMM rate.
+
+    python benchmarks/bench_latency.py [--checkpoint PATH]
+        [--out benchmarks/results/bench_latency.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from common import machine, write_result
+from pilot.deploy import Runtime
+from pilot.deploy.export import OPSET, export_onnx
+from pilot.planners import make
+from pilot.policy.checkpoint import SHIPPED, load_checkpoint, save_checkpoint
+from pilot.policy.config import PolicyConfig
+from pilot.policy.model import PilotPolicy
+from pilot.sim import Episode, run_episode
+from pilot.world import make_arena
+
+
+def stats(seconds) -> dict:
+    ms = 1e3 * np.asarray(seconds)
+    return {"median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95)),
+            "steps": len(ms)}
+
+
+def record_inputs(arena, seed: int, steps: int):
+    """Observations of the expert's own flight (what a student would see there)."""
+    episode = Episode(arena, seed)
+    observation = episode.reset()
+    expert = make("expert")
+    expert.reset(episode.context())
+    out = []
+    while observation is not None and len(out) < steps:
+        out.append(observation)
+        observation = episode.advance(expert.plan(observation, arena))
+    return out
+
+
+def encoder_flops(model: PilotPolicy) -> float:
+    """2 × multiply-adds of the encoder on one frame (convolutions and the stem)."""
+    total = 0.0
+
+    def hook(module, inputs, output):
+        nonlocal total
+        if isinstance(module, torch.nn.Conv2d):
+            k = module.kernel_size[0] * module.kernel_size[1]
+            total += 2.0 * output.numel() * module.in_channels * k / module.groups
+
+    handles = [m.register_forward_hook(hook) for m in model.encoder.modules()
+               if isinstance(m, torch.nn.Conv2d)]
+    c = model.config
+    with torch.no_grad():
+        model.encode(torch.zeros(1, c.depth_height, c.depth_width), torch.zeros(1, 3))
+    for h in handles:
+        h.remove()
+    return total
+
+
+def gemm_peak_flops(size: int = 1024, repeats: int = 10) -> float:
+    a = torch.randn(size, size)
+    b = torch.randn(size, size)
+    a @ b
+    started = time.perf_counter()
+    for _ in range(repeats):
+        a @ b
+    return 2.0 * size**3 * repeats / (time.perf_counter() - started)
+
+
+class Full(torch.nn.Module):
+    def __init__(self, model):
+        super().__init__()
+        self.model = model
+
+    def forward(self, depth, velocity, goal):
+        return self.model(depth, velocity, goal)
+
+
+def student_timings(model: PilotPolicy, checkpoint: Path, observations, tmp: Path) -> dict:
+    import onnxruntime as ort
+
+    k = model.config.history
+    frames = [torch.tensor(o.depth_m[-k:])[None] for o in observations]
+    velocities = [torch.tensor(np.repeat(o.velocity_b[None], k, 0),
+                               dtype=torch.float32)[None] for o in observations]
+    goals = [torch.tensor(o.goal_b, dtype=torch.float32)[None] for o in observations]
+    eager = []
+    with torch.no_grad():
+        for d, v, g in zip(frames, velocities, goals, strict=True):
+            started = time.perf_counter()
+            model(d, v, g)
+            eager.append(time.perf_counter() - started)
+    full_path = tmp / f"full-{model.config.encoder_width}.onnx"
+    with torch.no_grad(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(Full(model).eval(), (frames[0], velocities[0], goals[0]),
+                          str(full_path), dynamo=False, opset_version=OPSET,
+                          input_names=["depth", "velocity", "goal"])
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = 1
+    session = ort.InferenceSession(str(full_path), options, providers=["CPUExecutionProvider"])
+    full = []
+    for d, v, g in zip(frames, velocities, goals, strict=True):
+        feed = {"depth": d.numpy(), "velocity": v.numpy(), "goal": g.numpy()}
+        started = time.perf_counter()
+        session.run(None, feed)
+        full.append(time.perf_counter() - started)
+    runtime = Runtime(export_onnx(checkpoint, tmp / f"stream-{model.config.encoder_width}.onnx"))
+    streaming = []
+    for o in observations:
+        started = time.perf_counter()
+        runtime.step(o.depth_m[-1], o.velocity_b, o.goal_b)
+        streaming.append(time.perf_counter() - started)
+    return {"torch_eager_full": stats(eager[2:]), "onnx_full": stats(full[2:]),
+            "onnx_streaming": stats(streaming[2:])}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--checkpoint", default=str(SHIPPED))
+    parser.add_argument("--steps", type=int, default=80)
+    parser.add_argument("--out", default="benchmarks/results/bench_latency.json")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    arena = make_arena("quadrotor", "dense", 1000)
+    experts = {}
+    for mode in ("nearest", "all"):
+        log = run_episode(make("expert", obstacle_points=mode), arena, 1000)
+        experts[mode] = {**stats(log.plan_compute_s), "outcome": log.outcome}
+    observations = record_inputs(arena, 1000, args.steps)
+    peak = gemm_peak_flops()
+    presets = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        shipped, _ = load_checkpoint(args.checkpoint)
+        paper = PilotPolicy(PolicyConfig.from_variant("pilot", "paper")).eval()
+        paper_checkpoint = save_checkpoint(paper, tmp / "paper.safetensors")
+        for name, model, path in (("cpu", shipped, Path(args.checkpoint)),
+                                  ("paper", paper, paper_checkpoint)):
+            timings = student_timings(model, path, observations, tmp)
+            flops = encoder_flops(model)
+            streaming = timings["onnx_streaming"]["median_ms"]
+            presets[name] = {
+                **timings, "encoder_width": model.config.encoder_width,
+                "encoder_gflop_per_frame": flops / 1e9,
+                "floor_ms": 1e3 * flops / peak,
+                "streaming_over_floor": streaming / (1e3 * flops / peak),
+                "streaming_over_expert_all": streaming / experts["all"]["median_ms"],
+                "streaming_over_expert_nearest": streaming / experts["nearest"]["median_ms"]}
+    write_result({"benchmark": "latency", "machine": {**machine(), "torch": torch.__version__,
+                                                      "threads": 1},
+                  "gemm_peak_gflops_1thread": peak / 1e9, "expert": experts,
+                  "student": presets}, args.out)
+
+
+if __name__ == "__main__":
+    main()
