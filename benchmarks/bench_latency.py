@@ -99,9 +99,9 @@ def student_timings(model: PilotPolicy, checkpoint: Path, observations, tmp: Pat
 
     k = model.config.history
     frames = [torch.tensor(o.depth_m[-k:])[None] for o in observations]
-    velocities = [torch.tensor(np.repeat(o.velocity_b[None], k, 0),
+    velocities = [torch.tensor(np.repeat(o.velocity_h[None], k, 0),
                                dtype=torch.float32)[None] for o in observations]
-    goals = [torch.tensor(o.goal_b, dtype=torch.float32)[None] for o in observations]
+    goals = [torch.tensor(o.goal_h, dtype=torch.float32)[None] for o in observations]
     eager = []
     with torch.no_grad():
         for d, v, g in zip(frames, velocities, goals, strict=True):
@@ -127,7 +127,7 @@ def student_timings(model: PilotPolicy, checkpoint: Path, observations, tmp: Pat
     streaming = []
     for o in observations:
         started = time.perf_counter()
-        runtime.step(o.depth_m[-1], o.velocity_b, o.goal_b)
+        runtime.step(o.depth_m[-1], o.velocity_h, o.goal_h)
         streaming.append(time.perf_counter() - started)
     return {"torch_eager_full": stats(eager[2:]), "onnx_full": stats(full[2:]),
             "onnx_streaming": stats(streaming[2:])}

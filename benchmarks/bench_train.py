@@ -34,16 +34,16 @@ def synthetic_batch(config: PolicyConfig, windows: int, window: int) -> dict:
     return {
         "depth_m": torch.rand(windows, T, config.depth_height, config.depth_width,
                               generator=g) * 7,
-        "velocity_b": torch.randn(windows, T, 3, generator=g),
-        "goal_b": torch.randn(windows, window, 3, generator=g) * 10,
+        "velocity_h": torch.randn(windows, T, 3, generator=g),
+        "goal_h": torch.randn(windows, window, 3, generator=g) * 10,
         "valid": torch.ones(windows, window),
-        "control_points_b": torch.randn(windows, window, 3, 6, 3, generator=g),
-        "accel_cmd_b": torch.randn(windows, window, 15, 3, generator=g),
-        "halfspace_normals_b": torch.randn(windows, window, 15, 10, 3, generator=g),
-        "halfspace_offsets_b": torch.randn(windows, window, 15, 10, generator=g),
-        "velocity_normals_b": n.expand(windows, window, *n.shape),
-        "acceleration_normals_b": n.expand(windows, window, *n.shape),
-        "headings_b": torch.zeros(windows, window, 13, 3),
+        "control_points_h": torch.randn(windows, window, 3, 6, 3, generator=g),
+        "accel_cmd_h": torch.randn(windows, window, 15, 3, generator=g),
+        "halfspace_normals_h": torch.randn(windows, window, 15, 10, 3, generator=g),
+        "halfspace_offsets_h": torch.randn(windows, window, 15, 10, generator=g),
+        "velocity_normals_h": n.expand(windows, window, *n.shape),
+        "acceleration_normals_h": n.expand(windows, window, *n.shape),
+        "headings_h": torch.zeros(windows, window, 13, 3),
     }
 
 

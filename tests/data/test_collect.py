@@ -48,7 +48,7 @@ def test_store_holds_every_episode_in_order(reference):
     t = store.read("time_s")
     assert np.all(t[np.concatenate([[0], ends[:-1]])] == 0)
     # the recorded control points start at the vehicle (relative frame)
-    points = store.read("control_points_b")
+    points = store.read("control_points_h")
     assert np.abs(points[:, 0, 0]).max() < 1e-4
     info = store.info()
     assert info["episodes"] == 3 and info["bytes_per_step"] > 0
@@ -60,8 +60,8 @@ def test_recorded_halfspaces_hold_for_the_expert_plan(reference):
     from pilot.geometry.bezier import PiecewiseBezier
 
     store = DemoStore(reference)
-    points = store.read("control_points_b")
-    normals, offsets = store.read("halfspace_normals_b"), store.read("halfspace_offsets_b")
+    points = store.read("control_points_h")
+    normals, offsets = store.read("halfspace_normals_h"), store.read("halfspace_offsets_h")
     times = np.arange(1, 16) * 0.1
     margins = []
     for t in range(0, len(points), 7):

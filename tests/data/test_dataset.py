@@ -20,11 +20,11 @@ def test_sample_shapes_and_dtypes(store_path):
     ds = DemoDataset(store_path, history=10)
     sample = ds[0]
     k, M, m1, n, H, K = 10, 3, 6, 3, 15, 10
-    expected = {"depth_m": (k, 64, 112), "velocity_b": (k, 3), "goal_b": (3,),
-                "control_points_b": (M, m1, n),
-                "accel_cmd_b": (H, n), "halfspace_normals_b": (H, K, n),
-                "halfspace_offsets_b": (H, K), "velocity_normals_b": (10, n),
-                "acceleration_normals_b": (10, n), "headings_b": (M * 5 - 2, n)}
+    expected = {"depth_m": (k, 64, 112), "velocity_h": (k, 3), "goal_h": (3,),
+                "control_points_h": (M, m1, n),
+                "accel_cmd_h": (H, n), "halfspace_normals_h": (H, K, n),
+                "halfspace_offsets_h": (H, K), "velocity_normals_h": (10, n),
+                "acceleration_normals_h": (10, n), "headings_h": (M * 5 - 2, n)}
     assert {key: tuple(v.shape) for key, v in sample.items()} == expected
     assert all(v.dtype == torch.float32 for v in sample.values())
     assert float(sample["depth_m"].max()) <= 7.0 + 1e-3
@@ -70,4 +70,4 @@ def test_windows_hold_their_history_and_equal_the_per_step_samples(store_path):
     for j in range(5):  # frames j .. j+k-1 of the window are step first+j's history
         sample = steps[first + j]
         assert torch.equal(item["depth_m"][j:j + 4], sample["depth_m"])
-        assert torch.equal(item["control_points_b"][j], sample["control_points_b"])
+        assert torch.equal(item["control_points_h"][j], sample["control_points_h"])

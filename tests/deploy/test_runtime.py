@@ -39,7 +39,7 @@ def recorded_inputs(steps: int = 13):
     flyer.reset(episode.context())
     out = []
     for _ in range(steps):
-        out.append((observation.depth_m[-1], observation.velocity_b, observation.goal_b))
+        out.append((observation.depth_m[-1], observation.velocity_h, observation.goal_h))
         observation = episode.advance(flyer.plan(observation))
     return out
 
@@ -83,7 +83,7 @@ def test_bad_inputs_fail_before_inference(exported):
         runtime.step((depth * 1000).astype(np.uint16), velocity, goal)
     with pytest.raises(RuntimeInputError, match="millimetres"):
         runtime.step(depth * 1000, velocity, goal)
-    with pytest.raises(RuntimeInputError, match="velocity_b"):
+    with pytest.raises(RuntimeInputError, match="velocity_h"):
         runtime.step(depth, [np.nan, 0, 0], goal)
     noisy = depth.copy()
     noisy[0, :3] = np.nan

@@ -30,12 +30,12 @@ def batch_for(points: torch.Tensor, min_speed: float = 0.0, heading=(0, 0, 0)):
     hs_normals[:, :, 0, 1] = 1.0
     hs_offsets = torch.zeros(1, 15, 10)
     hs_offsets[:, :, 0] = -1.0
-    batch = {"control_points_b": points,
-             "velocity_normals_b": torch.tensor(normals, dtype=torch.float32)[None],
-             "acceleration_normals_b": torch.tensor(normals, dtype=torch.float32)[None],
-             "halfspace_normals_b": hs_normals, "halfspace_offsets_b": hs_offsets,
-             "headings_b": torch.tensor(heading, dtype=torch.float32).expand(1, 13, 3)}
-    assert batch["velocity_normals_b"].shape == (1, F, 3)
+    batch = {"control_points_h": points,
+             "velocity_normals_h": torch.tensor(normals, dtype=torch.float32)[None],
+             "acceleration_normals_h": torch.tensor(normals, dtype=torch.float32)[None],
+             "halfspace_normals_h": hs_normals, "halfspace_offsets_h": hs_offsets,
+             "headings_h": torch.tensor(heading, dtype=torch.float32).expand(1, 13, 3)}
+    assert batch["velocity_normals_h"].shape == (1, F, 3)
     loss = PilotLoss(PolicyConfig(), LossWeights(), 3.0 * bounds, 4.0 * bounds, min_speed)
     return loss, batch
 
@@ -77,7 +77,7 @@ def test_the_expert_targets_of_a_real_store_nearly_satisfy_their_constraints(sma
     batch = {k: torch.stack([it[k] for it in items]) for k in items[0]}
     loss = PilotLoss(PolicyConfig(), LossWeights(), ds.bounds["velocity"],
                      ds.bounds["acceleration"], ds.bounds["min_speed"])
-    _, terms = loss(batch["control_points_b"], batch)
+    _, terms = loss(batch["control_points_h"], batch)
     assert float(terms["imitation"]) == 0.0
     assert float(terms["lower"]) == 0.0
     assert float(terms["upper"]) < 1e-3  # OSQP's tolerance

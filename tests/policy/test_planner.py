@@ -38,15 +38,15 @@ def test_streaming_equals_the_full_recomputation(checkpoint):
         return ([xs[0]] * k + xs)[-k:]
 
     for _ in range(14):  # past the history length: the ring buffer wraps
-        streamed, _ = planner.step(observation.depth_m[-1], observation.velocity_b,
-                                   observation.goal_b)
+        streamed, _ = planner.step(observation.depth_m[-1], observation.velocity_h,
+                                   observation.goal_h)
         frames.append(observation.depth_m[-1])
-        velocities.append(observation.velocity_b)
+        velocities.append(observation.velocity_h)
         with torch.no_grad():
             full = planner.model(torch.tensor(np.stack(pad(frames)))[None],
                                  torch.tensor(np.stack(pad(velocities)),
                                               dtype=torch.float32)[None],
-                                 torch.tensor(observation.goal_b, dtype=torch.float32)[None])
+                                 torch.tensor(observation.goal_h, dtype=torch.float32)[None])
         np.testing.assert_allclose(streamed, full[0].numpy(), atol=1e-5)
         observation = episode.advance(flyer.plan(observation))
         assert observation is not None
@@ -60,12 +60,12 @@ def test_nonfinite_depth_is_read_as_max_range_and_counted(checkpoint):
     depth = observation.depth_m[-1].copy()
     depth[:4, :5] = np.nan
     depth[10, 10] = np.inf
-    out, count = planner.step(depth, observation.velocity_b, observation.goal_b)
+    out, count = planner.step(depth, observation.velocity_h, observation.goal_h)
     assert count == 21 and np.all(np.isfinite(out))
     planner.reset(episode.context())
     clean = depth.copy()
     clean[~np.isfinite(clean)] = planner.model.config.max_depth_m
-    reference, _ = planner.step(clean, observation.velocity_b, observation.goal_b)
+    reference, _ = planner.step(clean, observation.velocity_h, observation.goal_h)
     np.testing.assert_array_equal(out, reference)
 
 

@@ -3,22 +3,22 @@
 A sample is one planning step ``t`` of one episode, with the last ``history`` steps of
 that episode (padded at the episode's start by repeating its first step, as the episode
 loop pads the observation). Every tensor is float32 (frames as in
-:mod:`pilot.data.record`: body frame relative to the vehicle at step ``t``):
+:mod:`pilot.data.record`: heading frame relative to the vehicle at step ``t``):
 
 ================================  ================  ==============================================
 key                               shape             meaning
 ================================  ================  ==============================================
 ``depth_m``                       [k, h, w]         depth history, oldest first (m; 0 invalid)
-``velocity_b``                    [k, 3]            velocity at each history step, its own body
+``velocity_h``                    [k, 3]            velocity at each history step, its own heading
                                                     frame (m/s); the last row is the current one
-``goal_b``                        [3]               the goal relative to the vehicle (m)
-``control_points_b``              [M, m+1, n]       the expert's plan (m)
-``accel_cmd_b``                   [H, n]            the expert's acceleration commands (m/s²)
-``halfspace_normals_b``           [H, K, n]         obstacle half-spaces nᵀp(t_i) ≥ o
-``halfspace_offsets_b``           [H, K]            their offsets (m)
-``velocity_normals_b``            [F, n]            velocity polytope facets
-``acceleration_normals_b``        [F, n]            acceleration polytope facets
-``headings_b``                    [J, n]            min-speed headings (zeros: none)
+``goal_h``                        [3]               the goal relative to the vehicle (m)
+``control_points_h``              [M, m+1, n]       the expert's plan (m)
+``accel_cmd_h``                   [H, n]            the expert's acceleration commands (m/s²)
+``halfspace_normals_h``           [H, K, n]         obstacle half-spaces nᵀp(t_i) ≥ o
+``halfspace_offsets_h``           [H, K]            their offsets (m)
+``velocity_normals_h``            [F, n]            velocity polytope facets
+``acceleration_normals_h``        [F, n]            acceleration polytope facets
+``headings_h``                    [J, n]            min-speed headings (zeros: none)
 ================================  ================  ==============================================
 
 The polytope right-hand sides and the minimum speed are the same for every step:
@@ -36,8 +36,8 @@ import torch
 from pilot.data.store import DemoStore
 from pilot.sim.log import OUTCOMES
 
-PER_STEP = ("control_points_b", "accel_cmd_b", "halfspace_normals_b", "halfspace_offsets_b",
-            "velocity_normals_b", "acceleration_normals_b", "headings_b")
+PER_STEP = ("control_points_h", "accel_cmd_h", "halfspace_normals_h", "halfspace_offsets_h",
+            "velocity_normals_h", "acceleration_normals_h", "headings_h")
 
 
 class DemoDataset(torch.utils.data.Dataset):
@@ -67,8 +67,8 @@ class DemoDataset(torch.utils.data.Dataset):
             chosen = chosen[outcomes[chosen] == OUTCOMES.index("success")]
         self.episodes = chosen
         self.depth_mm = store.read("depth_mm")
-        self.velocity_b = store.read("velocity_b")
-        self.goal_b = store.read("goal_b")
+        self.velocity_h = store.read("velocity_h")
+        self.goal_h = store.read("goal_h")
         self.per_step = {name: store.read(name) for name in PER_STEP}
         fallback = store.read("fallback")
         self._episode_start = np.zeros(store.committed.steps, dtype=np.int64)
@@ -98,8 +98,8 @@ class DemoDataset(torch.utils.data.Dataset):
         past = self.history_steps(t)
         sample = {
             "depth_m": torch.from_numpy(self.depth_mm[past].astype(np.float32) / 1000.0),
-            "velocity_b": torch.from_numpy(self.velocity_b[past].astype(np.float32)),
-            "goal_b": torch.from_numpy(self.goal_b[t].astype(np.float32)),
+            "velocity_h": torch.from_numpy(self.velocity_h[past].astype(np.float32)),
+            "goal_h": torch.from_numpy(self.goal_h[t].astype(np.float32)),
         }
         for name, values in self.per_step.items():
             sample[name] = torch.from_numpy(values[t].astype(np.float32))
@@ -110,9 +110,9 @@ class WindowDataset(DemoDataset):
     """Windows of ``window`` consecutive steps of one episode, for training: the frames
     consecutive samples share are returned (and encoded) once.
 
-    Item shapes: ``depth_m`` [W + k − 1, h, w] and ``velocity_b`` [W + k − 1, 3] (the k − 1
+    Item shapes: ``depth_m`` [W + k − 1, h, w] and ``velocity_h`` [W + k − 1, 3] (the k − 1
     history steps before the window, padded at the episode start, then the window);
-    ``goal_b`` [W, 3]; the per-step targets and constraints with a leading W axis;
+    ``goal_h`` [W, 3]; the per-step targets and constraints with a leading W axis;
     ``valid`` [W] (0 where the expert fell back: leave those out of the loss). Each episode
     is tiled from its start; its last window is shifted back to end at the episode's end
     (episodes shorter than ``window`` are left out).
@@ -141,11 +141,11 @@ class WindowDataset(DemoDataset):
         first = int(self.firsts[i])
         steps = np.arange(first, first + self.window)
         frames = np.concatenate([self.history_steps(first)[:-1], steps])
-        goal = self.goal_b[steps].astype(np.float32)
+        goal = self.goal_h[steps].astype(np.float32)
         sample = {
             "depth_m": torch.from_numpy(self.depth_mm[frames].astype(np.float32) / 1000.0),
-            "velocity_b": torch.from_numpy(self.velocity_b[frames].astype(np.float32)),
-            "goal_b": torch.from_numpy(goal),
+            "velocity_h": torch.from_numpy(self.velocity_h[frames].astype(np.float32)),
+            "goal_h": torch.from_numpy(goal),
             "valid": torch.from_numpy((~self.fallback[steps]).astype(np.float32)),
         }
         for name, values in self.per_step.items():

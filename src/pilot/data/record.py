@@ -1,9 +1,13 @@
 """Fly one demonstration and turn every planning step into the dataset's arrays.
 
-Frames: everything the student sees or predicts is in the **body frame relative to the
-vehicle** at the planning time: a world point p_w maps to p_b = R_wbᵀ (p_w − p_vehicle).
-For the fixed-wing (n = 2, its body is kept level) the plane rotation is the top-left
-2 × 2 block of R_wb.
+Frames: everything the student sees (but the depth image) or predicts is in the
+**heading frame relative to the vehicle** at the planning time: h is gravity-aligned (z up)
+with x along the body's heading (yaw only), and a world point p_w maps to
+p_h = R_whᵀ (p_w − p_vehicle). Not the body frame itself: the quadrotor tilts up to ~22°
+when it accelerates, and targets in the tilted frame depend on an attitude the network
+does not observe (our first student, trained in the body frame, dived at every start). For
+the fixed-wing (n = 2, its body is kept level) h is its body frame and the plane rotation
+the top-left 2 × 2 block of R_wh.
 
 Per planning step (T steps; M segments, m + 1 points, n plan dimensions, H samples, K
 half-space slots, F polytope facets, J headings), see :data:`STEP_ARRAYS`.
@@ -24,22 +28,22 @@ from pilot.world import Arena
 STEP_ARRAYS: dict[str, tuple[str, str]] = {
     "depth_mm": ("uint16", "[T, h, w] newest depth frame, z-depth in mm (0: invalid pixel)"),
     "time_s": ("float32", "[T] time since the episode start (s)"),
-    "velocity_b": ("float32", "[T, 3] velocity, body frame (m/s)"),
-    "acceleration_b": ("float32", "[T, 3] acceleration, body frame (m/s²)"),
-    "goal_b": ("float32", "[T, 3] goal relative to the vehicle, body frame (m)"),
+    "velocity_h": ("float32", "[T, 3] velocity, heading frame (m/s)"),
+    "acceleration_h": ("float32", "[T, 3] acceleration, heading frame (m/s²)"),
+    "goal_h": ("float32", "[T, 3] goal relative to the vehicle, heading frame (m)"),
     "position_w": ("float64", "[T, 3] position, world frame (m)"),
     "rotation_wb": ("float32", "[T, 3, 3] attitude, body to world"),
-    "control_points_b": ("float32", "[T, M, m+1, n] expert plan, body frame, relative (m)"),
-    "accel_cmd_b": ("float32", "[T, H, n] expert plan's acceleration at t = 0, Δt, … "
+    "control_points_h": ("float32", "[T, M, m+1, n] expert plan, heading frame, relative (m)"),
+    "accel_cmd_h": ("float32", "[T, H, n] expert plan's acceleration at t = 0, Δt, … "
                                "(H−1)Δt, Δt the planning period; row 0 is the command over "
-                               "the next planning interval, body frame (m/s²)"),
-    "halfspace_normals_b": ("float32", "[T, H, K, n] obstacle half-spaces nᵀp(t_i) ≥ o at "
-                                       "t_i = i·T_h/H, i = 1..H, body frame, relative "
+                               "the next planning interval, heading frame (m/s²)"),
+    "halfspace_normals_h": ("float32", "[T, H, K, n] obstacle half-spaces nᵀp(t_i) ≥ o at "
+                                       "t_i = i·T_h/H, i = 1..H, heading frame, relative "
                                        "(unused slots: n = 0, o = 0)"),
-    "halfspace_offsets_b": ("float32", "[T, H, K] their offsets o (m)"),
-    "velocity_normals_b": ("float32", "[T, F, n] velocity polytope facets, body frame"),
-    "acceleration_normals_b": ("float32", "[T, F, n] acceleration polytope facets, body"),
-    "headings_b": ("float32", "[T, J, n] headings of the ‖v‖ ≥ v_min linearisation, body "
+    "halfspace_offsets_h": ("float32", "[T, H, K] their offsets o (m)"),
+    "velocity_normals_h": ("float32", "[T, F, n] velocity polytope facets, heading frame"),
+    "acceleration_normals_h": ("float32", "[T, F, n] acceleration polytope facets, heading"),
+    "headings_h": ("float32", "[T, J, n] headings of the ‖v‖ ≥ v_min linearisation, heading "
                               "(zeros: no lower bound)"),
     "fallback": ("bool", "[T] the expert fell back (no QP solution) at this step"),
 }
@@ -113,30 +117,30 @@ def record_demonstration(planner: Planner, arena: Arena, seed: int,
         if plan.trajectory is None or constraints is None:
             raise ValueError(f"planner {planner.name!r} gives no trajectory with constraints; "
                              f"only the expert can be recorded")
-        r_bw = observation.rotation_wb.T[:n, :n]  # world → body, plan dimensions
+        r_hw = observation.rotation_wh.T[:n, :n]  # world → heading frame, plan dimensions
         p0 = observation.position_w[:n]
         trajectory = plan.trajectory
         rows["depth_mm"].append(np.clip(np.round(observation.depth_m[-1] * 1000.0), 0, 65535))
         rows["time_s"].append(observation.time_s)
-        rows["velocity_b"].append(observation.velocity_b)
-        rows["acceleration_b"].append(observation.acceleration_b)
-        rows["goal_b"].append(observation.goal_b)
+        rows["velocity_h"].append(observation.velocity_h)
+        rows["acceleration_h"].append(observation.acceleration_h)
+        rows["goal_h"].append(observation.goal_h)
         rows["position_w"].append(observation.position_w)
         rows["rotation_wb"].append(observation.rotation_wb)
-        rows["control_points_b"].append((trajectory.control_points - p0) @ r_bw.T)
-        rows["accel_cmd_b"].append(trajectory.acceleration(accel_times) @ r_bw.T)
+        rows["control_points_h"].append((trajectory.control_points - p0) @ r_hw.T)
+        rows["accel_cmd_h"].append(trajectory.acceleration(accel_times) @ r_hw.T)
         p_bar = trajectory.position(constraints.sample_times)
         normals, offsets = _keep_most_active(constraints.normals, constraints.offsets, p_bar,
                                              slots)
-        # nᵀ p_w ≥ o  ⇔  (R n)ᵀ p_b ≥ o − nᵀ p0
-        rows["halfspace_normals_b"].append(normals @ r_bw.T)
-        rows["halfspace_offsets_b"].append(offsets - normals @ p0)
-        rows["velocity_normals_b"].append(constraints.velocity_normals @ r_bw.T)
-        rows["acceleration_normals_b"].append(constraints.acceleration_normals @ r_bw.T)
+        # nᵀ p_w ≥ o  ⇔  (R n)ᵀ p_h ≥ o − nᵀ p0
+        rows["halfspace_normals_h"].append(normals @ r_hw.T)
+        rows["halfspace_offsets_h"].append(offsets - normals @ p0)
+        rows["velocity_normals_h"].append(constraints.velocity_normals @ r_hw.T)
+        rows["acceleration_normals_h"].append(constraints.acceleration_normals @ r_hw.T)
         J = basis.num_segments * basis.degree - 2
         headings = (np.zeros((J, n)) if constraints.headings is None
-                    else constraints.headings @ r_bw.T)
-        rows["headings_b"].append(headings)
+                    else constraints.headings @ r_hw.T)
+        rows["headings_h"].append(headings)
         rows["fallback"].append(bool(plan.info.get("fallback", False)))
         observation = episode.advance(plan)
     steps = {name: np.asarray(rows[name]).astype(dtype)

@@ -35,7 +35,7 @@ FORMAT = "pilot-demonstrations"
 SCHEMA_VERSION = 1
 META_ARRAYS = {"episode_ends": "int64", "episode_seed": "int64", "episode_outcome": "uint8"}
 #: arrays whose mean and std are kept as normalisation statistics
-STATS_ARRAYS = ("velocity_b", "goal_b", "control_points_b", "accel_cmd_b")
+STATS_ARRAYS = ("velocity_h", "goal_h", "control_points_h", "accel_cmd_h")
 STEP_CHUNK_BYTES = 4 << 20  # about 4 MiB of raw data per chunk
 META_CHUNK = 4096
 

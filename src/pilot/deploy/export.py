@@ -1,7 +1,7 @@
 """``pilot export``: the student as one streaming ONNX graph (needs torch; see
 :mod:`pilot.deploy.runtime` for the graph's inputs, outputs and units).
 
-Graph inputs: ``depth_m`` float[1, H, W] (m), ``velocity_b`` float[1, 3], ``goal_b``
+Graph inputs: ``depth_m`` float[1, H, W] (m), ``velocity_h`` float[1, 3], ``goal_h``
 float[1, 3], ``features_in`` float[1, S, D] (the previous k − 1 encoder features with
 their velocities; S = max(k − 1, 1)), ``first`` float[1] (1 on a flight's first step);
 outputs: the network output float[1, *output_shape] and ``features_out`` float[1, S, D].
@@ -35,14 +35,14 @@ class StreamingStep(nn.Module):
         self.model = model
         self.k = model.config.history
 
-    def forward(self, depth_m, velocity_b, goal_b, features_in, first):
-        feature = self.model.encode(depth_m, velocity_b)[:, None]  # [1, 1, D]
+    def forward(self, depth_m, velocity_h, goal_h, features_in, first):
+        feature = self.model.encode(depth_m, velocity_h)[:, None]  # [1, 1, D]
         if self.k == 1:
-            return self.model.head(feature, goal_b), features_in
+            return self.model.head(feature, goal_h), features_in
         past = torch.where(first.reshape(1, 1, 1) > 0.5,
                            feature.expand(-1, self.k - 1, -1), features_in)
         window = torch.cat([past, feature], dim=1)  # [1, k, D]
-        return self.model.head(window, goal_b), window[:, 1:]
+        return self.model.head(window, goal_h), window[:, 1:]
 
 
 def weights_sha256(model: PilotPolicy) -> str:
@@ -73,7 +73,7 @@ def export_onnx(checkpoint: str | Path | None, out: str | Path) -> Path:
         warnings.simplefilter("ignore")  # the tracer's notes on shape checks and slices
         torch.onnx.export(step, example_inputs(model), str(out), dynamo=False,
                           opset_version=OPSET,
-                          input_names=["depth_m", "velocity_b", "goal_b", "features_in",
+                          input_names=["depth_m", "velocity_h", "goal_h", "features_in",
                                        "first"],
                           output_names=["output", "features_out"])
     graph = onnx.load(str(out))

@@ -1,4 +1,4 @@
-"""The onboard piece: ``Runtime(model.onnx).step(depth_m, velocity_b, goal_b)``.
+"""The onboard piece: ``Runtime(model.onnx).step(depth_m, velocity_h, goal_h)``.
 
 The ONNX graph (written by :func:`pilot.deploy.export.export_onnx`) is one streaming step
 with its state made explicit: it encodes the newest frame and runs the TCN + MLP head on
@@ -9,9 +9,11 @@ onnxruntime only.
 
 Units and frames: ``depth_m`` float[H, W] z-depth in metres (0: invalid pixel; NaN/inf are
 read as no return, i.e. the model's max range, and counted in ``nonfinite_pixels``);
-``velocity_b`` float[3] m/s and ``goal_b`` float[3] m (goal relative to the vehicle), body
-frame. The output is float[M, m+1, n] control points in metres, body frame relative to the
-vehicle (``pilot-a``: float[H, n] accelerations, m/s²).
+``velocity_h`` float[3] m/s and ``goal_h`` float[3] m (goal relative to the vehicle) in the
+heading frame: gravity-aligned, x along the vehicle's heading (yaw only; the body frame
+with roll and pitch removed — see :mod:`pilot.data.record`). The output is float[M, m+1, n]
+control points in metres, heading frame relative to the vehicle (``pilot-a``: float[H, n]
+accelerations, m/s²).
 """
 
 from __future__ import annotations
@@ -96,7 +98,7 @@ class Runtime:
         self._state = np.zeros(self._state_shape, dtype=np.float32)
         self._first = np.ones(1, dtype=np.float32)
 
-    def _check(self, depth_m, velocity_b, goal_b) -> tuple[np.ndarray, ...]:
+    def _check(self, depth_m, velocity_h, goal_h) -> tuple[np.ndarray, ...]:
         depth = np.asarray(depth_m)
         if depth.shape != self.depth_shape:
             raise RuntimeInputError(f"depth must be float[{self.depth_shape[0]}, "
@@ -115,20 +117,20 @@ class Runtime:
                                     f"; got values in [{depth.min():g}, {depth.max():g}] "
                                     f"(millimetres? divide by 1000)")
         vectors = []
-        for name, x in (("velocity_b", velocity_b), ("goal_b", goal_b)):
+        for name, x in (("velocity_h", velocity_h), ("goal_h", goal_h)):
             x = np.asarray(x, dtype=np.float32).reshape(-1)
             if x.shape != (3,) or not np.all(np.isfinite(x)):
-                raise RuntimeInputError(f"{name} must be 3 finite numbers (body frame), got "
+                raise RuntimeInputError(f"{name} must be 3 finite numbers (heading frame), got "
                                         f"{np.asarray(x).tolist()}")
             vectors.append(x[None])
         self.nonfinite_pixels += count
         return depth[None], vectors[0], vectors[1]
 
-    def step(self, depth_m: np.ndarray, velocity_b: np.ndarray,
-             goal_b: np.ndarray) -> np.ndarray:
+    def step(self, depth_m: np.ndarray, velocity_h: np.ndarray,
+             goal_h: np.ndarray) -> np.ndarray:
         """One planning step (see the module docstring for units): the output, float64."""
-        depth, velocity, goal = self._check(depth_m, velocity_b, goal_b)
-        feed = {"depth_m": depth, "velocity_b": velocity, "goal_b": goal,
+        depth, velocity, goal = self._check(depth_m, velocity_h, goal_h)
+        feed = {"depth_m": depth, "velocity_h": velocity, "goal_h": goal,
                 "features_in": self._state, "first": self._first}
         output, state = self.session.run(None, {k: v for k, v in feed.items()
                                                  if k in self._inputs})
@@ -137,7 +139,7 @@ class Runtime:
         return output[0].astype(np.float64)
 
     def trajectory(self, control_points: np.ndarray) -> PiecewiseBezier:
-        """The output of ``step`` as a curve (body frame at the planning time, relative):
+        """The output of ``step`` as a curve (heading frame at the planning time, relative):
         ``.position(t)``, ``.velocity(t)``, ``.acceleration(t)`` for a tracking controller."""
         if self.config["target"] != "control_points":
             raise RuntimeInputError("this model predicts accelerations, not control points")

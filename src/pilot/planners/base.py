@@ -51,6 +51,30 @@ class Observation:
         return self.rotation_wb @ self.velocity_b
 
     @property
+    def rotation_wh(self) -> np.ndarray:
+        """float[3, 3] the heading frame h: gravity-aligned (z up), x along the body's
+        heading (yaw only; the student's frame — see :mod:`pilot.data.record`)."""
+        x_axis = self.rotation_wb[:, 0]
+        yaw = np.arctan2(x_axis[1], x_axis[0])
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    @property
+    def velocity_h(self) -> np.ndarray:
+        """float[3] velocity in the heading frame (m/s)."""
+        return self.rotation_wh.T @ self.velocity_w
+
+    @property
+    def acceleration_h(self) -> np.ndarray:
+        """float[3] acceleration in the heading frame (m/s²)."""
+        return self.rotation_wh.T @ self.acceleration_w
+
+    @property
+    def goal_h(self) -> np.ndarray:
+        """float[3] goal relative to the vehicle in the heading frame (m)."""
+        return self.rotation_wh.T @ (self.rotation_wb @ self.goal_b)
+
+    @property
     def acceleration_w(self) -> np.ndarray:
         return self.rotation_wb @ self.acceleration_b
 

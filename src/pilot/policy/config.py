@@ -5,7 +5,7 @@ Variants (paper §IV, ablations), all one class (:class:`~pilot.policy.model.Pil
 =============  =====  ========  ===========================================================
 variant        k      temporal  predicts
 =============  =====  ========  ===========================================================
-``pilot``      10     TCN       Bézier control points (body frame, relative)
+``pilot``      10     TCN       Bézier control points (heading frame, relative)
 ``pilot-s``    1      none      control points from the current frame only
 ``pilot-a``    10     TCN       the expert's acceleration commands (integrated to a plan)
 ``pilot-h5``   5      TCN       control points

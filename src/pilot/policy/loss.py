@@ -1,4 +1,4 @@
-"""The constraint-aware imitation loss (paper eqs. 19–21), body frame, relative.
+"""The constraint-aware imitation loss (paper eqs. 19–21), heading frame, relative.
 
 For a batch of predicted control points U_θ float[B, M, m+1, n] and the recorded expert
 data (:mod:`pilot.data.dataset` keys):
@@ -66,24 +66,24 @@ class PilotLoss:
         velocity = maps.derivative_points(points, 1)  # [B, M·m, n]
         acceleration = maps.derivative_points(points, 2)  # [B, M·(m−1), n]
         # the first two velocity points are fixed by the initial state: bounds apply from j=2
-        headings = batch["headings_b"]  # [B, J, n]
+        headings = batch["headings_h"]  # [B, J, n]
         free = velocity[:, 2:2 + headings.shape[1]]
         lower = F.relu(self.min_speed * headings.norm(dim=-1)
                        - (headings * free).sum(-1)).mean(-1) * self.scale[1]
-        upper_v = F.relu(torch.einsum("bfn,bjn->bjf", batch["velocity_normals_b"], velocity)
+        upper_v = F.relu(torch.einsum("bfn,bjn->bjf", batch["velocity_normals_h"], velocity)
                          - self.velocity_bound).mean((-1, -2)) * self.scale[1]
-        upper_a = F.relu(torch.einsum("bfn,bjn->bjf", batch["acceleration_normals_b"],
+        upper_a = F.relu(torch.einsum("bfn,bjn->bjf", batch["acceleration_normals_h"],
                                       acceleration) - self.acceleration_bound).mean((-1, -2))
         upper_a = upper_a * self.scale[2]
-        expert = batch["control_points_b"]
+        expert = batch["control_points_h"]
         p0 = expert[:, 0, 0]
         v0 = maps.derivative_points(expert, 1)[:, 0]
         a0 = maps.derivative_points(expert, 2)[:, 0]
         residual = maps.continuity_residual(points, p0, v0, a0) * self.continuity_scale
         continuity = residual.abs().mean(-1)
         positions = maps.sample(points)  # [B, H, n]
-        margin = (batch["halfspace_offsets_b"]
-                  - torch.einsum("bhkn,bhn->bhk", batch["halfspace_normals_b"], positions))
+        margin = (batch["halfspace_offsets_h"]
+                  - torch.einsum("bhkn,bhn->bhk", batch["halfspace_normals_h"], positions))
         obstacle = F.relu(margin).mean((-1, -2))
         return {"lower": lower.mean(), "upper": (upper_v + upper_a).mean(),
                 "continuity": continuity.mean(), "obstacle": obstacle.mean()}
@@ -91,9 +91,9 @@ class PilotLoss:
     def __call__(self, prediction: torch.Tensor, batch: dict[str, torch.Tensor]
                  ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         if self.config.target == "acceleration":
-            imitation = F.smooth_l1_loss(prediction, batch["accel_cmd_b"])
+            imitation = F.smooth_l1_loss(prediction, batch["accel_cmd_h"])
             return imitation, {"imitation": imitation}
-        terms = {"imitation": F.smooth_l1_loss(prediction, batch["control_points_b"]),
+        terms = {"imitation": F.smooth_l1_loss(prediction, batch["control_points_h"]),
                  **self.constraint_terms(prediction, batch)}
         w = self.weights
         total = (terms["imitation"] + w.lower * terms["lower"] + w.upper * terms["upper"]

@@ -10,7 +10,7 @@
 
 g_d is the goal direction of paper eq. (14), pointing *toward* the goal (the paper writes
 p_t − p_g; the sign is immaterial to the network): g_d = Δ/‖Δ‖ when ‖Δ‖ ≥ 1 m, else Δ, with
-Δ the goal relative to the vehicle in the body frame. Normalisation (depth, velocity,
+Δ the goal relative to the vehicle in the heading frame. Normalisation (depth, velocity,
 target mean/std) lives in the module's buffers, so inputs and outputs are in SI units.
 
 The encoder is torchvision's ResNet-18 layout built from torchvision's ``BasicBlock`` with a
@@ -78,18 +78,18 @@ class TCN(nn.Module):
         return x.transpose(1, 2)
 
 
-def goal_feature(goal_b: torch.Tensor) -> torch.Tensor:
+def goal_feature(goal_h: torch.Tensor) -> torch.Tensor:
     """Paper eq. (14), toward the goal: float[..., 3] → float[..., 3]."""
-    distance = goal_b.norm(dim=-1, keepdim=True)
-    return goal_b / distance.clamp(min=1.0)
+    distance = goal_h.norm(dim=-1, keepdim=True)
+    return goal_h / distance.clamp(min=1.0)
 
 
 class PilotPolicy(nn.Module):
-    """The student: ``forward(depth_m, velocity_b, goal_b)``.
+    """The student: ``forward(depth_m, velocity_h, goal_h)``.
 
     Shapes: depth float[B, k, H, W] (m, z-depth; 0 = invalid), velocity float[B, k, 3]
-    (m/s, each step's body frame), goal float[B, 3] (m, relative, body frame) → float[B,
-    *config.output_shape] (control points in m, body frame relative to the vehicle; or,
+    (m/s, each step's heading frame), goal float[B, 3] (m, relative, heading frame) → float[B,
+    *config.output_shape] (control points in m, heading frame relative to the vehicle; or,
     for ``pilot-a``, accelerations in m/s²).
     """
 
@@ -119,7 +119,7 @@ class PilotPolicy(nn.Module):
         self.target_std.copy_(torch.as_tensor(std, dtype=torch.float32).clamp(min=1e-3))
 
     # --- the two halves, for streaming ------------------------------------------------
-    def encode(self, depth_m: torch.Tensor, velocity_b: torch.Tensor) -> torch.Tensor:
+    def encode(self, depth_m: torch.Tensor, velocity_h: torch.Tensor) -> torch.Tensor:
         """F̄: depth float[N, H, W], velocity float[N, 3] → float[N, 8·width + 3]."""
         c = self.config
         if tuple(depth_m.shape[-2:]) != (c.depth_height, c.depth_width):
@@ -127,27 +127,27 @@ class PilotPolicy(nn.Module):
                              f"{tuple(depth_m.shape[-2:])}")
         x = (depth_m / c.max_depth_m).unsqueeze(1).contiguous(
             memory_format=torch.channels_last)
-        return torch.cat([self.encoder(x), velocity_b / c.max_speed_mps], dim=-1)
+        return torch.cat([self.encoder(x), velocity_h / c.max_speed_mps], dim=-1)
 
-    def head(self, features: torch.Tensor, goal_b: torch.Tensor) -> torch.Tensor:
+    def head(self, features: torch.Tensor, goal_h: torch.Tensor) -> torch.Tensor:
         """features float[B, k, D] (oldest first), goal float[B, 3] → the output."""
         if self.tcn is not None:
             embedding = self.tcn(features)[:, -1]
         else:
             embedding = features[:, -1]
-        y = self.mlp(torch.cat([embedding, goal_feature(goal_b)], dim=-1))
+        y = self.mlp(torch.cat([embedding, goal_feature(goal_h)], dim=-1))
         return self.target_mean + self.target_std * y.reshape(len(y), *self.config.output_shape)
 
-    def forward(self, depth_m: torch.Tensor, velocity_b: torch.Tensor,
-                goal_b: torch.Tensor) -> torch.Tensor:
+    def forward(self, depth_m: torch.Tensor, velocity_h: torch.Tensor,
+                goal_h: torch.Tensor) -> torch.Tensor:
         B, k = depth_m.shape[:2]
         if k != self.config.history:
             raise ValueError(f"the model takes {self.config.history} frames, got {k}")
-        features = self.encode(depth_m.flatten(0, 1), velocity_b.flatten(0, 1))
-        return self.head(features.reshape(B, k, -1), goal_b)
+        features = self.encode(depth_m.flatten(0, 1), velocity_h.flatten(0, 1))
+        return self.head(features.reshape(B, k, -1), goal_h)
 
-    def forward_windows(self, depth_m: torch.Tensor, velocity_b: torch.Tensor,
-                        goal_b: torch.Tensor) -> torch.Tensor:
+    def forward_windows(self, depth_m: torch.Tensor, velocity_h: torch.Tensor,
+                        goal_h: torch.Tensor) -> torch.Tensor:
         """Every step of windows of consecutive steps, each frame encoded once.
 
         depth float[B, W + k − 1, H, W] and velocity float[B, W + k − 1, 3] (the k − 1
@@ -157,9 +157,9 @@ class PilotPolicy(nn.Module):
         B, T = depth_m.shape[:2]
         k = self.config.history
         W = T - k + 1
-        features = self.encode(depth_m.flatten(0, 1), velocity_b.flatten(0, 1))
+        features = self.encode(depth_m.flatten(0, 1), velocity_h.flatten(0, 1))
         features = features.reshape(B, T, -1)
         windows = features.unfold(1, k, 1)  # [B, W, D, k]
         windows = windows.permute(0, 1, 3, 2).reshape(B * W, k, -1)
-        out = self.head(windows, goal_b.reshape(B * W, 3))
+        out = self.head(windows, goal_h.reshape(B * W, 3))
         return out.reshape(B, W, *self.config.output_shape)

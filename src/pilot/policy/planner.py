@@ -3,7 +3,7 @@
 Streaming, as onboard: each ``plan`` encodes only the newest depth frame, keeps the last k
 encoder features (with their velocities) in a ring buffer — filled with the first one at
 the start of a trial, as the training data is padded — and runs the TCN + MLP head on it.
-The network's body-frame output becomes a world-frame plan: control points directly;
+The network's heading-frame output becomes a world-frame plan: control points directly;
 ``pilot-a``'s accelerations are integrated from the current velocity (piecewise constant
 over Δt = T_h / H) and fitted by a Bézier pinned at the vehicle.
 
@@ -83,13 +83,13 @@ class StudentPlanner(Planner):
         self._fit_times = np.linspace(0.0, horizon, 4 * b.num_points)
 
     @torch.no_grad()
-    def step(self, depth_m: np.ndarray, velocity_b: np.ndarray, goal_b: np.ndarray
+    def step(self, depth_m: np.ndarray, velocity_h: np.ndarray, goal_h: np.ndarray
              ) -> tuple[np.ndarray, int]:
-        """One streaming step: the network output (body frame) and the count of non-finite
+        """One streaming step: the network output (heading frame) and the count of non-finite
         pixels replaced."""
         if self.runtime is not None:
             before = self.runtime.nonfinite_pixels
-            output = self.runtime.step(depth_m, velocity_b, goal_b)
+            output = self.runtime.step(depth_m, velocity_h, goal_h)
             return output, self.runtime.nonfinite_pixels - before
         c = self.model.config
         depth = np.asarray(depth_m, dtype=np.float32)
@@ -98,29 +98,29 @@ class StudentPlanner(Planner):
         if count:
             depth = np.where(bad, np.float32(c.max_depth_m), depth)
         feature = self.model.encode(torch.from_numpy(depth)[None],
-                                    torch.as_tensor(velocity_b, dtype=torch.float32)[None])
+                                    torch.as_tensor(velocity_h, dtype=torch.float32)[None])
         if not self._buffer:
             self._buffer.extend([feature] * c.history)
         else:
             self._buffer.append(feature)
         window = torch.stack(list(self._buffer), dim=1)  # [1, k, D]
-        goal = torch.as_tensor(goal_b, dtype=torch.float32)[None]
+        goal = torch.as_tensor(goal_h, dtype=torch.float32)[None]
         return self.model.head(window, goal)[0].numpy().astype(float), count
 
     def plan(self, observation: Observation, privileged: Arena | None = None) -> Plan:
         n = self.context.basis.dim
-        output, count = self.step(observation.depth_m[-1], observation.velocity_b,
-                                  observation.goal_b)
+        output, count = self.step(observation.depth_m[-1], observation.velocity_h,
+                                  observation.goal_h)
         self.nonfinite_pixels += count
-        r_wb = observation.rotation_wb[:n, :n]
+        r_wh = observation.rotation_wh[:n, :n]
         p0 = observation.position_w[:n]
         basis = self.context.basis
         if self.model.config.target == "acceleration":
-            accelerations_w = output @ r_wb.T  # [H, n]
+            accelerations_w = output @ r_wh.T  # [H, n]
             samples = self._integrate(p0, observation.velocity_w[:n], accelerations_w)
             points = fit_positions(basis, self._fit_times, samples, p0)
         else:
-            points = output @ r_wb.T + p0
+            points = output @ r_wh.T + p0
         return Plan(trajectory=PiecewiseBezier(points, basis.segment_duration),
                     info={"nonfinite_pixels": count})
 

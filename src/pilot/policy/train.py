@@ -65,14 +65,14 @@ def _flatten(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     """Window items [B, W, ...] → per-step [B·W, ...], valid steps only."""
     valid = batch["valid"].flatten() > 0
     return {key: value.flatten(0, 1)[valid] for key, value in batch.items()
-            if key not in ("depth_m", "velocity_b", "goal_b", "valid")}
+            if key not in ("depth_m", "velocity_h", "goal_h", "valid")}
 
 
 def _step_loss(model: PilotPolicy, loss_fn: PilotLoss, batch, bf16: bool):
     autocast = torch.autocast("cpu", dtype=torch.bfloat16) if bf16 else nullcontext()
     with autocast:
-        prediction = model.forward_windows(batch["depth_m"], batch["velocity_b"],
-                                           batch["goal_b"])
+        prediction = model.forward_windows(batch["depth_m"], batch["velocity_h"],
+                                           batch["goal_h"])
     prediction = prediction.float().flatten(0, 1)[batch["valid"].flatten() > 0]
     total, terms = loss_fn(prediction, _flatten(batch))
     return total, terms, prediction
@@ -132,7 +132,7 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
         torch.set_rng_state(state["torch_rng"])
         first_epoch, history = state["epoch"], state["history"]
     else:
-        target = "accel_cmd_b" if policy_config.target == "acceleration" else "control_points_b"
+        target = "accel_cmd_h" if policy_config.target == "acceleration" else "control_points_h"
         steps = np.concatenate([np.arange(s, s + config.window) for s in train_set.firsts])
         values = train_set.per_step[target][steps].astype(np.float64)
         model.set_target_statistics(values.mean(0), values.std(0))
@@ -196,7 +196,7 @@ def evaluate_loss(model: PilotPolicy, loss_fn: PilotLoss, dataset: WindowDataset
     for batch in _batches(dataset, windows, 0, 0, shuffle=False):
         _, terms, prediction = _step_loss(model, loss_fn, batch, bf16)
         if model.config.target == "control_points":
-            expert = _flatten(batch)["control_points_b"]
+            expert = _flatten(batch)["control_points_h"]
             error = (prediction[:, -1, -1] - expert[:, -1, -1]).norm(dim=-1).mean()
             terms = {**terms, "final_error_m": error}
         for key, value in terms.items():
