@@ -10,7 +10,8 @@ policy: {variant: pilot}
 epochs: 12
 batch_size: 64        # samples (paper Table II)
 window: 8             # consecutive steps per sequence; 8 sequences per batch
-learning_rate: 0.0005 # paper: 1e-4 over 200 epochs; our CPU budget allows ~12
+learning_rate: 0.0005 # paper: 1e-4 constant over 200 epochs; our CPU budget allows ~12
+lr_schedule: cosine   # to 0 over the run
 validation_fraction: 0.1
 success_only: true
 seed: 0

@@ -39,6 +39,35 @@ def test_resume_continues_to_the_same_weights(small_store, tmp_path):
     assert list((tmp_path / "split" / "tb").iterdir())  # TensorBoard events
 
 
+def test_a_killed_cosine_run_resumes_to_the_same_weights(small_store, tmp_path,
+                                                         monkeypatch):
+    import pilot.policy.train as train_module
+
+    whole = train(config(small_store, tmp_path / "whole", 2, lr_schedule="cosine"),
+                  progress=False)
+    real, calls = train_module.evaluate_loss, []
+
+    def dies_in_epoch_2(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # killed before epoch 2 is saved
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(train_module, "evaluate_loss", dies_in_epoch_2)
+    run = config(small_store, tmp_path / "killed", 2, lr_schedule="cosine")
+    with pytest.raises(KeyboardInterrupt):
+        train(run, progress=False)
+    monkeypatch.undo()
+    assert load_checkpoint(tmp_path / "killed" / "model.safetensors")[1]["epochs"] == 1
+    resumed = train(run, resume=True, progress=False)
+    a, b = load_checkpoint(whole.checkpoint)[0], load_checkpoint(resumed.checkpoint)[0]
+    for (name, x), (_, y) in zip(a.state_dict().items(), b.state_dict().items(), strict=True):
+        assert torch.equal(x, y), name
+    with pytest.raises(ValueError, match="epochs"):  # the schedule spans the epochs
+        train(config(small_store, tmp_path / "killed", 3, lr_schedule="cosine"), resume=True,
+              progress=False)
+
+
 def test_resume_refuses_a_changed_config_and_a_fresh_run_an_existing_dir(small_store,
                                                                          tmp_path):
     train(config(small_store, tmp_path / "run", 1), progress=False)

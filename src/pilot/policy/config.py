@@ -164,6 +164,7 @@ class TrainConfig:
     batch_size: int = 64
     window: int = 8
     learning_rate: float = 1e-4
+    lr_schedule: str = "constant"
     validation_fraction: float = 0.1
     success_only: bool = True
     seed: int = 0
@@ -173,6 +174,7 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         check_choice(self.preset, PRESETS, "preset")
+        check_choice(self.lr_schedule, ("constant", "cosine"), "lr_schedule")
         for name in ("epochs", "batch_size", "window"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

@@ -13,12 +13,14 @@ validation pass and a checkpoint; the run directory holds::
 
 The shuffling of epoch e is seeded by (seed, e), so ``resume`` after a kill continues to
 the same weights as an uninterrupted run (same machine, same thread count). A resumed run
-must have the same settings except ``epochs``, which may grow to train longer.
+must have the same settings except ``epochs``, which may grow to train longer (constant
+learning rate only).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import time
 from contextlib import nullcontext
 from dataclasses import dataclass
@@ -79,12 +81,15 @@ def _step_loss(model: PilotPolicy, loss_fn: PilotLoss, batch, bf16: bool):
 
 
 def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
-    """Refuse to resume with other settings; ``epochs`` may grow (train longer)."""
+    """Refuse to resume with other settings; ``epochs`` may grow (train longer) under a
+    constant learning rate (a cosine schedule spans the epochs: changing them changes it)."""
     saved = json.loads((out / "config.json").read_text())
-    ignore = lambda d: {**d, "train": {**d["train"], "epochs": None}}  # noqa: E731
+    free = () if resolved["train"]["lr_schedule"] == "cosine" else ("epochs",)
+    ignore = lambda d: {**d, "train": {k: v for k, v in d["train"].items()  # noqa: E731
+                                       if k not in free}}
     if ignore(saved) != ignore(resolved):
         changed = sorted(k for k in saved["train"]
-                         if k != "epochs" and saved["train"][k] != resolved["train"].get(k))
+                         if k not in free and saved["train"][k] != resolved["train"].get(k))
         changed = changed or ["policy"]
         raise ValueError(f"{out} was trained with other settings ({', '.join(changed)}); use "
                          f"another --out")
@@ -150,6 +155,10 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
                    total=per_epoch, desc=f"epoch {epoch + 1}/{config.epochs}", unit="batch",
                    disable=not progress)
         for i, batch in enumerate(bar):
+            if config.lr_schedule == "cosine":
+                progress_ = (epoch * per_epoch + i) / (config.epochs * per_epoch)
+                for group in optimizer.param_groups:
+                    group["lr"] = config.learning_rate * 0.5 * (1 + math.cos(math.pi * progress_))
             total, terms, _ = _step_loss(model, loss_fn, batch, config.bf16)
             optimizer.zero_grad(set_to_none=True)
             total.backward()
