@@ -101,3 +101,11 @@ def test_bad_options_and_missing_arena_are_refused():
     expert.reset(episode.context())
     with pytest.raises(ValueError, match="needs the arena"):
         expert.plan(observation, None)
+
+
+def test_fixed_wing_expert_flies_its_curvature_guide_through_the_dense_arena():
+    arena = make_arena("fixedwing", "dense", 2)
+    planner = make("expert")
+    log = run_episode(planner, arena, 2, config=SMALL)
+    assert log.outcome == "success" and log.fallbacks == 0
+    assert len(planner.guide.points) > 50  # the hybrid-A* guide, not the grid's corners

@@ -109,3 +109,17 @@ def test_an_infeasible_problem_is_reported_not_returned():
     points, info, _, _ = qp.solve()
     assert points is None
     assert "infeasible" in str(info.status)
+
+
+def test_one_goal_per_sample_time_equals_the_repeated_goal():
+    qp, goal, initial, half_normals, offsets, lo, hi, *_ = problem()
+    expected, *_ = qp.solve()
+    qp.set_problem(np.tile(goal, (len(TIMES), 1)), initial, half_normals, offsets, lo, hi)
+    points, *_ = qp.solve()
+    np.testing.assert_allclose(points, expected, atol=1e-6)
+    # goal i pairs with sample time i: J_g's linear term is −2 λ_g Σ_i S_iᵀ g_i
+    sliding = np.column_stack([np.linspace(0.5, 3.0, len(TIMES)), np.zeros(len(TIMES))])
+    qp.set_problem(sliding, initial, half_normals, offsets, lo, hi)
+    S = BASIS.sampling_matrix(TIMES, 0).reshape(len(TIMES), BASIS.dim, -1)
+    expected_q = -2.0 * WEIGHTS[0] * np.einsum("hnu,hn->u", S, sliding)
+    np.testing.assert_allclose(qp.q[:qp.nu], expected_q, atol=1e-12)

@@ -8,7 +8,7 @@ from typing import Any
 from pilot.validation import check_choice
 
 OBSTACLE_POINT_MODES = ("nearest", "all")
-GUIDES = ("astar", "none")
+GUIDES = ("astar", "curvature", "none")
 LINEARIZE = ("guide", "previous")
 
 
@@ -39,11 +39,29 @@ class MPCExpertConfig:
             quadrotor's climb rate is ≤ 0.35 × 3 m/s and its horizontal speed
             ≤ cos(π/N) √(1 − 0.35²) × 3 m/s = 2.60 m/s with N = 8).
         guide: ``astar`` (an upper-level path on the privileged map; its point
-            ``lookahead_m`` ahead is the goal of J_g) or ``none`` (the goal itself).
+            ``lookahead_m`` ahead is the goal of J_g), ``curvature`` (2-D only, the
+            fixed-wing's default: a hybrid-A* path of bounded curvature whose L1 flight keeps
+            its clearance, :func:`pilot.expert.guide.curvature_bounded_path`; ``astar`` where
+            none is found) or ``none`` (the goal itself).
         guide_resolution_m, guide_clearance_m, guide_preferred_clearance_m: the guide's grid
             cell, the clearance a cell needs to be free, and the clearance below which the
             path pays extra (edge cost × (1 + 2 (1 − sdf / preferred))).
         guide_margin_m: the guide keeps this much farther inside the bounds than the plan.
+        guide_turn_radius_m: the ``curvature`` guide's smallest turn radius (m): 7.5 m =
+            1.2 × the 6.25 m that 10 m/s needs at 16 m/s² (at ``guide_speed_m_s`` = 9 m/s it
+            asks 10.8 m/s² of the 16 available, a margin for L1's transients).
+        guide_search_clearance_m: the clearance (m) the ``curvature`` guide's simulated L1
+            flight first asks for (fixed-wing 2.5 = d_s + the 0.5 m vehicle radius), then
+            0.5 m less each try down to ``guide_clearance_m``.
+        guide_clearance_weight: w of the ``curvature`` guide's clearance cost (arc length ×
+            (1 + w (1 − c / guide_preferred_clearance_m)²)).
+        guide_greed: the ``curvature`` guide's heuristic weight (≥ 1; 1.5: a faster search, a
+            path at most 1.5 × costlier than the best).
+        guide_speed_m_s: None (J_g pulls every sample toward the one local goal, the paper's
+            form) or a speed (m/s): J_g's goal at sample t_i is the guide's point
+            ``guide_speed_m_s × t_i`` ahead of the progress, so the plan tracks the guide in
+            time (fixed-wing: 9 m/s, the speed the ``curvature`` guide's flight is simulated
+            at).
         lookahead_m: distance ahead on the guide used as the local goal.
         length_scale_m: the unit of length the weights apply to: J_g and J_u are divided by
             L², the slack terms by L and L² (our choice: the paper's weights with lengths in
@@ -75,6 +93,11 @@ class MPCExpertConfig:
     guide_clearance_m: float = 0.4
     guide_preferred_clearance_m: float = 1.0
     guide_margin_m: float = 0.3
+    guide_turn_radius_m: float = 7.5
+    guide_search_clearance_m: float = 1.5
+    guide_clearance_weight: float = 2.0
+    guide_speed_m_s: float | None = None
+    guide_greed: float = 1.5
     lookahead_m: float = 5.5
     linearize: str = "guide"
     length_scale_m: float = 1.0
@@ -94,6 +117,8 @@ class MPCExpertConfig:
                 raise ValueError(f"MPCExpertConfig.{f.name} must be > 0, got {value}")
         if self.polytope_directions < 4:
             raise ValueError("MPCExpertConfig.polytope_directions must be ≥ 4")
+        if self.guide_greed < 1:
+            raise ValueError("MPCExpertConfig.guide_greed must be ≥ 1")
         if not 0 < self.vertical_fraction < 1:
             raise ValueError("MPCExpertConfig.vertical_fraction must be in (0, 1)")
 
@@ -113,7 +138,8 @@ class MPCExpertConfig:
             base = cls(weight_slack_linear=100.0, weight_slack_quadratic=70.0,
                        safety_distance_m=2.0, perception_range_m=40.0,
                        guide_resolution_m=1.0, guide_clearance_m=1.0,
-                       guide_preferred_clearance_m=6.0, lookahead_m=15.0, length_scale_m=5.0,
+                       guide_preferred_clearance_m=4.0, lookahead_m=15.0, length_scale_m=5.0,
+                       guide="curvature", guide_search_clearance_m=2.5, guide_speed_m_s=9.0,
                        bounds_margin_m=2.0)
         else:
             check_choice(platform, ("quadrotor", "fixedwing"), "platform")

@@ -11,7 +11,9 @@ At every planning step it solves the QP of :mod:`pilot.expert.qp` in the world f
    its altitude) within ``perception_range_m`` of the vehicle gives the half-spaces
    n_ikᵀ(p − p_o) ≥ d_s − σ with n_ik = (p̄_i − p_o)/‖p̄_i − p_o‖: the ``nearest_k`` points
    nearest each p̄_i (``obstacle_points="nearest"``) or all of them (``"all"``);
-3. the goal of J_g is the guide's local goal (:mod:`pilot.expert.guide`), or the goal;
+3. the goal of J_g is the guide's local goal (:mod:`pilot.expert.guide`), or the goal; for
+   the fixed-wing (``guide_speed_m_s``) one goal per sample time, the guide's point
+   ``guide_speed_m_s × t_i`` ahead, so the plan tracks its flyable guide in time;
 4. OSQP updates and warm-starts the fixed-pattern problem. If it does not solve (or returns
    non-finite values) the plan is a fallback — the quadrotor brakes to a stop at the
    horizon with constant deceleration ‖v0‖/T_h, the fixed-wing holds its heading at its
@@ -30,7 +32,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pilot.expert.config import MPCExpertConfig, check_overrides
-from pilot.expert.guide import GuideFollower, grid_path
+from pilot.expert.guide import ClearanceMap, GuideFollower, curvature_bounded_path, grid_path
 from pilot.expert.polytope import inner_polytope
 from pilot.expert.qp import ExpertQP
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
@@ -107,7 +109,7 @@ class MPCExpert(Planner):
         self._previous: tuple[PiecewiseBezier, float, np.ndarray] | None = None
 
     # --- per-trial preparation -------------------------------------------------------
-    def _prepare(self, arena: Arena, position: np.ndarray) -> None:
+    def _prepare(self, arena: Arena, position: np.ndarray, velocity: np.ndarray) -> None:
         cfg, n, ctx = self.config, self.dim, self.context
         spacing = cfg.spacing_m(ctx.platform)
         cloud = arena.surface_points(spacing)
@@ -116,24 +118,55 @@ class MPCExpert(Planner):
             cloud = cloud[np.abs(cloud[:, 2] - self.altitude) <= spacing / 2, :2]
         self.cloud = cloud
         self.tree = cKDTree(cloud) if len(cloud) else None
-        if cfg.guide == "astar":
+        waypoints = None
+        if cfg.guide == "curvature" and n == 2:
+            waypoints = self._curvature_guide(arena, position, velocity)
+        if waypoints is None and cfg.guide != "none":
             waypoints = grid_path(arena, position, ctx.goal_w, n, cfg.guide_resolution_m,
                                   cfg.guide_clearance_m, cfg.guide_preferred_clearance_m,
                                   plane_z=self.altitude, forward_only=self.min_speed > 0,
                                   margin=cfg.bounds_margin_m + cfg.guide_margin_m)
-        else:
+        if waypoints is None:
             waypoints = np.stack([position[:n], ctx.goal_w[:n]])
         points = waypoints if n == 3 else np.column_stack([waypoints,
                                                            np.full(len(waypoints), self.altitude)])
         clearance = arena.sdf(points) if arena.obstacles else None
         self.guide = GuideFollower(waypoints, cfg.lookahead_m, clearance,
-                                   cfg.guide_preferred_clearance_m)
+                                   cfg.guide_preferred_clearance_m,
+                                   extend=self.min_speed > 0)  # the fixed-wing flies through
         margin = cfg.bounds_margin_m
         self.bounds_lo = arena.bounds.lo[:n] + margin
         self.bounds_hi = arena.bounds.hi[:n] - margin
         self._arena = arena
         if cfg.obstacle_points == "nearest":
             self._build_qp(cfg.nearest_k)
+
+    def _curvature_guide(self, arena: Arena, position: np.ndarray,
+                         velocity: np.ndarray) -> np.ndarray | None:
+        """The fixed-wing's flyable guide (:func:`curvature_bounded_path`), float[P, 2], or
+        None when no search succeeds.
+
+        The search carries the aircraft's L1 flight along the path at ``guide_speed_m_s``
+        and asks it to keep ``guide_search_clearance_m`` (d_s + the vehicle radius), then
+        0.5 m less each try down to ``guide_clearance_m``; the path itself keeps 1 m less
+        (at least ``guide_clearance_m``). The first path found wins; the clearance its
+        flight keeps is ``self.guide_flight_clearance`` (None: no path).
+        """
+        cfg, ctx = self.config, self.context
+        cmap = ClearanceMap(arena, self.altitude, 0.5, cfg.bounds_margin_m + cfg.guide_margin_m)
+        heading = math.atan2(velocity[1], velocity[0])
+        flight = cfg.guide_search_clearance_m
+        while True:
+            path = curvature_bounded_path(
+                cmap, position[:2], heading, ctx.goal_w[:2], turn_radius=cfg.guide_turn_radius_m,
+                min_clearance=max(cfg.guide_clearance_m, flight - 1.0),
+                preferred=cfg.guide_preferred_clearance_m, pursuit_speed=cfg.guide_speed_m_s,
+                flight_clearance=flight, max_lateral_acceleration=ctx.max_acceleration,
+                clearance_weight=cfg.guide_clearance_weight, greed=cfg.guide_greed)
+            if path is not None or flight <= cfg.guide_clearance_m + 1e-9:
+                self.guide_flight_clearance = flight if path is not None else None
+                return path
+            flight = max(flight - 0.5, cfg.guide_clearance_m)
 
     def _build_qp(self, slots: int) -> None:
         cfg = self.config
@@ -156,7 +189,7 @@ class MPCExpert(Planner):
         basis = ctx.basis
         p0 = observation.position_w[:n].copy()
         if privileged is not self._arena:
-            self._prepare(privileged, observation.position_w)
+            self._prepare(privileged, observation.position_w, observation.velocity_w)
         v0, a0, previous = self._initial_state(observation)
         v0 = project_into(v0, self.velocity_normals, self.velocity_bound)
         a0 = project_into(a0, self.acceleration_normals, self.acceleration_bound)
@@ -164,6 +197,12 @@ class MPCExpert(Planner):
         a0 = a0 * largest_step(v0, a0 * basis.segment_duration / (basis.degree - 1),
                                self.velocity_normals, self.velocity_bound)
         goal = self.guide.local_goal(p0)
+        targets = goal - p0  # J_g's goal, relative to p0: float[n], or float[H, n] ...
+        if self.config.guide_speed_m_s is not None:  # ... tracking the guide at that speed
+            ahead = self.guide.ahead(self.config.guide_speed_m_s * self.sample_times)
+            # inside the position bounds: past the goal the guide runs on toward them
+            targets = np.clip(ahead, self.bounds_lo, self.bounds_hi) - p0
+            goal = targets[-1] + p0
         p_bar = self._linearisation_points(p0, v0, goal, previous)
         normals, offsets = self._halfspaces(p0, p_bar)
         v1 = v0 + a0 * basis.segment_duration / (basis.degree - 1)
@@ -171,7 +210,7 @@ class MPCExpert(Planner):
         qp = self._qp
         # the QP works relative to p0: n·(p − p_o) ≥ d_s  ⇔  n·(p − p0) ≥ offset − n·p0
         relative = offsets - np.einsum("hkn,n->hk", normals, p0)
-        qp.set_problem(goal - p0, np.concatenate([np.zeros(n), v0, a0]), normals, relative,
+        qp.set_problem(targets, np.concatenate([np.zeros(n), v0, a0]), normals, relative,
                        self.bounds_lo - p0, self.bounds_hi - p0, headings)
         x0 = y0 = None
         if previous is not None:
@@ -179,8 +218,10 @@ class MPCExpert(Planner):
                                  np.zeros(qp.ns)])
             y0 = self._shifted_duals()
         points, info, _, y = qp.solve(x0, y0)
-        relaxed = points is None and "infeasible" in str(info.status)
-        if relaxed:  # near a bound and heading out: retry without the position bounds
+        # near a bound and heading out: retry without the position bounds (the fixed-wing,
+        # which cannot stop, on any failure: OSQP may only hit its iteration cap there)
+        relaxed = points is None and ("infeasible" in str(info.status) or self.min_speed > 0)
+        if relaxed:
             qp.relax_bounds()
             points, info, _, y = qp.solve(x0, y0)
         constraints = ExpertConstraints(self.sample_times, normals, offsets,

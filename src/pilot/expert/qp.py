@@ -182,7 +182,7 @@ class ExpertQP:
         initial rows), which keeps the problem well scaled.
 
         Args:
-            goal: float[n] the goal of J_g (m).
+            goal: float[n] the goal of J_g (m), or float[H, n] one goal per sample time.
             initial: float[3n] (p0, v0, a0), the right-hand side of the initial rows of A_c.
             normals: float[H, K, n] unit half-space normals n_ik (0 for an unused slot).
             offsets: float[H, K] right-hand sides d_s + n_ikᵀ p_ik (−inf for an unused slot).
@@ -190,7 +190,8 @@ class ExpertQP:
             headings: float[J, n] unit heading per free velocity point (minimum speed only).
         """
         n, H, K = self.n, self.H, self.slots
-        self.q[:self.nu] = -2.0 * self.lam_g * (self.S.T @ np.tile(goal, H))
+        goals = np.tile(goal, H) if goal.ndim == 1 else goal.ravel()
+        self.q[:self.nu] = -2.0 * self.lam_g * (self.S.T @ goals)
         eq = self.blocks["eq"].start
         self.l[eq:eq + 3 * n] = self.u[eq:eq + 3 * n] = initial
         rest = slice(eq + 3 * n, eq + 3 * n * self.basis.num_segments)
