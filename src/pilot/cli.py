@@ -106,8 +106,8 @@ def _cmd_collect(args: argparse.Namespace) -> int:
         platform=args.platform, arena=args.arena, episodes=args.episodes, seed=args.seed,
         workers=args.workers, out=args.out,
         planner_options=parse_options(args.planner_option, "--planner-option"),
-        slots=args.slots, executor=args.executor, ray_address=args.ray_address,
-        progress=not args.no_progress,
+        slots=args.slots, perturb_mps=args.perturb, executor=args.executor,
+        ray_address=args.ray_address, progress=not args.no_progress,
         episode=EpisodeConfig(vehicle=parse_options(args.vehicle_option, "--vehicle-option")))
     try:
         result = collect(config)
@@ -226,6 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="vehicle config field (repeatable)")
     co.add_argument("--slots", type=int, default=10, help="obstacle half-spaces kept per "
                     "sample time")
+    co.add_argument("--perturb", type=float, default=0.0, metavar="MPS",
+                    help="DART drift noise on the flown plan, m/s per horizontal axis "
+                    "(the expert's own plan is recorded)")
     co.add_argument("--executor", default="process", choices=["process", "ray"])
     co.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
     co.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -45,6 +45,8 @@ class CollectConfig:
         planner: the demonstrator (a planner that reports its constraints: ``expert``).
         planner_options: its options (e.g. ``{"obstacle_points": "all"}``).
         slots: K, obstacle half-spaces kept per sample time.
+        perturb_mps: DART-style drift noise on the flown plan (m/s, σ per horizontal axis;
+            0: fly the expert as it plans); see :func:`record_demonstration`.
         episode: how episodes are flown (sensor noise on by default).
     """
 
@@ -57,6 +59,7 @@ class CollectConfig:
     planner: str = "expert"
     planner_options: dict[str, Any] = field(default_factory=dict)
     slots: int = 10
+    perturb_mps: float = 0.0
     executor: str = "process"
     ray_address: str | None = None
     progress: bool = True
@@ -69,6 +72,8 @@ class CollectConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if not (isinstance(self.perturb_mps, (int, float)) and self.perturb_mps >= 0):
+            raise ValueError(f"perturb_mps must be >= 0, got {self.perturb_mps!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
 
@@ -101,7 +106,8 @@ def collect_episode(config: CollectConfig, index: int) -> Demonstration:
         _PLANNERS[key] = make_planner(config.planner, **config.planner_options)
     seed = config.seed + index
     arena = make_arena(config.platform, config.arena, seed)
-    return record_demonstration(_PLANNERS[key], arena, seed, config.episode, config.slots)
+    return record_demonstration(_PLANNERS[key], arena, seed, config.episode, config.slots,
+                                config.perturb_mps)
 
 
 def _log_line(index: int, demo: Demonstration) -> str:

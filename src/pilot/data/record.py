@@ -20,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pilot.planners.base import Planner
+from pilot.geometry.bezier import PiecewiseBezier
+from pilot.planners.base import Plan, Planner
 from pilot.sim.episode import Episode, EpisodeConfig
 from pilot.world import Arena
 
@@ -89,12 +90,27 @@ def _keep_most_active(normals: np.ndarray, offsets: np.ndarray, p_bar: np.ndarra
     return normals, offsets
 
 
+def perturbed(trajectory: PiecewiseBezier, velocity: np.ndarray) -> PiecewiseBezier:
+    """``trajectory`` plus the drift velocity·t (exact: a line is a Bézier)."""
+    b = trajectory.basis
+    times = (np.arange(b.num_segments)[:, None]
+             + np.arange(b.degree + 1)[None] / b.degree) * b.segment_duration
+    return PiecewiseBezier(trajectory.control_points + times[..., None] * velocity,
+                           b.segment_duration)
+
+
 def record_demonstration(planner: Planner, arena: Arena, seed: int,
-                         config: EpisodeConfig, slots: int) -> Demonstration:
+                         config: EpisodeConfig, slots: int,
+                         perturb_mps: float = 0.0) -> Demonstration:
     """Fly ``planner`` (a trajectory planner that reports ``info["constraints"]``, i.e. the
     expert) through ``arena`` with sensor-noise seed ``seed`` and record every step.
 
-    ``slots`` is K, the half-spaces kept per sample time.
+    ``slots`` is K, the half-spaces kept per sample time. ``perturb_mps`` > 0 (DART-style
+    noise injection): the vehicle flies the expert's plan plus a horizontal drift
+    u·t, u ~ N(0, perturb_mps² I) drawn afresh at every planning step from the episode's own
+    stream, while the expert's unperturbed plan is recorded — so the data holds the
+    expert's corrections from states a little off its own path, the states an imitating
+    student drifts into.
     """
     episode = Episode(arena, seed, config=config)
     observation = episode.reset()
@@ -106,6 +122,7 @@ def record_demonstration(planner: Planner, arena: Arena, seed: int,
     H = round(horizon / dt)
     accel_times = np.arange(H) * dt
     rows: dict[str, list] = {name: [] for name in STEP_ARRAYS}
+    drift_rng = np.random.default_rng(np.random.SeedSequence(int(seed)).spawn(3)[2])
     expert_s = 0.0
     constraints = None
     while observation is not None:
@@ -142,6 +159,10 @@ def record_demonstration(planner: Planner, arena: Arena, seed: int,
                     else constraints.headings @ r_hw.T)
         rows["headings_h"].append(headings)
         rows["fallback"].append(bool(plan.info.get("fallback", False)))
+        if perturb_mps > 0:
+            drift = np.zeros(n)
+            drift[:2] = drift_rng.normal(0.0, perturb_mps, 2)
+            plan = Plan(trajectory=perturbed(trajectory, drift), info=plan.info)
         observation = episode.advance(plan)
     steps = {name: np.asarray(rows[name]).astype(dtype)
              for name, (dtype, _) in STEP_ARRAYS.items()}
