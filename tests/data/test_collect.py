@@ -178,3 +178,17 @@ def test_dataset_cli_on_a_path_that_is_not_a_dataset(tmp_path, capsys):
 def test_collect_refuses_a_planner_without_constraints(tmp_path):
     with pytest.raises(ValueError, match="only the expert"):
         collect(config(tmp_path / "s.zarr", episodes=1, planner="straight"))
+
+
+def test_perturbed_collection_replays_and_records_the_expert_plan(tmp_path, reference):
+    a, b = tmp_path / "a.zarr", tmp_path / "b.zarr"
+    collect(config(a, episodes=1, perturb_mps=0.5))
+    collect(config(b, episodes=1, perturb_mps=0.5))
+    assert store_bytes(a) == store_bytes(b)  # the drift comes from the episode's seed
+    flown = DemoStore(a).read("position_w")
+    plain = DemoStore(reference).read("position_w")[: len(flown)]
+    assert not np.allclose(flown[: len(plain)], plain[: len(flown)])  # it drifted
+    # the recorded plans still start at the vehicle (the expert's own plan, not the drift)
+    assert np.abs(DemoStore(a).read("control_points_h")[:, 0, 0]).max() < 1e-4
+    with pytest.raises(ValueError, match="perturb_mps"):
+        CollectConfig(perturb_mps=-1.0)
