@@ -74,6 +74,13 @@ def parse_options(pairs: Sequence[str], flag: str) -> dict[str, Any]:
     return options
 
 
+def _interrupted(err: BaseException, what_is_kept: str) -> int:
+    """One line for a Ctrl-C or a dead worker; exit status 130."""
+    why = "interrupted" if isinstance(err, KeyboardInterrupt) else "a worker died"
+    print(f"pilot: {why}; {what_is_kept}", file=sys.stderr)
+    return 130
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from pilot.eval.montecarlo import EvaluateConfig, evaluate
 
@@ -88,10 +95,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     try:
         result = evaluate(config)
     except (KeyboardInterrupt, BrokenProcessPool) as err:
-        why = "interrupted" if isinstance(err, KeyboardInterrupt) else "a worker died"
-        print(f"pilot: {why}; finished trials are kept in {args.out}; re-run with "
-              f"--resume to complete them", file=sys.stderr)
-        return 130
+        return _interrupted(err, f"finished trials are kept in {args.out}; re-run with "
+                                 f"--resume to complete them")
     s = result.summary
     print(f"{s['planner']} on {s['platform']}/{s['arena']}: SR {s['sr']:.0f} % over "
           f"{s['trials']} trials {s['outcomes']}; wrote {result.out}")
@@ -112,10 +117,8 @@ def _cmd_collect(args: argparse.Namespace) -> int:
     try:
         result = collect(config)
     except (KeyboardInterrupt, BrokenProcessPool) as err:
-        why = "interrupted" if isinstance(err, KeyboardInterrupt) else "a worker died"
-        print(f"pilot: {why}; committed episodes are kept in {args.out}; re-run the same "
-              f"command to resume", file=sys.stderr)
-        return 130
+        return _interrupted(err, f"committed episodes are kept in {args.out}; re-run the "
+                                 f"same command to resume")
     print(f"collected {result.collected} episodes ({result.steps} steps); "
           f"{describe(result.store.info())}")
     return 0

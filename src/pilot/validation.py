@@ -60,3 +60,15 @@ def check_choice(value: Any, choices: tuple[str, ...] | list[str] | dict, what: 
     """ValueError ``unknown {what} {value!r}; choose one of: …`` unless value is a choice."""
     if value not in choices:
         raise ValueError(f"unknown {what} {value!r}; choose one of: {', '.join(choices)}")
+
+
+def fingerprint(config: Any, drop: tuple[str, ...]) -> dict[str, Any]:
+    """A dataclass config as plain JSON data, without the fields in ``drop`` (the settings
+    that do not change results): what a resumed run must match."""
+    import json
+    from dataclasses import asdict
+
+    d = asdict(config)
+    for key in drop:
+        d.pop(key)
+    return json.loads(json.dumps(d, default=str))

@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import time
 from contextlib import closing
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +25,7 @@ from pilot.data.store import DatasetError, DemoStore
 from pilot.parallel import EXECUTORS, map_unordered
 from pilot.planners import make as make_planner
 from pilot.sim.episode import EpisodeConfig
-from pilot.validation import check_choice
+from pilot.validation import check_choice, fingerprint
 from pilot.world import PLATFORMS, make_arena
 
 # settings that do not change the store's contents
@@ -78,11 +78,8 @@ class CollectConfig:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
 
     def fingerprint(self) -> dict[str, Any]:
-        """What the store records and a resumed run must match."""
-        d = asdict(self)
-        for key in RUN_ONLY:
-            d.pop(key)
-        return json.loads(json.dumps(d, default=str))
+        """What the output records and a resumed run must match."""
+        return fingerprint(self, RUN_ONLY)
 
 
 @dataclass

@@ -21,7 +21,7 @@ import json
 import os
 import shutil
 from contextlib import closing
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +30,7 @@ from pilot.parallel import EXECUTORS, map_unordered
 from pilot.planners import make as make_planner
 from pilot.sim.episode import EpisodeConfig, run_episode
 from pilot.sim.log import EpisodeLog
-from pilot.validation import check_choice
+from pilot.validation import check_choice, fingerprint
 from pilot.vehicles import make_vehicle
 from pilot.world import PLATFORMS, Arena, make_arena
 
@@ -84,10 +84,8 @@ class EvaluateConfig:
         return saved if saved is not None else make_arena(self.platform, self.arena, seed)
 
     def fingerprint(self) -> dict[str, Any]:
-        d = asdict(self)
-        for key in RUN_ONLY:
-            d.pop(key)
-        return json.loads(json.dumps(d, default=str))
+        """What the output records and a resumed run must match."""
+        return fingerprint(self, RUN_ONLY)
 
 
 @dataclass
