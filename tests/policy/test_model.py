@@ -107,3 +107,9 @@ def test_bad_config_values_are_named():
     with pytest.raises(ValueError, match="encoder_width"):
         PolicyConfig(encoder_width=0)
     assert np.prod(PolicyConfig().output_shape) == 54
+
+
+def test_goal_saturation_keeps_the_distance_within_the_plan_reach():
+    far, mid = torch.tensor([[9.0, 0.0, 0.0]]), torch.tensor([[3.0, 0.0, 0.0]])
+    torch.testing.assert_close(goal_feature(mid, 4.5), torch.tensor([[3 / 4.5, 0.0, 0.0]]))
+    torch.testing.assert_close(goal_feature(far, 4.5), torch.tensor([[1.0, 0.0, 0.0]]))

@@ -54,6 +54,7 @@ class PolicyConfig:
         depth_height, depth_width: input resolution (px); must equal the camera's.
         max_depth_m: depth scaling (the camera's range).
         max_speed_mps: velocity scaling.
+        goal_saturation_m: the goal feature is Δ / max(‖Δ‖, this) (paper eq. 14: 1 m).
         encoder_width: base channels of the ResNet-18 (64: the standard network).
         tcn_channels, tcn_kernel: TCN width and kernel size.
         mlp_hidden: units of each of the 2 hidden MLP layers.
@@ -71,6 +72,7 @@ class PolicyConfig:
     depth_width: int = 112
     max_depth_m: float = 7.0
     max_speed_mps: float = 3.0
+    goal_saturation_m: float = 1.0
     encoder_width: int = 16
     tcn_channels: int = 128
     tcn_kernel: int = 3

@@ -9,8 +9,12 @@
                                                            or accelerations, m/s²)
 
 g_d is the goal direction of paper eq. (14), pointing *toward* the goal (the paper writes
-p_t − p_g; the sign is immaterial to the network): g_d = Δ/‖Δ‖ when ‖Δ‖ ≥ 1 m, else Δ, with
-Δ the goal relative to the vehicle in the heading frame. Normalisation (depth, velocity,
+p_t − p_g; the sign is immaterial to the network): g_d = Δ/‖Δ‖ when ‖Δ‖ ≥ r, else Δ/r, with
+Δ the goal relative to the vehicle in the heading frame and r = ``goal_saturation_m``
+(the paper's 1 m by default; the shipped model uses 4.5 m, the plan's reach at full speed:
+with 1 m the network cannot tell a goal 1.5 m away from one 10 m away, while the expert's
+plan stops at a goal anywhere within its reach, and our 1 m student overshot the 0.5 m goal
+sphere in most failed trials). Normalisation (depth, velocity,
 target mean/std) lives in the module's buffers, so inputs and outputs are in SI units.
 
 The encoder is torchvision's ResNet-18 layout built from torchvision's ``BasicBlock`` with a
@@ -78,10 +82,11 @@ class TCN(nn.Module):
         return x.transpose(1, 2)
 
 
-def goal_feature(goal_h: torch.Tensor) -> torch.Tensor:
-    """Paper eq. (14), toward the goal: float[..., 3] → float[..., 3]."""
+def goal_feature(goal_h: torch.Tensor, saturation_m: float = 1.0) -> torch.Tensor:
+    """Paper eq. (14), toward the goal: Δ / max(‖Δ‖, saturation) (the paper: 1 m);
+    float[..., 3] → float[..., 3]."""
     distance = goal_h.norm(dim=-1, keepdim=True)
-    return goal_h / distance.clamp(min=1.0)
+    return goal_h / distance.clamp(min=saturation_m)
 
 
 class PilotPolicy(nn.Module):
@@ -135,7 +140,8 @@ class PilotPolicy(nn.Module):
             embedding = self.tcn(features)[:, -1]
         else:
             embedding = features[:, -1]
-        y = self.mlp(torch.cat([embedding, goal_feature(goal_h)], dim=-1))
+        goal = goal_feature(goal_h, self.config.goal_saturation_m)
+        y = self.mlp(torch.cat([embedding, goal], dim=-1))
         return self.target_mean + self.target_std * y.reshape(len(y), *self.config.output_shape)
 
     def forward(self, depth_m: torch.Tensor, velocity_h: torch.Tensor,
