@@ -1,8 +1,8 @@
-# The shipped quadrotor student: the `pilot` variant (k = 10, TCN) with the CPU preset
-# (ResNet-18 at base width 16), trained on 2 CPU cores.
+# Ablation: the shipped recipe with the goal feature saturated at 4.5 m (paper eq. 14: 1 m).
+#
 #   pilot collect --platform quadrotor --arena train --episodes 400 --seed 0 --workers 2 \
 #       --perturb 0.5 --out data/quadrotor-dart.zarr
-#   pilot train --config configs/pilot-cpu.yaml
+#   pilot train --config configs/pilot-cpu-g45.yaml
 dataset: data/quadrotor-dart.zarr
 out: runs/pilot-cpu-g45
 preset: cpu

@@ -1,9 +1,9 @@
 # The shipped quadrotor student: the `pilot` variant (k = 10, TCN) with the CPU preset
 # (ResNet-18 at base width 16), trained on 2 CPU cores.
 #   pilot collect --platform quadrotor --arena train --episodes 400 --seed 0 --workers 2 \
-#       --out data/quadrotor.zarr
+#       --perturb 0.5 --out data/quadrotor-dart.zarr
 #   pilot train --config configs/pilot-cpu.yaml
-dataset: data/quadrotor.zarr
+dataset: data/quadrotor-dart.zarr
 out: runs/pilot-cpu
 preset: cpu
 policy: {variant: pilot}

@@ -11,10 +11,9 @@
 g_d is the goal direction of paper eq. (14), pointing *toward* the goal (the paper writes
 p_t − p_g; the sign is immaterial to the network): g_d = Δ/‖Δ‖ when ‖Δ‖ ≥ r, else Δ/r, with
 Δ the goal relative to the vehicle in the heading frame and r = ``goal_saturation_m``
-(the paper's 1 m by default; the shipped model uses 4.5 m, the plan's reach at full speed:
-with 1 m the network cannot tell a goal 1.5 m away from one 10 m away, while the expert's
-plan stops at a goal anywhere within its reach, and our 1 m student overshot the 0.5 m goal
-sphere in most failed trials). Normalisation (depth, velocity,
+(the paper's 1 m, as the shipped model; ``configs/pilot-cpu-g45.yaml`` tries 4.5 m, the
+plan's reach at full speed, since with 1 m the network cannot tell a goal 1.5 m away from
+one 10 m away). Normalisation (depth, velocity,
 target mean/std) lives in the module's buffers, so inputs and outputs are in SI units.
 
 The encoder is torchvision's ResNet-18 layout built from torchvision's ``BasicBlock`` with a

@@ -1,11 +1,11 @@
-# The shipped quadrotor student: the `pilot` variant (k = 10, TCN) with the CPU preset
-# (ResNet-18 at base width 16), trained on 2 CPU cores.
+# The paper preset (full ResNet-18): not trained here (about 3 h per 12 epochs on 2 cores).
+#
 #   pilot collect --platform quadrotor --arena train --episodes 400 --seed 0 --workers 2 \
 #       --perturb 0.5 --out data/quadrotor-dart.zarr
-#   pilot train --config configs/pilot-cpu.yaml
+#   pilot train --config configs/pilot-paper.yaml
 dataset: data/quadrotor-dart.zarr
-out: runs/pilot-cpu-dart
-preset: cpu
+out: runs/pilot-paper
+preset: paper
 policy: {variant: pilot}
 epochs: 12
 batch_size: 64        # samples (paper Table II)
