@@ -23,4 +23,4 @@ for _ in range(12):
 assert points.shape == runtime.output_shape and np.all(np.isfinite(points))
 curve = runtime.trajectory(points)
 print(f"deploy smoke: ok without torch; {model.name} → control points {points.shape}, "
-      f"p(1 s) = {np.round(curve.position(1.0), 2).tolist()} m (body frame)")
+      f"p(1 s) = {np.round(curve.position(1.0), 2).tolist()} m (heading frame)")
