@@ -98,9 +98,6 @@ class DemoStore:
         with zarr.config.set({"array.write_empty_chunks": True}):  # every chunk on disk
             return self.root[f"{group}/{name}"]
 
-    def names(self) -> tuple[str, ...]:
-        return tuple(STEP_ARRAYS)
-
     def read(self, name: str) -> np.ndarray:
         """The committed part of one array, read chunk by chunk; a chunk that is missing or
         fails its checksum raises :class:`DatasetError` naming the store and the chunk."""

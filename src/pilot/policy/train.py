@@ -156,9 +156,9 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
                    disable=not progress)
         for i, batch in enumerate(bar):
             if config.lr_schedule == "cosine":
-                progress_ = (epoch * per_epoch + i) / (config.epochs * per_epoch)
+                done = (epoch * per_epoch + i) / (config.epochs * per_epoch)
                 for group in optimizer.param_groups:
-                    group["lr"] = config.learning_rate * 0.5 * (1 + math.cos(math.pi * progress_))
+                    group["lr"] = config.learning_rate * 0.5 * (1 + math.cos(math.pi * done))
             total, terms, _ = _step_loss(model, loss_fn, batch, config.bf16)
             optimizer.zero_grad(set_to_none=True)
             total.backward()

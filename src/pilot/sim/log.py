@@ -42,6 +42,7 @@ class EpisodeLog:
     outcome: str | None = None
     planner: str = ""
     fallbacks: int = 0
+    nonfinite_pixels: int = 0  # depth pixels a planner read as max range (NaN/inf)
     _n: int = 0
     _plans: list[tuple[int, float]] = field(default_factory=list)
 
@@ -64,6 +65,7 @@ class EpisodeLog:
     def record_plan(self, step: int, plan: Any) -> None:
         self._plans.append((step, plan.compute_s))
         self.fallbacks += int(bool(plan.info.get("fallback", False)))
+        self.nonfinite_pixels += int(plan.info.get("nonfinite_pixels", 0))
 
     def finish(self, outcome: str) -> None:
         """Trim the arrays to what was recorded and set the outcome."""
@@ -98,13 +100,14 @@ class EpisodeLog:
                 "min_clearance_m": clearance if np.isfinite(clearance) else None,
                 "length_m": self.path_length_m, "duration_s": float(self.t[-1]),
                 "mean_compute_ms": 1e3 * self.mean_compute_s, "plans": len(self.plan_index),
-                "fallbacks": self.fallbacks}
+                "fallbacks": self.fallbacks, "nonfinite_pixels": self.nonfinite_pixels}
 
     def save_npz(self, path: str | Path) -> Path:
         """Write the arrays and metadata atomically (a temporary file, then a rename)."""
         path = Path(path)
         meta = {"seed": self.seed, "platform": self.platform, "arena": self.arena,
                 "planner": self.planner, "outcome": self.outcome, "fallbacks": self.fallbacks,
+                "nonfinite_pixels": self.nonfinite_pixels,
                 "start": self.start.tolist(), "goal": self.goal.tolist()}
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
         try:
@@ -127,4 +130,6 @@ class EpisodeLog:
             raise ValueError(f"{path}: not a readable episode log ({err})") from None
         return cls(meta["seed"], meta["platform"], meta["arena"], np.array(meta["start"]),
                    np.array(meta["goal"]), outcome=meta["outcome"], planner=meta["planner"],
-                   fallbacks=meta["fallbacks"], _n=len(arrays["t"]), **arrays)
+                   fallbacks=meta["fallbacks"],
+                   nonfinite_pixels=meta.get("nonfinite_pixels", 0), _n=len(arrays["t"]),
+                   **arrays)
