@@ -125,3 +125,19 @@ def test_bad_setups_are_refused():
         make("ego")
     with pytest.raises(ValueError, match="no option"):
         make("straight", speed=2)
+
+
+def test_the_log_counts_what_planners_report(tmp_path):
+    class Counting(Planner):
+        name = "counting"
+
+        def plan(self, observation, privileged=None):
+            return Plan(velocity_command_w=np.array([3.0, 0.0, 0.0]),
+                        info={"nonfinite_pixels": 2, "fallback": True})
+
+    log = run_episode(Counting(), make_arena("quadrotor", "sparse", 0), 0)
+    plans = len(log.plan_index)
+    assert log.summary()["nonfinite_pixels"] == 2 * plans
+    assert log.summary()["fallbacks"] == plans
+    again = EpisodeLog.load_npz(log.save_npz(tmp_path / "log.npz"))
+    assert again.nonfinite_pixels == 2 * plans
