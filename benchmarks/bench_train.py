@@ -57,7 +57,7 @@ def measure(preset: str, bf16: bool, steps: int, windows: int = 8, window: int =
     times = []
     for i in range(steps + 2):
         started = time.perf_counter()
-        total, _, _ = _step_loss(model, loss_fn, batch, bf16)
+        total, _, _, _ = _step_loss(model, loss_fn, batch, bf16)
         optimizer.zero_grad(set_to_none=True)
         total.backward()
         optimizer.step()

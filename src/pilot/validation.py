@@ -72,3 +72,15 @@ def fingerprint(config: Any, drop: tuple[str, ...]) -> dict[str, Any]:
     for key in drop:
         d.pop(key)
     return json.loads(json.dumps(d, default=str))
+
+
+def check_format(path: Any, found: dict[str, Any], expected_format: str, version: int,
+                 what: str, error: type[ValueError] = ValueError) -> None:
+    """A file's ``format`` and ``schema_version`` entries against what this pilot reads;
+    ``error`` (one line naming ``path``) when they differ."""
+    if found.get("format") != expected_format:
+        raise error(f"{path}: not a {what} (format {found.get('format')!r}, expected "
+                    f"{expected_format!r})")
+    if str(found.get("schema_version")) != str(version):
+        raise error(f"{path}: {what} schema version {found.get('schema_version')!r}; this "
+                    f"pilot reads version {version}")

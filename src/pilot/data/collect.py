@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from pilot.data.record import Demonstration, record_demonstration
-from pilot.data.store import DatasetError, DemoStore
+from pilot.data.store import DemoStore
 from pilot.parallel import EXECUTORS, map_unordered
 from pilot.planners import make as make_planner
 from pilot.sim.episode import EpisodeConfig
@@ -124,12 +124,7 @@ def collect(config: CollectConfig) -> CollectResult:
     make_arena(config.platform, config.arena, config.seed)
     out = Path(config.out)
     fingerprint = config.fingerprint()
-    if (out / "zarr.json").is_file():
-        store = DemoStore.create_or_resume(out, fingerprint)
-    elif out.exists() and any(out.iterdir()):
-        raise DatasetError(f"{out} exists and is not a pilot dataset; use another --out")
-    else:
-        store = None
+    store = DemoStore.resume(out, fingerprint)
     done = store.committed.episodes if store else 0
     todo = list(range(done, config.episodes))
     result = CollectResult(store, 0, 0.0, 0.0, 0.0, 0)
@@ -149,7 +144,7 @@ def collect(config: CollectConfig) -> CollectResult:
             while next_index in waiting:  # commit in episode order
                 demo = waiting.pop(next_index)
                 if store is None:
-                    store = DemoStore.create_or_resume(out, fingerprint, demo)
+                    store = DemoStore.create(out, fingerprint, demo)
                 store.append(demo)
                 log.write(_log_line(next_index, demo))
                 log.flush()

@@ -28,6 +28,7 @@ corrupt chunk raises :class:`~pilot.data.store.DatasetError` naming it).
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -57,8 +58,8 @@ class DemoDataset(torch.utils.data.Dataset):
             raise ValueError(f"history must be a positive integer, got {history!r}")
         self.store = store = DemoStore(path)
         self.history = history
-        ends = store.episode_ends()
-        starts = np.concatenate([[0], ends[:-1]])
+        self.ends = ends = store.episode_ends()  # int[E] exclusive end step per episode
+        self.starts = starts = np.concatenate([[0], ends[:-1]])
         chosen = np.arange(len(ends)) if episodes is None else np.asarray(episodes, dtype=int)
         if len(chosen) and (chosen.min() < 0 or chosen.max() >= len(ends)):
             raise ValueError(f"{store.path} has {len(ends)} episodes; asked for {chosen.max()}")
@@ -70,7 +71,7 @@ class DemoDataset(torch.utils.data.Dataset):
         self.velocity_h = store.read("velocity_h")
         self.goal_h = store.read("goal_h")
         self.per_step = {name: store.read(name) for name in PER_STEP}
-        fallback = store.read("fallback")
+        self.fallback = fallback = store.read("fallback")
         self._episode_start = np.zeros(store.committed.steps, dtype=np.int64)
         steps = []
         for e in chosen:
@@ -124,18 +125,24 @@ class WindowDataset(DemoDataset):
         if not isinstance(window, int) or window < 1:
             raise ValueError(f"window must be a positive integer, got {window!r}")
         self.window = window
-        self.fallback = self.store.read("fallback")
-        ends = self.store.episode_ends()
-        starts = np.concatenate([[0], ends[:-1]])
         firsts = []
         for e in self.episodes:
-            s, t = int(starts[e]), int(ends[e])
+            s, t = int(self.starts[e]), int(self.ends[e])
             if t - s >= window:
                 firsts += [min(a, t - window) for a in range(s, t, window)]
         self.firsts = np.asarray(sorted(set(firsts)), dtype=np.int64)
 
     def __len__(self) -> int:
         return len(self.firsts)
+
+    def subset(self, episodes) -> WindowDataset:
+        """The windows of ``episodes`` only (e.g. a train/validation split), sharing this
+        dataset's arrays: the store is read once."""
+        view = copy.copy(self)
+        view.episodes = np.intersect1d(self.episodes, np.asarray(episodes, dtype=int))
+        episode_of = np.searchsorted(self.ends, self.firsts, side="right")
+        view.firsts = self.firsts[np.isin(episode_of, view.episodes)]
+        return view
 
     def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
         first = int(self.firsts[i])

@@ -30,6 +30,7 @@ import numpy as np
 
 from pilot.data.record import STEP_ARRAYS, Demonstration
 from pilot.sim.log import OUTCOMES
+from pilot.validation import check_format
 
 FORMAT = "pilot-demonstrations"
 SCHEMA_VERSION = 1
@@ -62,8 +63,8 @@ class Committed:
 
 
 class DemoStore:
-    """Open a store for reading (``DemoStore(path)``) or create/extend one for writing
-    (:meth:`create_or_resume`)."""
+    """Open a store for reading (``DemoStore(path)``), or for writing: :meth:`resume` an
+    existing one or :meth:`create` a new one."""
 
     def __init__(self, path: str | Path, mode: str = "r") -> None:
         import zarr
@@ -76,12 +77,7 @@ class DemoStore:
             attrs = dict(self.root.attrs)
         except Exception as err:  # zarr raises many kinds on a broken store
             raise DatasetError(f"{self.path}: not a readable zarr store ({err})") from None
-        if attrs.get("format") != FORMAT:
-            raise DatasetError(f"{self.path}: not a pilot dataset (format "
-                               f"{attrs.get('format')!r}, expected {FORMAT!r})")
-        if attrs.get("schema_version") != SCHEMA_VERSION:
-            raise DatasetError(f"{self.path}: schema version {attrs.get('schema_version')!r}; "
-                               f"this pilot reads version {SCHEMA_VERSION}")
+        check_format(self.path, attrs, FORMAT, SCHEMA_VERSION, "pilot dataset", DatasetError)
         self.attrs = attrs
         record = attrs["committed"]
         self.committed = Committed(int(record["episodes"]), int(record["steps"]))
@@ -174,28 +170,34 @@ class DemoStore:
 
     # --- writing ---------------------------------------------------------------------
     @classmethod
-    def create_or_resume(cls, path: str | Path, config: dict[str, Any],
-                         first: Demonstration | None = None) -> DemoStore:
-        """Open ``path`` for appending. A new store is created from ``first`` (its array
-        shapes); an existing one must have been made with the same ``config``, else
-        :class:`DatasetError`."""
+    def resume(cls, path: str | Path, config: dict[str, Any]) -> DemoStore | None:
+        """Open an existing store made with the same ``config`` for appending (what an
+        interrupted writer left beyond the commit record is dropped); None when ``path`` is
+        absent or an empty directory. Another config, or a directory that is not a pilot
+        dataset: :class:`DatasetError`."""
+        path = Path(path)
+        if not (path / "zarr.json").is_file():
+            if path.exists() and any(path.iterdir()):
+                raise DatasetError(f"{path} exists and is not a pilot dataset; use another "
+                                   f"--out")
+            return None
+        store = cls(path, mode="r+")
+        if store.config != config:
+            changed = sorted(k for k in set(config) | set(store.config)
+                             if config.get(k) != store.config.get(k))
+            raise DatasetError(f"{path} was collected with other settings "
+                               f"({', '.join(changed)}); use another --out")
+        store._truncate_uncommitted()
+        return store
+
+    @classmethod
+    def create(cls, path: str | Path, config: dict[str, Any],
+               first: Demonstration) -> DemoStore:
+        """A new, empty store at ``path`` with the array shapes of ``first`` (not yet
+        appended)."""
         import zarr
 
-        path = Path(path)
-        if (path / "zarr.json").is_file():
-            store = cls(path, mode="r+")
-            if store.config != config:
-                changed = sorted(k for k in set(config) | set(store.config)
-                                 if config.get(k) != store.config.get(k))
-                raise DatasetError(f"{path} was collected with other settings "
-                                   f"({', '.join(changed)}); use another --out")
-            store._truncate_uncommitted()
-            return store
-        if path.exists() and any(path.iterdir()):
-            raise DatasetError(f"{path} exists and is not a pilot dataset; use another --out")
-        if first is None:
-            raise ValueError("a new store needs a first demonstration for its shapes")
-        root = zarr.open_group(path, mode="w-")
+        root = zarr.open_group(Path(path), mode="w-")
         for name, (dtype, _) in STEP_ARRAYS.items():
             row = first.steps[name].shape[1:]
             root.create_array(f"data/{name}", shape=(0, *row), dtype=dtype,

@@ -25,11 +25,21 @@ from typing import Any
 import numpy as np
 
 from pilot.geometry.bezier import PiecewiseBezier
+from pilot.validation import check_format
 
 ONNX_FORMAT = "pilot-onnx"
 ONNX_SCHEMA_VERSION = 1
 #: finite depth beyond this many times the max range is taken for a unit mistake (mm)
 UNIT_FACTOR = 10.0
+
+
+def fill_nonfinite(depth_m: np.ndarray, max_depth_m: float) -> tuple[np.ndarray, int]:
+    """float32 depth with NaN/±inf read as no return (``max_depth_m``), and how many there
+    were (the student planner's torch path and the runtime share this rule)."""
+    depth = np.asarray(depth_m, dtype=np.float32)
+    bad = ~np.isfinite(depth)
+    count = int(bad.sum())
+    return (np.where(bad, np.float32(max_depth_m), depth) if count else depth), count
 
 
 class RuntimeInputError(ValueError):
@@ -62,12 +72,8 @@ class Runtime:
         except Exception as err:  # onnxruntime raises its own exception types
             raise RuntimeInputError(f"{self.path}: not a loadable ONNX model ({err})") from None
         meta = self.session.get_modelmeta().custom_metadata_map
-        if meta.get("format") != ONNX_FORMAT:
-            raise RuntimeInputError(f"{self.path}: not a pilot ONNX export (format "
-                                    f"{meta.get('format')!r})")
-        if meta.get("schema_version") != str(ONNX_SCHEMA_VERSION):
-            raise RuntimeInputError(f"{self.path}: export schema {meta.get('schema_version')!r}"
-                                    f"; this pilot reads {ONNX_SCHEMA_VERSION}")
+        check_format(self.path, meta, ONNX_FORMAT, ONNX_SCHEMA_VERSION, "pilot ONNX export",
+                     RuntimeInputError)
         self.config: dict[str, Any] = json.loads(meta["policy_config"])
         self.weights_sha256 = meta.get("weights_sha256", "")
         for key, value in (expect or {}).items():
@@ -78,7 +84,8 @@ class Runtime:
         self._inputs = set(inputs)  # pilot-s (k = 1) has no use for the state inputs
         self._state_shape = tuple(inputs["features_in"].shape) if "features_in" in inputs \
             else (1, 1, 1)
-        self.nonfinite_pixels = 0
+        #: non-finite depth pixels read as max range: in all, and in the latest step
+        self.nonfinite_pixels = self.last_nonfinite_pixels = 0
         self.reset()
 
     @property
@@ -106,11 +113,7 @@ class Runtime:
         if not np.issubdtype(depth.dtype, np.floating):
             raise RuntimeInputError(f"depth must be floating-point metres, got {depth.dtype} "
                                     f"(millimetres? divide by 1000)")
-        depth = depth.astype(np.float32)
-        bad = ~np.isfinite(depth)
-        count = int(bad.sum())
-        if count:
-            depth = np.where(bad, np.float32(self.config["max_depth_m"]), depth)
+        depth, count = fill_nonfinite(depth, self.config["max_depth_m"])
         limit = UNIT_FACTOR * self.config["max_depth_m"]
         if depth.max() > limit or depth.min() < 0:
             raise RuntimeInputError(f"depth must be metres in [0, {self.config['max_depth_m']}]"
@@ -124,6 +127,7 @@ class Runtime:
                                         f"{np.asarray(x).tolist()}")
             vectors.append(x[None])
         self.nonfinite_pixels += count
+        self.last_nonfinite_pixels = count
         return depth[None], vectors[0], vectors[1]
 
     def step(self, depth_m: np.ndarray, velocity_h: np.ndarray,

@@ -15,6 +15,7 @@ from typing import Any
 
 from pilot.policy.config import PolicyConfig
 from pilot.policy.model import PilotPolicy
+from pilot.validation import check_format
 
 FORMAT = "pilot-policy"
 SCHEMA_VERSION = 1
@@ -54,12 +55,8 @@ def read_metadata(path: str | Path) -> dict[str, str]:
             metadata = f.metadata() or {}
     except Exception as err:  # safetensors raises its own error types
         raise CheckpointError(f"{path}: not a readable safetensors file ({err})") from None
-    if metadata.get("format") != FORMAT:
-        raise CheckpointError(f"{path}: not a pilot policy checkpoint (format "
-                              f"{metadata.get('format')!r})")
-    if metadata.get("schema_version") != str(SCHEMA_VERSION):
-        raise CheckpointError(f"{path}: checkpoint schema {metadata.get('schema_version')!r}; "
-                              f"this pilot reads {SCHEMA_VERSION}")
+    check_format(path, metadata, FORMAT, SCHEMA_VERSION, "pilot policy checkpoint",
+                 CheckpointError)
     return metadata
 
 

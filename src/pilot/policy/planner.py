@@ -8,7 +8,7 @@ The network's heading-frame output becomes a world-frame plan: control points di
 over Δt = T_h / H) and fitted by a Bézier pinned at the vehicle.
 
 Non-finite depth pixels (NaN, ±inf) are read as no return (the model's max range) and
-counted: ``plan.info["nonfinite_pixels"]`` per step, ``nonfinite_pixels`` per trial.
+counted: ``plan.info["nonfinite_pixels"]`` per step, summed per trial by the episode log.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from typing import ClassVar
 import numpy as np
 import torch
 
+from pilot.deploy.runtime import fill_nonfinite
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 from pilot.policy.checkpoint import SHIPPED, CheckpointError, load_checkpoint
@@ -49,7 +50,6 @@ class StudentPlanner(Planner):
         self.checkpoint = str(checkpoint)
         self.model, self.training = load_checkpoint(checkpoint, {"variant": self.variant})
         self.threads = int(threads)
-        self.nonfinite_pixels = 0
         self.backend = backend
         self.runtime = None
         if backend == "onnx":
@@ -77,7 +77,6 @@ class StudentPlanner(Planner):
         if self.runtime is not None:
             self.runtime.reset()
         self._buffer: deque[torch.Tensor] = deque(maxlen=c.history)
-        self.nonfinite_pixels = 0
         horizon = c.segments * c.segment_duration_s
         self._dt = horizon / c.horizon_samples
         self._fit_times = np.linspace(0.0, horizon, 4 * b.num_points)
@@ -88,15 +87,10 @@ class StudentPlanner(Planner):
         """One streaming step: the network output (heading frame) and the count of non-finite
         pixels replaced."""
         if self.runtime is not None:
-            before = self.runtime.nonfinite_pixels
             output = self.runtime.step(depth_m, velocity_h, goal_h)
-            return output, self.runtime.nonfinite_pixels - before
+            return output, self.runtime.last_nonfinite_pixels
         c = self.model.config
-        depth = np.asarray(depth_m, dtype=np.float32)
-        bad = ~np.isfinite(depth)
-        count = int(bad.sum())
-        if count:
-            depth = np.where(bad, np.float32(c.max_depth_m), depth)
+        depth, count = fill_nonfinite(depth_m, c.max_depth_m)
         feature = self.model.encode(torch.from_numpy(depth)[None],
                                     torch.as_tensor(velocity_h, dtype=torch.float32)[None])
         if not self._buffer:
@@ -111,7 +105,6 @@ class StudentPlanner(Planner):
         n = self.context.basis.dim
         output, count = self.step(observation.depth_m[-1], observation.velocity_h,
                                   observation.goal_h)
-        self.nonfinite_pixels += count
         r_wh = observation.rotation_wh[:n, :n]
         p0 = observation.position_w[:n]
         basis = self.context.basis

@@ -31,7 +31,6 @@ import numpy as np
 import torch
 
 from pilot.data.dataset import WindowDataset
-from pilot.data.store import DemoStore
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
 from pilot.policy.config import TrainConfig
 from pilot.policy.loss import TERMS, PilotLoss
@@ -63,21 +62,19 @@ def _batches(dataset: WindowDataset, windows: int, seed: int, epoch: int, shuffl
         yield {key: torch.stack([item[key] for item in items]) for key in items[0]}
 
 
-def _flatten(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """Window items [B, W, ...] → per-step [B·W, ...], valid steps only."""
-    valid = batch["valid"].flatten() > 0
-    return {key: value.flatten(0, 1)[valid] for key, value in batch.items()
-            if key not in ("depth_m", "velocity_h", "goal_h", "valid")}
-
-
 def _step_loss(model: PilotPolicy, loss_fn: PilotLoss, batch, bf16: bool):
+    """(total, terms, prediction, targets) on the valid steps of a batch of windows; the
+    prediction and targets (the per-step entries) flattened from [B, W, ...] to [N, ...]."""
     autocast = torch.autocast("cpu", dtype=torch.bfloat16) if bf16 else nullcontext()
     with autocast:
         prediction = model.forward_windows(batch["depth_m"], batch["velocity_h"],
                                            batch["goal_h"])
-    prediction = prediction.float().flatten(0, 1)[batch["valid"].flatten() > 0]
-    total, terms = loss_fn(prediction, _flatten(batch))
-    return total, terms, prediction
+    valid = batch["valid"].flatten() > 0
+    prediction = prediction.float().flatten(0, 1)[valid]
+    targets = {key: value.flatten(0, 1)[valid] for key, value in batch.items()
+               if key not in ("depth_m", "velocity_h", "goal_h", "valid")}
+    total, terms = loss_fn(prediction, targets)
+    return total, terms, prediction, targets
 
 
 def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
@@ -113,12 +110,12 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
         torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
 
-    train_ep, val_ep = split_episodes(DemoStore(config.dataset).committed.episodes,
+    every = WindowDataset(config.dataset, policy_config.history, config.window,
+                          success_only=config.success_only)
+    train_ep, val_ep = split_episodes(every.store.committed.episodes,
                                       config.validation_fraction)
-    common = {"history": policy_config.history, "window": config.window,
-              "success_only": config.success_only}
-    train_set = WindowDataset(config.dataset, episodes=train_ep, **common)
-    val_set = WindowDataset(config.dataset, episodes=val_ep, **common) if len(val_ep) else None
+    train_set = every.subset(train_ep)
+    val_set = every.subset(val_ep) if len(val_ep) else None
     if len(train_set) == 0:
         raise ValueError(f"{config.dataset}: no training windows (episodes too short or none "
                          f"successful)")
@@ -126,22 +123,23 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
     loss_fn = PilotLoss(policy_config, config.loss_weights(), bounds["velocity"],
                         bounds["acceleration"], bounds["min_speed"])
 
-    model = PilotPolicy(policy_config)
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
-    first_epoch, history = 0, []
-    if resume and state_path.exists():
+    state = torch.load(state_path, weights_only=False) if resume and state_path.exists() \
+        else None
+    if state is not None:
         model, _ = load_checkpoint(checkpoint)
-        optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
-        state = torch.load(state_path, weights_only=False)
-        optimizer.load_state_dict(state["optimizer"])
         torch.set_rng_state(state["torch_rng"])
         first_epoch, history = state["epoch"], state["history"]
     else:
+        model = PilotPolicy(policy_config)
         target = "accel_cmd_h" if policy_config.target == "acceleration" else "control_points_h"
         steps = np.concatenate([np.arange(s, s + config.window) for s in train_set.firsts])
         values = train_set.per_step[target][steps].astype(np.float64)
         model.set_target_statistics(values.mean(0), values.std(0))
+        first_epoch, history = 0, []
         out.mkdir(parents=True, exist_ok=True)
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+    if state is not None:
+        optimizer.load_state_dict(state["optimizer"])
     (out / "config.json").write_text(json.dumps(resolved, indent=1) + "\n")
 
     writer = _writer(out)
@@ -159,18 +157,18 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
                 done = (epoch * per_epoch + i) / (config.epochs * per_epoch)
                 for group in optimizer.param_groups:
                     group["lr"] = config.learning_rate * 0.5 * (1 + math.cos(math.pi * done))
-            total, terms, _ = _step_loss(model, loss_fn, batch, config.bf16)
+            total, terms, _, _ = _step_loss(model, loss_fn, batch, config.bf16)
             optimizer.zero_grad(set_to_none=True)
             total.backward()
             optimizer.step()
             count += 1
-            for key, value in terms.items():
-                sums[key] += value.item()
+            values = {key: value.item() for key, value in terms.items()}
+            for key, value in values.items():
+                sums[key] += value
             if writer:
                 step = epoch * per_epoch + i
-                for key, value in terms.items():
-                    writer.add_scalar(f"train/{key}", value.item(), step)
-                writer.add_scalar("train/total", total.item(), step)
+                for key, value in {**values, "total": total.item()}.items():
+                    writer.add_scalar(f"train/{key}", value, step)
             bar.set_postfix(loss=f"{total.item():.4f}")
         row = {"epoch": epoch + 1, **{f"train_{k}": v / max(count, 1) for k, v in sums.items()
                                       if k in terms}}
@@ -203,9 +201,9 @@ def evaluate_loss(model: PilotPolicy, loss_fn: PilotLoss, dataset: WindowDataset
     sums: dict[str, float] = {}
     count = 0
     for batch in _batches(dataset, windows, 0, 0, shuffle=False):
-        _, terms, prediction = _step_loss(model, loss_fn, batch, bf16)
+        _, terms, prediction, targets = _step_loss(model, loss_fn, batch, bf16)
         if model.config.target == "control_points":
-            expert = _flatten(batch)["control_points_h"]
+            expert = targets["control_points_h"]
             error = (prediction[:, -1, -1] - expert[:, -1, -1]).norm(dim=-1).mean()
             terms = {**terms, "final_error_m": error}
         for key, value in terms.items():
