@@ -36,7 +36,7 @@ def bench_mode(mode: str, episodes: int, platform: str, arena_name: str) -> dict
             times.append(time.perf_counter() - start)
             iterations.append(plan.info["iterations"])
             fallbacks += bool(plan.info.get("fallback"))
-            slots.append(planner._qp.slots)
+            slots.append(planner._qp.ns)  # obstacle rows (one slack each) in the QP
             observation = episode.advance(plan)
         outcomes.append(episode.outcome)
     ms = 1e3 * np.array(times)
@@ -46,7 +46,7 @@ def bench_mode(mode: str, episodes: int, platform: str, arena_name: str) -> dict
             "step_ms_p95": float(np.percentile(ms, 95)),
             "osqp_iterations_median": float(np.median(iterations)),
             "osqp_iterations_p95": float(np.percentile(iterations, 95)),
-            "obstacle_slots_per_sample_median": float(np.median(slots))}
+            "obstacle_slots_per_step_median": float(np.median(slots))}
 
 
 def main() -> None:

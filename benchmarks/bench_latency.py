@@ -8,7 +8,11 @@ paper presets, (b) the student in torch eager, full recomputation of the k-frame
 (:class:`pilot.deploy.Runtime`: one frame encoded per step). The student ratios are against
 both expert modes, all measured in this one run, 1 thread each (as in a trial worker).
 The arithmetic floor: the encoder's multiply-adds per frame × 2 over the machine's
-measured single-thread float32 GEMM rate.
+measured single-thread float32 GEMM rate (1024³), measured between the streaming flights
+(``--rounds`` passes over the recorded steps, after 1 s of warm-up) so that the ratio
+compares one machine state. The memory floor: each step reads all the weights
+(``weights_mb``; more than a core's L2 for both presets), at the rate one thread reads
+weights from L3 (``weight_read_gb_s``, a GEMV after a cache flush).
 
     python benchmarks/bench_latency.py [--checkpoint PATH]
         [--out benchmarks/results/bench_latency.json]
@@ -85,6 +89,22 @@ def gemm_peak_flops(size: int = 1024, repeats: int = 10) -> float:
     return 2.0 * size**3 * repeats / (time.perf_counter() - started)
 
 
+def weight_read_bandwidth(nbytes: int, repeats: int = 20) -> float:
+    """Bytes/s at which one thread reads ``nbytes`` of float32 weights that are not in its
+    L2 cache, as a layer reads its weights once per step (a GEMV after an 8 MB flush)."""
+    cols = 1024
+    weights = torch.randn(max(1, nbytes // (4 * cols)), cols)
+    x = torch.ones(cols)
+    flush = torch.ones(2_000_000)
+    times = []
+    for _ in range(repeats):
+        flush.add_(1.0)  # evicts the weights from L2 (they stay in L3, as between steps)
+        started = time.perf_counter()
+        torch.mv(weights, x)
+        times.append(time.perf_counter() - started)
+    return weights.numel() * 4 / float(np.median(times))
+
+
 class Full(torch.nn.Module):
     def __init__(self, model):
         super().__init__()
@@ -94,7 +114,8 @@ class Full(torch.nn.Module):
         return self.model(depth, velocity, goal)
 
 
-def student_timings(model: PilotPolicy, checkpoint: Path, observations, tmp: Path) -> dict:
+def student_timings(model: PilotPolicy, checkpoint: Path, observations, tmp: Path,
+                    rounds: int) -> dict:
     import onnxruntime as ort
 
     k = model.config.history
@@ -124,19 +145,31 @@ def student_timings(model: PilotPolicy, checkpoint: Path, observations, tmp: Pat
         session.run(None, feed)
         full.append(time.perf_counter() - started)
     runtime = Runtime(export_onnx(checkpoint, tmp / f"stream-{model.config.encoder_width}.onnx"))
-    streaming = []
-    for o in observations:
-        started = time.perf_counter()
-        runtime.step(o.depth_m[-1], o.velocity_h, o.goal_h)
-        streaming.append(time.perf_counter() - started)
+    # what the onboard loop hands over (the Observation's heading-frame properties cost
+    # tens of µs of Python each, which is the simulator's, not the runtime's)
+    inputs = [(o.depth_m[-1], o.velocity_h, o.goal_h) for o in observations]
+    streaming, peaks = [], []
+    started = time.perf_counter()
+    while time.perf_counter() - started < 1.0:  # warm up (clock, caches)
+        runtime.step(*inputs[0])
+    for _ in range(rounds):  # flights alternate with the GEMM rate, so both see one machine
+        peaks.append(gemm_peak_flops(repeats=3))
+        runtime.reset()
+        for step_inputs in inputs:
+            started = time.perf_counter()
+            runtime.step(*step_inputs)
+            streaming.append(time.perf_counter() - started)
     return {"torch_eager_full": stats(eager[2:]), "onnx_full": stats(full[2:]),
-            "onnx_streaming": stats(streaming[2:])}
+            "onnx_streaming": {**stats(streaming), "flights": rounds},
+            "gemm_peak_gflops_beside_streaming": float(np.median(peaks)) / 1e9}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoint", default=str(SHIPPED))
     parser.add_argument("--steps", type=int, default=80)
+    parser.add_argument("--rounds", type=int, default=10,
+                        help="streaming: flights over the recorded steps")
     parser.add_argument("--out", default="benchmarks/results/bench_latency.json")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -155,14 +188,20 @@ def main() -> None:
         paper_checkpoint = save_checkpoint(paper, tmp / "paper.safetensors")
         for name, model, path in (("cpu", shipped, Path(args.checkpoint)),
                                   ("paper", paper, paper_checkpoint)):
-            timings = student_timings(model, path, observations, tmp)
+            timings = student_timings(model, path, observations, tmp, args.rounds)
             flops = encoder_flops(model)
             streaming = timings["onnx_streaming"]["median_ms"]
+            floor_ms = 1e3 * flops / (1e9 * timings["gemm_peak_gflops_beside_streaming"])
+            weight_bytes = 4 * sum(p.numel() for p in model.parameters())
+            bandwidth = weight_read_bandwidth(weight_bytes)
             presets[name] = {
                 **timings, "encoder_width": model.config.encoder_width,
                 "encoder_gflop_per_frame": flops / 1e9,
-                "floor_ms": 1e3 * flops / peak,
-                "streaming_over_floor": streaming / (1e3 * flops / peak),
+                "weights_mb": weight_bytes / 1e6,
+                "weight_read_gb_s": bandwidth / 1e9,
+                "memory_floor_ms": 1e3 * weight_bytes / bandwidth,
+                "floor_ms": floor_ms,
+                "streaming_over_floor": streaming / floor_ms,
                 "streaming_over_expert_all": streaming / experts["all"]["median_ms"],
                 "streaming_over_expert_nearest": streaming / experts["nearest"]["median_ms"]}
     write_result({"benchmark": "latency", "machine": {**machine(), "torch": torch.__version__,

@@ -10,7 +10,7 @@ pytest.importorskip("onnxruntime")
 
 from pilot.cli import main  # noqa: E402
 from pilot.deploy import Runtime, RuntimeInputError  # noqa: E402
-from pilot.deploy.export import export_onnx, weights_sha256  # noqa: E402
+from pilot.deploy.export import export_onnx, last_output_taps, weights_sha256  # noqa: E402
 from pilot.planners import make  # noqa: E402
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint  # noqa: E402
 from pilot.policy.config import PolicyConfig  # noqa: E402
@@ -63,6 +63,31 @@ def test_onnxruntime_agrees_with_torch_streaming(exported):
                                planner.step(depth, velocity, goal)[0], atol=1e-4)
 
 
+@pytest.mark.parametrize("variant", ["pilot-h5", "pilot-h15", "pilot-a"])
+def test_every_history_and_target_streams_like_torch(variant, tmp_path):
+    """The export evaluates the TCN only where the newest output needs it; for k = 5 the
+    taps reach the causal padding in every layer, for k = 15 in none."""
+    torch.manual_seed(1)
+    model = PilotPolicy(PolicyConfig.from_variant(variant, **TINY))
+    model.set_target_statistics(torch.rand(model.config.output_shape),
+                                0.5 + torch.rand(model.config.output_shape))
+    checkpoint = save_checkpoint(model, tmp_path / "m.safetensors")
+    runtime = Runtime(export_onnx(checkpoint, tmp_path / "m.onnx"))
+    planner = make(variant, checkpoint=str(checkpoint))
+    planner.reset(Episode(make_arena("quadrotor", "dense", 2), 2).context())
+    for depth, velocity, goal in recorded_inputs(17):
+        np.testing.assert_allclose(runtime.step(depth, velocity, goal),
+                                   planner.step(depth, velocity, goal)[0], atol=1e-4)
+
+
+def test_last_output_taps_of_the_paper_tcn():
+    layers = last_output_taps(10, 3, (1, 2, 4))
+    assert [times for times, _ in layers] == [[1, 3, 5, 7, 9], [1, 5, 9], [9]]
+    assert layers[2][1] == [1, 5, 9]
+    assert layers[1][1][:3] == [-1, -1, 1]  # h2 at t = 1 reads h1 at −3, −1 (padding), 1
+    assert layers[0][1][:3] == [-1, 0, 1]
+
+
 def test_metadata_records_the_config_and_the_weights(exported):
     checkpoint, onnx_path = exported
     runtime = Runtime(onnx_path)
@@ -94,6 +119,15 @@ def test_bad_inputs_fail_before_inference(exported):
 def test_incompatible_files_are_named(exported, tmp_path):
     with pytest.raises(RuntimeInputError, match="variant='pilot', expected 'pilot-a'"):
         Runtime(exported[1], expect={"variant": "pilot-a"})
+    import onnx
+
+    older = onnx.load(str(exported[1]))
+    for entry in older.metadata_props:
+        if entry.key == "schema_version":
+            entry.value = "1"  # the layout before the graph was slimmed
+    onnx.save(older, str(tmp_path / "v1.onnx"))
+    with pytest.raises(RuntimeInputError, match="schema version '1'; this pilot reads version 2"):
+        Runtime(tmp_path / "v1.onnx")
     junk = tmp_path / "junk.onnx"
     junk.write_bytes(b"\x00garbage")
     with pytest.raises(RuntimeInputError, match="not a loadable ONNX"):
@@ -122,3 +156,17 @@ def test_export_cli_and_onnx_backend(exported, tmp_path, capsys):
     assert main(["evaluate", "--planner", "pilot", "--checkpoint", str(checkpoint),
                  "--backend", "onnx", "--arena", "sparse", "--trials", "1", "--out", str(out),
                  "--no-progress"]) == 0
+
+
+def test_shipped_onnx_is_the_shipped_model():
+    """The committed export is of the committed weights, in this schema, and flies alike."""
+    from pilot.policy.checkpoint import SHIPPED
+
+    runtime = Runtime(SHIPPED.with_suffix(".onnx"))
+    model, _ = load_checkpoint(SHIPPED)
+    assert runtime.weights_sha256 == weights_sha256(model)
+    planner = make("pilot")
+    planner.reset(Episode(make_arena("quadrotor", "dense", 2), 2).context())
+    for depth, velocity, goal in recorded_inputs(4):
+        np.testing.assert_allclose(runtime.step(depth, velocity, goal),
+                                   planner.step(depth, velocity, goal)[0], atol=1e-4)

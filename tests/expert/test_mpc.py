@@ -109,3 +109,34 @@ def test_fixed_wing_expert_flies_its_curvature_guide_through_the_dense_arena():
     log = run_episode(planner, arena, 2, config=SMALL)
     assert log.outcome == "success" and log.fallbacks == 0
     assert len(planner.guide.points) > 50  # the hybrid-A* guide, not the grid's corners
+
+
+def test_all_mode_drops_only_halfspaces_that_cannot_bind():
+    """Solved tightly from one state, the `all` QP less the points that cannot bind gives
+    the plan of the QP with every point in range."""
+    lay = LAYOUTS["quadrotor"]
+    pole = Cylinder((10.0, 0.0, 2.0), (0, 0, 1), 0.3, 4.0)
+    arena = Arena("quadrotor", "hand", 0, [0, 0, 1.5], [20, 0, 1.5], lay.bounds, [pole])
+    episode = Episode(arena, 0, config=SMALL)
+    observation = episode.reset()
+    straight = make("straight")
+    straight.reset(episode.context())
+    while observation.position_w[0] < 6.5:  # 3.5 m before the pole, flying at it
+        observation = episode.advance(straight.plan(observation))
+    tight = {"obstacle_points": "all", "eps": 1e-7, "max_iter": 50000}
+    pruned, full = make("expert", **tight), make("expert", **tight)
+    full._can_bind = lambda p0, p_bar, points: np.ones((len(p_bar), len(points)), bool)
+    plans = []
+    for planner in (pruned, full):
+        planner.reset(episode.context())
+        plans.append(planner.plan(observation, arena))
+    t = np.linspace(0.0, 1.5, 31)
+    np.testing.assert_allclose(plans[0].trajectory.position(t), plans[1].trajectory.position(t),
+                               atol=1e-3)
+    kept = np.isfinite(plans[0].info["constraints"].offsets).sum()
+    assert kept < 0.5 * np.isfinite(plans[1].info["constraints"].offsets).sum()
+    free = make("expert", **tight)  # the pole matters here: without it the plan differs
+    free.reset(episode.context())
+    empty = Arena("quadrotor", "hand", 0, [0, 0, 1.5], [20, 0, 1.5], lay.bounds, [])
+    assert np.abs(free.plan(observation, empty).trajectory.position(t)
+                  - plans[0].trajectory.position(t)).max() > 0.1

@@ -28,7 +28,7 @@ from pilot.geometry.bezier import PiecewiseBezier
 from pilot.validation import check_format
 
 ONNX_FORMAT = "pilot-onnx"
-ONNX_SCHEMA_VERSION = 1
+ONNX_SCHEMA_VERSION = 2
 #: finite depth beyond this many times the max range is taken for a unit mistake (mm)
 UNIT_FACTOR = 10.0
 
@@ -81,9 +81,9 @@ class Runtime:
                 raise RuntimeInputError(f"{self.path}: exported with {key}="
                                         f"{self.config.get(key)!r}, expected {value!r}")
         inputs = {i.name: i for i in self.session.get_inputs()}
-        self._inputs = set(inputs)  # pilot-s (k = 1) has no use for the state inputs
-        self._state_shape = tuple(inputs["features_in"].shape) if "features_in" in inputs \
-            else (1, 1, 1)
+        self._stateful = "features_in" in inputs  # pilot-s (k = 1) keeps no state
+        self._state_shape = tuple(inputs["features_in"].shape) if self._stateful else (1, 1)
+        self._not_first = np.zeros((1, 1), dtype=bool)
         #: non-finite depth pixels read as max range: in all, and in the latest step
         self.nonfinite_pixels = self.last_nonfinite_pixels = 0
         self.reset()
@@ -103,43 +103,50 @@ class Runtime:
     def reset(self) -> None:
         """Start a new flight: the feature buffer is refilled by the next step."""
         self._state = np.zeros(self._state_shape, dtype=np.float32)
-        self._first = np.ones(1, dtype=np.float32)
+        self._first = np.ones((1, 1), dtype=bool)
 
     def _check(self, depth_m, velocity_h, goal_h) -> tuple[np.ndarray, ...]:
         depth = np.asarray(depth_m)
         if depth.shape != self.depth_shape:
             raise RuntimeInputError(f"depth must be float[{self.depth_shape[0]}, "
                                     f"{self.depth_shape[1]}] (m), got shape {depth.shape}")
-        if not np.issubdtype(depth.dtype, np.floating):
+        if depth.dtype.kind != "f":
             raise RuntimeInputError(f"depth must be floating-point metres, got {depth.dtype} "
                                     f"(millimetres? divide by 1000)")
-        depth, count = fill_nonfinite(depth, self.config["max_depth_m"])
-        limit = UNIT_FACTOR * self.config["max_depth_m"]
-        if depth.max() > limit or depth.min() < 0:
+        depth = depth.astype(np.float32, copy=False)
+        lo, hi, count = depth.min(), depth.max(), 0
+        if not (np.isfinite(lo) and np.isfinite(hi)):  # NaN and ±inf reach min or max
+            depth, count = fill_nonfinite(depth, self.config["max_depth_m"])
+            lo, hi = depth.min(), depth.max()
+        if hi > UNIT_FACTOR * self.config["max_depth_m"] or lo < 0:
             raise RuntimeInputError(f"depth must be metres in [0, {self.config['max_depth_m']}]"
-                                    f"; got values in [{depth.min():g}, {depth.max():g}] "
+                                    f"; got values in [{lo:g}, {hi:g}] "
                                     f"(millimetres? divide by 1000)")
-        vectors = []
-        for name, x in (("velocity_h", velocity_h), ("goal_h", goal_h)):
-            x = np.asarray(x, dtype=np.float32).reshape(-1)
-            if x.shape != (3,) or not np.all(np.isfinite(x)):
-                raise RuntimeInputError(f"{name} must be 3 finite numbers (heading frame), got "
-                                        f"{np.asarray(x).tolist()}")
-            vectors.append(x[None])
+        try:  # both vectors in one array: one conversion, one finiteness test
+            vectors = np.array([velocity_h, goal_h], dtype=np.float32).reshape(2, 3)
+        except ValueError:
+            vectors = None
+        if vectors is None or not np.isfinite(vectors).all():
+            for name, x in (("velocity_h", velocity_h), ("goal_h", goal_h)):
+                x = np.asarray(x, dtype=np.float32).reshape(-1)
+                if x.shape != (3,) or not np.all(np.isfinite(x)):
+                    raise RuntimeInputError(f"{name} must be 3 finite numbers (heading frame), "
+                                            f"got {x.tolist()}")
         self.nonfinite_pixels += count
         self.last_nonfinite_pixels = count
-        return depth[None], vectors[0], vectors[1]
+        return depth[None, None], vectors[0:1], vectors[1:2]
 
     def step(self, depth_m: np.ndarray, velocity_h: np.ndarray,
              goal_h: np.ndarray) -> np.ndarray:
         """One planning step (see the module docstring for units): the output, float64."""
         depth, velocity, goal = self._check(depth_m, velocity_h, goal_h)
-        feed = {"depth_m": depth, "velocity_h": velocity, "goal_h": goal,
-                "features_in": self._state, "first": self._first}
-        output, state = self.session.run(None, {k: v for k, v in feed.items()
-                                                 if k in self._inputs})
-        self._state = state.astype(np.float32, copy=False)
-        self._first = np.zeros(1, dtype=np.float32)
+        feed = {"depth_m": depth, "velocity_h": velocity, "goal_h": goal}
+        if self._stateful:
+            feed["features_in"], feed["first"] = self._state, self._first
+        output, state = self.session.run(None, feed)
+        if self._stateful:
+            self._state = state
+        self._first = self._not_first
         return output[0].astype(np.float64)
 
     def trajectory(self, control_points: np.ndarray) -> PiecewiseBezier:

@@ -10,7 +10,8 @@ At every planning step it solves the QP of :mod:`pilot.expert.qp` in the world f
 2. the privileged surface point cloud (``point_spacing_m``; for the fixed-wing the slice at
    its altitude) within ``perception_range_m`` of the vehicle gives the half-spaces
    n_ikᵀ(p − p_o) ≥ d_s − σ with n_ik = (p̄_i − p_o)/‖p̄_i − p_o‖: the ``nearest_k`` points
-   nearest each p̄_i (``obstacle_points="nearest"``) or all of them (``"all"``);
+   nearest each p̄_i (``obstacle_points="nearest"``) or all of them (``"all"``, less those
+   that provably cannot bind: :meth:`MPCExpert._can_bind`);
 3. the goal of J_g is the guide's local goal (:mod:`pilot.expert.guide`), or the goal; for
    the fixed-wing (``guide_speed_m_s``) one goal per sample time, the guide's point
    ``guide_speed_m_s × t_i`` ahead, so the plan tracks its flyable guide in time;
@@ -168,7 +169,8 @@ class MPCExpert(Planner):
                 return path
             flight = max(flight - 0.5, cfg.guide_clearance_m)
 
-    def _build_qp(self, slots: int) -> None:
+    def _build_qp(self, slots) -> None:
+        """A new QP with ``slots`` obstacle slots per sample (an int, or int[H])."""
         cfg = self.config
         L = cfg.length_scale_m
         self._qp = ExpertQP(
@@ -282,8 +284,12 @@ class MPCExpert(Planner):
         y = self._previous[2].copy()
         qp = self._qp
         obs = qp.blocks["obs"].start
-        block = y[obs:obs + qp.ns].reshape(qp.H, qp.slots)
-        block[:-1] = block[1:].copy()  # sample i+1 of the last step is sample i now
+        duals = y[obs:obs + qp.ns]
+        blocks = np.split(duals.copy(), qp.slot_start[1:])
+        for i in range(qp.H - 1):  # sample i+1 of the last step is sample i now
+            start, size = qp.slot_start[i], qp.capacity[i]
+            shifted = blocks[i + 1][:size]
+            duals[start:start + size] = np.pad(shifted, (0, size - len(shifted)))
         return y
 
     def _halfspaces(self, p0: np.ndarray, p_bar: np.ndarray):
@@ -302,14 +308,19 @@ class MPCExpert(Planner):
             used = np.linalg.norm(points - p0, axis=-1) <= cfg.perception_range_m
             slots = cfg.nearest_k
         else:
-            in_range = np.array(self.tree.query_ball_point(p0, cfg.perception_range_m),
-                                dtype=np.int64)
-            k = len(in_range)
-            if self._qp is None or k > self._qp.slots:
-                self._build_qp(max(16, math.ceil(1.3 * k)))
+            in_range = self.cloud[np.array(
+                self.tree.query_ball_point(p0, cfg.perception_range_m), dtype=np.int64)]
+            used = self._can_bind(p0, p_bar, in_range)  # [H, k]
+            counts = used.sum(axis=1)
+            k = int(counts.max(initial=0))
+            if self._qp is None or np.any(counts > self._qp.capacity):
+                # one capacity per sample, with room to grow: each rebuild is a new setup
+                self._build_qp(np.ceil(1.3 * counts).astype(int) + 8)
             slots = self._qp.slots
-            points = np.broadcast_to(self.cloud[in_range], (H, k, n))
-            used = np.ones((H, k), dtype=bool)
+            # per sample, the points whose half-space can bind, in cloud order, first
+            order = np.argsort(~used, axis=1, kind="stable")[:, :k]
+            points = in_range[order]  # [H, k, n]
+            used = np.take_along_axis(used, order, axis=1)
         delta = p_bar[:, None, :] - points
         distance = np.linalg.norm(delta, axis=-1, keepdims=True)
         unit = np.where(distance > 1e-9, delta / np.maximum(distance, 1e-9), 0.0)
@@ -320,6 +331,20 @@ class MPCExpert(Planner):
         rhs = cfg.safety_distance_m + np.einsum("hkn,hkn->hk", unit, points)
         offsets[:, :k] = np.where(used & (distance[..., 0] > 1e-9), rhs, -np.inf)
         return normals, offsets
+
+    def _can_bind(self, p0: np.ndarray, p_bar: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """bool[H, k]: which points' half-spaces (eq. 17 about p̄_i) some reachable sample
+        position could violate. Every velocity control point lies in the velocity polytope,
+        inside ‖v‖ ≤ v_max (v0 and v1 are projected into it), so sample i stays within
+        v_max·t_i of p0; a half-space that the whole ball satisfies with clearance d_s never
+        binds, its slack is 0 at the optimum, and dropping it leaves the QP's solution
+        unchanged (2 % + 5 cm of margin for OSQP's tolerance). The ``all`` mode keeps the
+        rest — every point in range that can matter."""
+        delta = p_bar[:, None, :] - points  # [H, k, n]
+        distance = np.linalg.norm(delta, axis=-1)
+        along = np.einsum("hkn,kn->hk", delta, p0 - points) / np.maximum(distance, 1e-9)
+        reach = 1.02 * self.context.max_speed * self.sample_times + 0.05  # [H] (m)
+        return along < self.config.safety_distance_m + reach[:, None]
 
     def _headings(self, v1: np.ndarray) -> np.ndarray:
         """The heading along which ‖v‖ ≥ v_min is linearised, for each free velocity point:

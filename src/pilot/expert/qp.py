@@ -1,7 +1,8 @@
 """The expert's QP (paper eq. 10) with a fixed sparsity pattern, solved by OSQP.
 
 Decision vector ``x = [U; σ]``: the stacked control points U (world frame, m) and one slack
-per (sample time, obstacle-point slot), H·K in all. Minimise
+per (sample time, obstacle-point slot): K_i slots at sample i (one K for all, or one per
+sample: the ``all`` mode needs few at the first samples and hundreds at the last). Minimise
 
     J_g + J_u + J_s = Σ_i λ_g ‖S_i U − g‖² + Σ_i λ_u ‖A_i U‖² + Σ λ_s1 σ + λ_s2 σ²
 
@@ -67,17 +68,21 @@ def _block_rows(matrix: np.ndarray, groups: list[np.ndarray], weights: np.ndarra
 class ExpertQP:
     """Builds and solves the expert's QP; one instance per (basis, slot capacity)."""
 
-    def __init__(self, basis: BezierBasis, sample_times: np.ndarray, slots: int, *,
+    def __init__(self, basis: BezierBasis, sample_times: np.ndarray, slots, *,
                  weights: tuple[float, float, float, float], velocity_normals: np.ndarray,
                  velocity_bound: np.ndarray, acceleration_normals: np.ndarray,
                  acceleration_bound: np.ndarray, min_speed: float, max_iter: int,
                  eps: float) -> None:
-        self.basis, self.slots = basis, slots
         n, H = basis.dim, len(sample_times)
+        #: int[H] obstacle slots per sample; ``slots`` (the largest) pads set_problem's arrays
+        self.capacity = np.broadcast_to(np.asarray(slots, dtype=np.int64), (H,)).copy()
+        self.basis, self.slots = basis, int(self.capacity.max())
         self.n, self.H = n, H
         m = basis.degree
         nu = basis.num_variables
-        self.nu, self.ns = nu, H * slots
+        self.nu, self.ns = nu, int(self.capacity.sum())
+        #: where each sample's slots (and slacks) start among the ns
+        self.slot_start = np.concatenate([[0], np.cumsum(self.capacity)[:-1]])
         lam_g, lam_u, lam_s1, lam_s2 = weights
         self.lam_g, self.lam_s1 = lam_g, lam_s1
         self.S = basis.sampling_matrix(sample_times, 0)  # [H n, nu]
@@ -126,10 +131,10 @@ class ExpertQP:
             s_i = self.S[i * n:(i + 1) * n]
             support = np.flatnonzero(np.abs(s_i).sum(axis=0))
             self._obs_support.append(support)
-            for k in range(slots):
-                r = row + i * slots + k
+            for k in range(self.capacity[i]):
+                r = row + self.slot_start[i] + k
                 obs_rows.append(np.full(len(support) + 1, r))
-                obs_cols.append(np.append(support, nu + i * slots + k))
+                obs_cols.append(np.append(support, nu + self.slot_start[i] + k))
                 obs_values.append(np.append(typical @ s_i[:, support], 1.0))
         add("obs", np.concatenate(obs_rows), np.concatenate(obs_cols),
             np.concatenate(obs_values))
@@ -184,23 +189,25 @@ class ExpertQP:
         Args:
             goal: float[n] the goal of J_g (m), or float[H, n] one goal per sample time.
             initial: float[3n] (p0, v0, a0), the right-hand side of the initial rows of A_c.
-            normals: float[H, K, n] unit half-space normals n_ik (0 for an unused slot).
+            normals: float[H, K, n] unit half-space normals n_ik (0 for an unused slot;
+                K = ``slots``, of which sample i reads its first ``capacity[i]``).
             offsets: float[H, K] right-hand sides d_s + n_ikᵀ p_ik (−inf for an unused slot).
             bounds_lo, bounds_hi: float[n] the box the free position control points keep to.
             headings: float[J, n] unit heading per free velocity point (minimum speed only).
         """
-        n, H, K = self.n, self.H, self.slots
+        n, H, K = self.n, self.H, self.capacity
         goals = np.tile(goal, H) if goal.ndim == 1 else goal.ravel()
         self.q[:self.nu] = -2.0 * self.lam_g * (self.S.T @ goals)
         eq = self.blocks["eq"].start
         self.l[eq:eq + 3 * n] = self.u[eq:eq + 3 * n] = initial
         rest = slice(eq + 3 * n, eq + 3 * n * self.basis.num_segments)
         self.l[rest] = self.u[rest] = 0.0
-        values = [np.concatenate([normals[i] @ self.S[i * n:(i + 1) * n][:, self._obs_support[i]],
-                                  np.ones((K, 1))], axis=1).ravel() for i in range(H)]
+        values = [np.concatenate([normals[i, :K[i]]
+                                  @ self.S[i * n:(i + 1) * n][:, self._obs_support[i]],
+                                  np.ones((K[i], 1))], axis=1).ravel() for i in range(H)]
         self._values[self._slices["obs"]] = np.concatenate(values)
         obs = self.blocks["obs"].start
-        self.l[obs:obs + H * K] = offsets.ravel()
+        self.l[obs:obs + self.ns] = np.concatenate([offsets[i, :K[i]] for i in range(H)])
         self.l[self._pos_rows] = np.tile(bounds_lo, self._pos_count)
         self.u[self._pos_rows] = np.tile(bounds_hi, self._pos_count)
         if self.min_speed > 0:
