@@ -30,7 +30,9 @@ class MPCExpertConfig:
             constraints, and OSQP takes ~10 s a step.
         obstacle_points: ``nearest`` (the ``nearest_k`` points nearest each sample's
             linearisation point, our fast default) or ``all`` (every point in range: the
-            paper's formulation).
+            paper's formulation; the half-spaces that no reachable sample position can
+            violate are left out of the QP, which does not change its solution — see
+            ``MPCExpert._can_bind``).
         nearest_k: K of the ``nearest`` mode.
         horizon_samples: H, sample times every horizon / H s.
         polytope_directions: N, facets around the vertical of the inner polyhedral
@@ -73,7 +75,10 @@ class MPCExpertConfig:
             default, which keeps gaps open — see ``MPCExpert._linearisation_points``).
         bounds_margin_m: the plan's control points keep this far inside the bounds (a solve
             found infeasible is retried once without these rows, ``info["relaxed"]``).
-        max_iter, eps: OSQP's iteration cap and absolute/relative tolerances.
+        max_iter, eps: OSQP's iteration cap and absolute/relative tolerances; max_iter None:
+            4000 with ``nearest``, 20 000 with ``all`` (its thousands of rows, many nearly
+            parallel at a wall, need more ADMM iterations: at 4000 the Narrow Gap runs
+            fell back to braking 100 times over 100 trials and 5 of those ended in a wall).
     """
 
     weight_goal: float = 8.0
@@ -102,7 +107,7 @@ class MPCExpertConfig:
     linearize: str = "guide"
     length_scale_m: float = 1.0
     bounds_margin_m: float = 0.2
-    max_iter: int = 4000
+    max_iter: int | None = None
     eps: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -128,6 +133,12 @@ class MPCExpertConfig:
             return self.point_spacing_m
         scale = 5.0 if platform == "fixedwing" else 1.0
         return scale * (0.2 if self.obstacle_points == "nearest" else 0.5)
+
+    def iteration_cap(self) -> int:
+        """OSQP's max_iter in use."""
+        if self.max_iter is not None:
+            return self.max_iter
+        return 4000 if self.obstacle_points == "nearest" else 20000
 
     @classmethod
     def for_platform(cls, platform: str, **overrides: Any) -> MPCExpertConfig:

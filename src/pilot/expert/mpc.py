@@ -180,7 +180,7 @@ class MPCExpert(Planner):
             velocity_normals=self.velocity_normals, velocity_bound=self.velocity_bound,
             acceleration_normals=self.acceleration_normals,
             acceleration_bound=self.acceleration_bound, min_speed=self.min_speed,
-            max_iter=cfg.max_iter, eps=cfg.eps)
+            max_iter=cfg.iteration_cap(), eps=cfg.eps)
         self._previous = None if self._previous is None else (*self._previous[:2], None)
 
     # --- the planning step -----------------------------------------------------------
