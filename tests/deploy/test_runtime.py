@@ -110,6 +110,13 @@ def test_bad_inputs_fail_before_inference(exported):
         runtime.step(depth * 1000, velocity, goal)
     with pytest.raises(RuntimeInputError, match="velocity_h"):
         runtime.step(depth, [np.nan, 0, 0], goal)
+    # any layout of 3 numbers is a vector: a [1, 3] velocity beside a flat goal
+    outputs = []
+    for v in (np.reshape(velocity, (1, 3)), velocity):
+        runtime.reset()  # both a flight's first step
+        outputs.append(runtime.step(depth, v, goal))
+    np.testing.assert_array_equal(*outputs)
+    runtime.reset()
     noisy = depth.copy()
     noisy[0, :3] = np.nan
     assert np.all(np.isfinite(runtime.step(noisy, velocity, goal)))

@@ -54,7 +54,7 @@ def folded(model: PilotPolicy) -> PilotPolicy:
     with torch.no_grad():
         model.encoder[0].weight /= c.max_depth_m
         readers = [model.tcn.layers[0].conv, model.tcn.project] if model.tcn else [model.mlp[0]]
-        D = 8 * c.encoder_width + 3
+        D = model.feature_dim
         for layer in readers:
             layer.weight[:, D - 3:D] /= c.max_speed_mps
         last = model.mlp[-1]
@@ -84,15 +84,15 @@ class StreamingStep(nn.Module):
         if model.tcn is None:
             return
         self.layers = last_output_taps(c.history, c.tcn_kernel, DILATIONS)
-        self.register_buffer("zero_in", torch.zeros(1, 8 * c.encoder_width + 3))
+        self.register_buffer("zero_in", torch.zeros(1, model.feature_dim))
         self.register_buffer("zero", torch.zeros(1, c.tcn_channels))
+        # row 0 of layer 0's input is always the zero padding; a later layer's input gets
+        # one only where a tap needs it
+        self.padded = [i == 0 or min(taps) < 0 for i, (_, taps) in enumerate(self.layers)]
         times_in = list(range(c.history))
         for i, ((times, taps), layer) in enumerate(zip(self.layers, model.tcn.layers,
                                                        strict=True)):
-            # row 0 of layer 0's input is always the zero padding; later layers get one
-            # only where a tap needs it
-            shift = int(i == 0 or min(taps) < 0)
-            index = [times_in.index(t) + shift if t >= 0 else 0 for t in taps]
+            index = [times_in.index(t) + self.padded[i] if t >= 0 else 0 for t in taps]
             self.register_buffer(f"taps{i}", torch.tensor(index))
             self.register_buffer(f"residual{i}",
                                  torch.tensor([times_in.index(t) + (i == 0) for t in times]))
@@ -110,9 +110,9 @@ class StreamingStep(nn.Module):
         past = torch.where(first, feature, features_in)  # [k − 1, D]
         x = torch.cat([self.zero_in, past, feature])  # time t in row t + 1; row 0: padding
         h = x
-        for i, (layer, (times, taps)) in enumerate(zip(model.tcn.layers, self.layers,
-                                                       strict=True)):
-            source = torch.cat([self.zero, h]) if i > 0 and min(taps) < 0 else h
+        for i, (layer, (times, _)) in enumerate(zip(model.tcn.layers, self.layers,
+                                                    strict=True)):
+            source = torch.cat([self.zero, h]) if i > 0 and self.padded[i] else h
             gathered = source.index_select(0, getattr(self, f"taps{i}"))
             gathered = gathered.reshape(len(times), -1)  # [T, K · C_in]
             residual = h.index_select(0, getattr(self, f"residual{i}"))
@@ -135,7 +135,7 @@ def weights_sha256(model: PilotPolicy) -> str:
 
 def example_inputs(model: PilotPolicy) -> tuple[torch.Tensor, ...]:
     c = model.config
-    D = 8 * c.encoder_width + 3
+    D = model.feature_dim
     S = max(c.history - 1, 1)
     return (torch.full((1, 1, c.depth_height, c.depth_width), 3.0), torch.zeros(1, 3),
             torch.tensor([[10.0, 0.0, 0.0]]), torch.zeros(S, D),

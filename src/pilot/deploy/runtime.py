@@ -122,19 +122,16 @@ class Runtime:
             raise RuntimeInputError(f"depth must be metres in [0, {self.config['max_depth_m']}]"
                                     f"; got values in [{lo:g}, {hi:g}] "
                                     f"(millimetres? divide by 1000)")
-        try:  # both vectors in one array: one conversion, one finiteness test
-            vectors = np.array([velocity_h, goal_h], dtype=np.float32).reshape(2, 3)
-        except ValueError:
-            vectors = None
-        if vectors is None or not np.isfinite(vectors).all():
-            for name, x in (("velocity_h", velocity_h), ("goal_h", goal_h)):
-                x = np.asarray(x, dtype=np.float32).reshape(-1)
-                if x.shape != (3,) or not np.all(np.isfinite(x)):
-                    raise RuntimeInputError(f"{name} must be 3 finite numbers (heading frame), "
-                                            f"got {x.tolist()}")
+        vectors = []
+        for name, x in (("velocity_h", velocity_h), ("goal_h", goal_h)):
+            x = np.asarray(x, dtype=np.float32).reshape(-1)
+            if x.shape != (3,) or not np.all(np.isfinite(x)):
+                raise RuntimeInputError(f"{name} must be 3 finite numbers (heading frame), got "
+                                        f"{x.tolist()}")
+            vectors.append(x[None])
         self.nonfinite_pixels += count
         self.last_nonfinite_pixels = count
-        return depth[None, None], vectors[0:1], vectors[1:2]
+        return depth[None, None], vectors[0], vectors[1]
 
     def step(self, depth_m: np.ndarray, velocity_h: np.ndarray,
              goal_h: np.ndarray) -> np.ndarray:

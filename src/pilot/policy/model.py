@@ -101,7 +101,8 @@ class PilotPolicy(nn.Module):
         super().__init__()
         self.config = c = config
         self.encoder = resnet18_encoder(c.encoder_width).to(memory_format=torch.channels_last)
-        feature = 8 * c.encoder_width + 3
+        #: D, the size of F̄ (encoder features and the 3 velocity components)
+        self.feature_dim = feature = 8 * c.encoder_width + 3
         if c.temporal == "tcn":
             self.tcn = TCN(feature, c.tcn_channels, c.tcn_kernel)
             embedding = c.tcn_channels
