@@ -10,9 +10,10 @@ both expert modes, all measured in this one run, 1 thread each (as in a trial wo
 The arithmetic floor: the encoder's multiply-adds per frame × 2 over the machine's
 measured single-thread float32 GEMM rate (1024³), measured between the streaming flights
 (``--rounds`` passes over the recorded steps, after 1 s of warm-up) so that the ratio
-compares one machine state. The memory floor: each step reads all the weights
-(``weights_mb``; more than a core's L2 for both presets), at the rate one thread reads
-weights from L3 (``weight_read_gb_s``, a GEMV after a cache flush).
+compares one machine state. The memory floor: what reading all the weights
+(``weights_mb``) from L3 costs per step, at the rate one thread reads them there
+(``weight_read_gb_s``, a GEMV after a cache flush). The paper preset's 46.6 MB pay it
+every step; the CPU preset's 1.8 MB fit a core's 2 MB L2 and stay there between steps.
 
     python benchmarks/bench_latency.py [--checkpoint PATH]
         [--out benchmarks/results/bench_latency.json]
@@ -148,20 +149,25 @@ def student_timings(model: PilotPolicy, checkpoint: Path, observations, tmp: Pat
     # what the onboard loop hands over (the Observation's heading-frame properties cost
     # tens of µs of Python each, which is the simulator's, not the runtime's)
     inputs = [(o.depth_m[-1], o.velocity_h, o.goal_h) for o in observations]
-    streaming, peaks = [], []
+    streaming, flight_medians, peaks = [], [], []
     started = time.perf_counter()
     while time.perf_counter() - started < 1.0:  # warm up (clock, caches)
         runtime.step(*inputs[0])
     for _ in range(rounds):  # flights alternate with the GEMM rate, so both see one machine
         peaks.append(gemm_peak_flops(repeats=3))
         runtime.reset()
+        flight = []
         for step_inputs in inputs:
             started = time.perf_counter()
             runtime.step(*step_inputs)
-            streaming.append(time.perf_counter() - started)
+            flight.append(time.perf_counter() - started)
+        streaming += flight
+        flight_medians.append(float(np.median(flight)))
     return {"torch_eager_full": stats(eager[2:]), "onnx_full": stats(full[2:]),
-            "onnx_streaming": {**stats(streaming), "flights": rounds},
-            "gemm_peak_gflops_beside_streaming": float(np.median(peaks)) / 1e9}
+            "onnx_streaming": {**stats(streaming), "flights": rounds,
+                               "flight_medians_ms": [1e3 * t for t in flight_medians]},
+            "gemm_peak_gflops_beside_streaming": float(np.median(peaks)) / 1e9,
+            "gemm_gflops_before_each_flight": [p / 1e9 for p in peaks]}
 
 
 def main() -> None:
@@ -179,7 +185,6 @@ def main() -> None:
         log = run_episode(make("expert", obstacle_points=mode), arena, 1000)
         experts[mode] = {**stats(log.plan_compute_s), "outcome": log.outcome}
     observations = record_inputs(arena, 1000, args.steps)
-    peak = gemm_peak_flops()
     presets = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -196,6 +201,9 @@ def main() -> None:
             bandwidth = weight_read_bandwidth(weight_bytes)
             presets[name] = {
                 **timings, "encoder_width": model.config.encoder_width,
+                "encoder_last_multiplier": model.config.encoder_last_multiplier,
+                "encoder_output_stride": model.config.encoder_output_stride,
+                "tcn_channels": model.config.tcn_channels,
                 "encoder_gflop_per_frame": flops / 1e9,
                 "weights_mb": weight_bytes / 1e6,
                 "weight_read_gb_s": bandwidth / 1e9,
@@ -206,7 +214,7 @@ def main() -> None:
                 "streaming_over_expert_nearest": streaming / experts["nearest"]["median_ms"]}
     write_result({"benchmark": "latency", "machine": {**machine(), "torch": torch.__version__,
                                                       "threads": 1},
-                  "gemm_peak_gflops_1thread": peak / 1e9, "expert": experts,
+                  "expert": experts,
                   "student": presets}, args.out)
 
 

@@ -1,5 +1,6 @@
 # The shipped quadrotor student: the `pilot` variant (k = 10, TCN) with the CPU preset
-# (ResNet-18 at base width 16), trained on 2 CPU cores.
+# (the ResNet-18 layout at base width 16, its last stage 64 channels at output stride 16;
+# a 64-channel TCN: 1.8 MB of weights), trained on 2 CPU cores.
 #   pilot collect --platform quadrotor --arena train --episodes 400 --seed 0 --workers 2 \
 #       --perturb 0.5 --out data/quadrotor-dart.zarr
 #   pilot train --config configs/pilot-cpu.yaml

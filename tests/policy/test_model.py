@@ -45,6 +45,23 @@ def test_paper_preset_is_the_standard_resnet18():
     assert count(ours) == expected
 
 
+def test_cpu_preset_keeps_the_last_stage_at_4x7_and_its_weights_in_a_core_l2():
+    model = PilotPolicy(PolicyConfig.from_variant("pilot", "cpu")).eval()
+    maps = model.encoder[:-2](torch.zeros(1, 1, 64, 112))  # before the pooling
+    assert tuple(maps.shape) == (1, 64, 4, 7)  # output stride 16, 4 × 16 channels
+    assert model.feature_dim == 64 + 3
+    assert 4 * sum(p.numel() for p in model.parameters()) < 2_000_000  # bytes
+
+
+def test_checkpoints_without_the_layout_fields_load_as_the_standard_layout():
+    stored = PolicyConfig().to_dict()
+    for name in ("encoder_last_multiplier", "encoder_output_stride"):
+        del stored[name]  # as in a header written before the fields existed
+    model = PilotPolicy(PolicyConfig.from_dict(stored)).eval()
+    maps = model.encoder[:-2](torch.zeros(1, 1, 64, 112))
+    assert tuple(maps.shape) == (1, 128, 2, 4)
+
+
 def test_tcn_is_causal():
     torch.manual_seed(0)
     tcn = TCN(5, 8, 3).eval()
@@ -106,6 +123,8 @@ def test_bad_config_values_are_named():
         PolicyConfig(history=20)
     with pytest.raises(ValueError, match="encoder_width"):
         PolicyConfig(encoder_width=0)
+    with pytest.raises(ValueError, match="encoder_output_stride must be 16 or 32"):
+        PolicyConfig(encoder_output_stride=8)
     assert np.prod(PolicyConfig().output_shape) == 54
 
 

@@ -19,6 +19,7 @@ accelerations, m/s²).
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +45,15 @@ def fill_nonfinite(depth_m: np.ndarray, max_depth_m: float) -> tuple[np.ndarray,
 
 class RuntimeInputError(ValueError):
     """An input of the wrong shape, dtype or units, or an incompatible ONNX file."""
+
+
+def _vector(name: str, x) -> np.ndarray:
+    """3 finite numbers (any layout: [3], [1, 3], a list) → float32[1, 3]."""
+    v = np.asarray(x, dtype=np.float32)
+    if v.size != 3 or not np.isfinite(v).all():
+        raise RuntimeInputError(f"{name} must be 3 finite numbers (heading frame), got "
+                                f"{v.reshape(-1).tolist()}")
+    return v.reshape(1, 3)
 
 
 class Runtime:
@@ -84,6 +94,8 @@ class Runtime:
         self._stateful = "features_in" in inputs  # pilot-s (k = 1) keeps no state
         self._state_shape = tuple(inputs["features_in"].shape) if self._stateful else (1, 1)
         self._not_first = np.zeros((1, 1), dtype=bool)
+        self._depth_shape = (self.config["depth_height"], self.config["depth_width"])
+        self._depth_limit_m = UNIT_FACTOR * self.config["max_depth_m"]
         #: non-finite depth pixels read as max range: in all, and in the latest step
         self.nonfinite_pixels = self.last_nonfinite_pixels = 0
         self.reset()
@@ -91,7 +103,7 @@ class Runtime:
     @property
     def depth_shape(self) -> tuple[int, int]:
         """(H, W) of the depth frames the model takes (px)."""
-        return (self.config["depth_height"], self.config["depth_width"])
+        return self._depth_shape
 
     @property
     def output_shape(self) -> tuple[int, ...]:
@@ -106,32 +118,30 @@ class Runtime:
         self._first = np.ones((1, 1), dtype=bool)
 
     def _check(self, depth_m, velocity_h, goal_h) -> tuple[np.ndarray, ...]:
+        """The graph's inputs from the caller's, or RuntimeInputError (few numpy calls: this
+        runs every step, and each call costs about a microsecond)."""
         depth = np.asarray(depth_m)
-        if depth.shape != self.depth_shape:
-            raise RuntimeInputError(f"depth must be float[{self.depth_shape[0]}, "
-                                    f"{self.depth_shape[1]}] (m), got shape {depth.shape}")
-        if depth.dtype.kind != "f":
-            raise RuntimeInputError(f"depth must be floating-point metres, got {depth.dtype} "
-                                    f"(millimetres? divide by 1000)")
-        depth = depth.astype(np.float32, copy=False)
-        lo, hi, count = depth.min(), depth.max(), 0
-        if not (np.isfinite(lo) and np.isfinite(hi)):  # NaN and ±inf reach min or max
-            depth, count = fill_nonfinite(depth, self.config["max_depth_m"])
-            lo, hi = depth.min(), depth.max()
-        if hi > UNIT_FACTOR * self.config["max_depth_m"] or lo < 0:
-            raise RuntimeInputError(f"depth must be metres in [0, {self.config['max_depth_m']}]"
-                                    f"; got values in [{lo:g}, {hi:g}] "
-                                    f"(millimetres? divide by 1000)")
-        vectors = []
-        for name, x in (("velocity_h", velocity_h), ("goal_h", goal_h)):
-            x = np.asarray(x, dtype=np.float32).reshape(-1)
-            if x.shape != (3,) or not np.all(np.isfinite(x)):
-                raise RuntimeInputError(f"{name} must be 3 finite numbers (heading frame), got "
-                                        f"{x.tolist()}")
-            vectors.append(x[None])
-        self.nonfinite_pixels += count
+        if depth.shape != self._depth_shape:
+            raise RuntimeInputError(f"depth must be float[{self._depth_shape[0]}, "
+                                    f"{self._depth_shape[1]}] (m), got shape {depth.shape}")
+        if depth.dtype != np.float32:
+            if depth.dtype.kind != "f":
+                raise RuntimeInputError(f"depth must be floating-point metres, got "
+                                        f"{depth.dtype} (millimetres? divide by 1000)")
+            depth = depth.astype(np.float32)
+        lo, hi, count = float(depth.min()), float(depth.max()), 0
+        if not (lo >= 0.0 and hi <= self._depth_limit_m):  # NaN and ±inf land here too
+            if not (math.isfinite(lo) and math.isfinite(hi)):  # NaN/±inf reach min or max
+                depth, count = fill_nonfinite(depth, self.config["max_depth_m"])
+                lo, hi = float(depth.min()), float(depth.max())
+            if not (lo >= 0.0 and hi <= self._depth_limit_m):
+                raise RuntimeInputError(f"depth must be metres in [0, "
+                                        f"{self.config['max_depth_m']}]; got values in "
+                                        f"[{lo:g}, {hi:g}] (millimetres? divide by 1000)")
+        velocity, goal = _vector("velocity_h", velocity_h), _vector("goal_h", goal_h)
+        self.nonfinite_pixels += count  # counted once the step is sure to run
         self.last_nonfinite_pixels = count
-        return depth[None, None], vectors[0], vectors[1]
+        return depth[None, None], velocity, goal
 
     def step(self, depth_m: np.ndarray, velocity_h: np.ndarray,
              goal_h: np.ndarray) -> np.ndarray:

@@ -12,9 +12,15 @@ variant        k      temporal  predicts
 ``pilot-h15``  15     TCN       control points
 =============  =====  ========  ===========================================================
 
-Presets: ``paper`` is the full ResNet-18 (base width 64) at the camera's 64 × 112;
-``cpu`` is the same network at base width 16 (1/16 of the multiply-adds), trainable on
-two CPU cores in well under an hour.
+Presets: ``paper`` is the full ResNet-18 (base width 64) at the camera's 64 × 112, with a
+128-channel TCN. ``cpu`` is the ResNet-18 layout at base width 16 (1/15 of the
+multiply-adds), trainable on two CPU cores in well under an hour, sized for a CPU's cache:
+its last stage keeps 4 × 16 = 64 channels and its input's 4 × 7 resolution (stride 1,
+output stride 16) instead of doubling the channels on a 2 × 4 map, and its TCN has 64
+channels. That keeps the multiply-adds (34 MFLOP per frame) but halves the weights to
+1.8 MB, which fit a core's 2 MB L2 cache: the streaming step no longer waits on memory
+(README, "Latency"). Checkpoints written before these fields existed load as the standard
+layout (the dataclass defaults).
 """
 
 from __future__ import annotations
@@ -34,8 +40,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "pilot-h15": {"history": 15, "temporal": "tcn", "target": "control_points"},
 }
 PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {"encoder_width": 64},
-    "cpu": {"encoder_width": 16},
+    "paper": {"encoder_width": 64, "tcn_channels": 128},
+    "cpu": {"encoder_width": 16, "encoder_last_multiplier": 4, "encoder_output_stride": 16,
+            "tcn_channels": 64},
 }
 TARGETS = ("control_points", "acceleration")
 TEMPORAL = ("tcn", "none")
@@ -56,6 +63,10 @@ class PolicyConfig:
         max_speed_mps: velocity scaling.
         goal_saturation_m: the goal feature is Δ / max(‖Δ‖, this) (paper eq. 14: 1 m).
         encoder_width: base channels of the ResNet-18 (64: the standard network).
+        encoder_last_multiplier: channels of the last stage, × ``encoder_width`` (8: the
+            standard network; its features F_t have this many channels).
+        encoder_output_stride: 32 (the standard network) or 16 (the last stage at stride 1,
+            keeping its input's resolution).
         tcn_channels, tcn_kernel: TCN width and kernel size.
         mlp_hidden: units of each of the 2 hidden MLP layers.
         segments, degree, segment_duration_s: the plan's Bézier shape (M, m, T_s).
@@ -74,6 +85,8 @@ class PolicyConfig:
     max_speed_mps: float = 3.0
     goal_saturation_m: float = 1.0
     encoder_width: int = 16
+    encoder_last_multiplier: int = 8
+    encoder_output_stride: int = 32
     tcn_channels: int = 128
     tcn_kernel: int = 3
     mlp_hidden: int = 256
@@ -95,6 +108,9 @@ class PolicyConfig:
                                  f"got {value!r}")
             if f.type == "float" and not (isinstance(value, (int, float)) and value > 0):
                 raise ValueError(f"PolicyConfig.{f.name} must be > 0, got {value!r}")
+        if self.encoder_output_stride not in (16, 32):
+            raise ValueError(f"PolicyConfig.encoder_output_stride must be 16 or 32, got "
+                             f"{self.encoder_output_stride!r}")
         if self.temporal == "none" and self.history != 1:
             raise ValueError("a policy without a TCN sees one frame: history must be 1")
         field_ = 1 + (self.tcn_kernel - 1) * 7  # dilations 1 + 2 + 4

@@ -33,13 +33,16 @@ from pilot.policy.config import PolicyConfig
 DILATIONS = (1, 2, 4)
 
 
-def resnet18_encoder(width: int = 64) -> nn.Sequential:
-    """ResNet-18 on one-channel images → float[B, 8·width] (global-average pooled)."""
+def resnet18_encoder(width: int = 64, last_multiplier: int = 8,
+                     output_stride: int = 32) -> nn.Sequential:
+    """ResNet-18 on one-channel images → float[B, last_multiplier·width] (global-average
+    pooled). Stage channels width, 2·width, 4·width, last_multiplier·width; the last stage
+    at stride 2 (output stride 32, the standard network) or 1 (output stride 16)."""
     layers: list[nn.Module] = [nn.Conv2d(1, width, 7, 2, 3, bias=False), nn.BatchNorm2d(width),
                                nn.ReLU(inplace=True), nn.MaxPool2d(3, 2, 1)]
     inplanes = width
-    for i, planes in enumerate((width, 2 * width, 4 * width, 8 * width)):
-        stride = 1 if i == 0 else 2
+    stages = (width, 2 * width, 4 * width, last_multiplier * width)
+    for planes, stride in zip(stages, (1, 2, 2, output_stride // 16), strict=True):
         down = None
         if stride != 1 or inplanes != planes:
             down = nn.Sequential(nn.Conv2d(inplanes, planes, 1, stride, bias=False),
@@ -100,9 +103,11 @@ class PilotPolicy(nn.Module):
     def __init__(self, config: PolicyConfig) -> None:
         super().__init__()
         self.config = c = config
-        self.encoder = resnet18_encoder(c.encoder_width).to(memory_format=torch.channels_last)
+        self.encoder = resnet18_encoder(c.encoder_width, c.encoder_last_multiplier,
+                                        c.encoder_output_stride)
+        self.encoder = self.encoder.to(memory_format=torch.channels_last)
         #: D, the size of F̄ (encoder features and the 3 velocity components)
-        self.feature_dim = feature = 8 * c.encoder_width + 3
+        self.feature_dim = feature = c.encoder_last_multiplier * c.encoder_width + 3
         if c.temporal == "tcn":
             self.tcn = TCN(feature, c.tcn_channels, c.tcn_kernel)
             embedding = c.tcn_channels
@@ -125,7 +130,7 @@ class PilotPolicy(nn.Module):
 
     # --- the two halves, for streaming ------------------------------------------------
     def encode(self, depth_m: torch.Tensor, velocity_h: torch.Tensor) -> torch.Tensor:
-        """F̄: depth float[N, H, W], velocity float[N, 3] → float[N, 8·width + 3]."""
+        """F̄: depth float[N, H, W], velocity float[N, 3] → float[N, D] (D = feature_dim)."""
         c = self.config
         if tuple(depth_m.shape[-2:]) != (c.depth_height, c.depth_width):
             raise ValueError(f"the model takes {c.depth_height}×{c.depth_width} depth, got "
