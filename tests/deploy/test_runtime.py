@@ -116,11 +116,24 @@ def test_bad_inputs_fail_before_inference(exported):
         runtime.reset()  # both a flight's first step
         outputs.append(runtime.step(depth, v, goal))
     np.testing.assert_array_equal(*outputs)
+    with pytest.raises(RuntimeInputError, match="goal_h must be 3"):
+        runtime.step(depth, velocity, [1.0, 2.0, 3.0, 4.0])
+    with pytest.raises(RuntimeInputError, match=r"got values in \[-1"):
+        runtime.step(np.where(depth > 3, -1.0, depth).astype(np.float32), velocity, goal)
     runtime.reset()
     noisy = depth.copy()
     noisy[0, :3] = np.nan
+    noisy[1, 0] = np.inf
+    with pytest.raises(RuntimeInputError, match="velocity_h"):
+        runtime.step(noisy, [np.inf, 0, 0], goal)
+    assert runtime.nonfinite_pixels == 0  # a refused step counts nothing
     assert np.all(np.isfinite(runtime.step(noisy, velocity, goal)))
-    assert runtime.nonfinite_pixels == 3
+    assert runtime.nonfinite_pixels == runtime.last_nonfinite_pixels == 4
+    # float64 metres are metres: the same plan as float32
+    runtime.reset()
+    plan32 = runtime.step(depth, velocity, goal)
+    runtime.reset()
+    np.testing.assert_array_equal(runtime.step(depth.astype(np.float64), velocity, goal), plan32)
 
 
 def test_incompatible_files_are_named(exported, tmp_path):

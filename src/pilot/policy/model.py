@@ -17,7 +17,9 @@ one 10 m away). Normalisation (depth, velocity,
 target mean/std) lives in the module's buffers, so inputs and outputs are in SI units.
 
 The encoder is torchvision's ResNet-18 layout built from torchvision's ``BasicBlock`` with a
-configurable base width (64: the standard network, with its stem taking one channel).
+configurable base width (64: the standard network, with its stem taking one channel), last
+stage width and output stride (the CPU preset's last stage: 4 × width at stride 1; see
+:mod:`pilot.policy.config`).
 Every convolution runs in ``channels_last``, the fast CPU path.
 """
 
