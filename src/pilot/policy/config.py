@@ -18,8 +18,8 @@ multiply-adds), trainable on two CPU cores in well under an hour, sized for a CP
 its last stage keeps 4 × 16 = 64 channels and its input's 4 × 7 resolution (stride 1,
 output stride 16) instead of doubling the channels on a 2 × 4 map, and its TCN has 64
 channels. That keeps the multiply-adds (34 MFLOP per frame) but halves the weights to
-1.8 MB, which fit a core's 2 MB L2 cache: the streaming step no longer waits on memory
-(README, "Latency"). Checkpoints written before these fields existed load as the standard
+1.8 MB, which fit a core's 2 MB L2 cache, so the streaming step no longer fetches them
+from L3 (README, "Latency"). Checkpoints written before these fields existed load as the standard
 layout (the dataclass defaults).
 """
 
