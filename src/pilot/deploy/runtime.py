@@ -130,14 +130,13 @@ class Runtime:
                                         f"{depth.dtype} (millimetres? divide by 1000)")
             depth = depth.astype(np.float32)
         lo, hi, count = float(depth.min()), float(depth.max()), 0
-        if not (lo >= 0.0 and hi <= self._depth_limit_m):  # NaN and ±inf land here too
-            if not (math.isfinite(lo) and math.isfinite(hi)):  # NaN/±inf reach min or max
-                depth, count = fill_nonfinite(depth, self.config["max_depth_m"])
-                lo, hi = float(depth.min()), float(depth.max())
-            if not (lo >= 0.0 and hi <= self._depth_limit_m):
-                raise RuntimeInputError(f"depth must be metres in [0, "
-                                        f"{self.config['max_depth_m']}]; got values in "
-                                        f"[{lo:g}, {hi:g}] (millimetres? divide by 1000)")
+        if not (math.isfinite(lo) and math.isfinite(hi)):  # NaN and ±inf reach min or max
+            depth, count = fill_nonfinite(depth, self.config["max_depth_m"])
+            lo, hi = float(depth.min()), float(depth.max())
+        if lo < 0.0 or hi > self._depth_limit_m:
+            raise RuntimeInputError(f"depth must be metres in [0, {self.config['max_depth_m']}]"
+                                    f"; got values in [{lo:g}, {hi:g}] "
+                                    f"(millimetres? divide by 1000)")
         velocity, goal = _vector("velocity_h", velocity_h), _vector("goal_h", goal_h)
         self.nonfinite_pixels += count  # counted once the step is sure to run
         self.last_nonfinite_pixels = count
