@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from common import machine, write_result
-from pilot.data import CollectConfig, collect
+from pilot.rollout import CollectConfig, collect
 
 
 def main() -> None:

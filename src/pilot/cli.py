@@ -1,21 +1,23 @@
 """The ``pilot`` command line: thin shells over importable functions.
 
-Every subcommand reports bad input as one line ``pilot: error: …`` and exit status 2.
+The error boundary: every bad input — a mistyped argument, an unknown name, a malformed
+option or config, a missing or corrupt file, a command that needs an extra that is not
+installed — is one line ``pilot: error: …`` on stderr and exit status 2 (a usage block only
+with ``--help``). An interrupt keeps what was written and exits 130.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
+from pilot.errors import ConfigError, PilotError, require_torch
 from pilot.sim import EpisodeConfig
 from pilot.world import PLATFORMS, Arena, make_arena
 
@@ -59,18 +61,17 @@ def _cmd_arena(args: argparse.Namespace) -> int:
     return 0
 
 
-def parse_options(pairs: Sequence[str], flag: str) -> dict[str, Any]:
-    """``KEY=VALUE`` pairs to a dict; values are read as JSON (numbers, booleans, lists)
-    where they parse, else kept as strings."""
-    options: dict[str, Any] = {}
+def parse_options(pairs: Sequence[str], flag: str) -> dict[str, str]:
+    """``KEY=VALUE`` pairs to a dict of strings; the planner or vehicle coerces each value
+    by its option's type (:func:`pilot.validation.coerce_options`)."""
+    options: dict[str, str] = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key:
-            raise ValueError(f"{flag} expects KEY=VALUE, got {pair!r}")
-        try:
-            options[key] = json.loads(value)
-        except json.JSONDecodeError:
-            options[key] = value
+            raise ConfigError(f"{flag} expects KEY=VALUE, got {pair!r}")
+        if key in options:
+            raise ConfigError(f"{flag} {key} is given twice")
+        options[key] = value
     return options
 
 
@@ -104,8 +105,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _cmd_collect(args: argparse.Namespace) -> int:
-    from pilot.data import CollectConfig, collect
     from pilot.data.store import describe
+    from pilot.rollout import CollectConfig, collect
 
     config = CollectConfig(
         platform=args.platform, arena=args.arena, episodes=args.episodes, seed=args.seed,
@@ -125,23 +126,23 @@ def _cmd_collect(args: argparse.Namespace) -> int:
 
 
 def _cmd_dataset(args: argparse.Namespace) -> int:
-    from pilot.data.store import DemoStore, describe
+    from pilot.data.store import DatasetError, DemoStore, describe
 
     store = DemoStore(args.path)
     if args.action == "info":
         print(describe(store.info()))
         return 0
     problems = store.check()
-    for line in problems:
-        print(f"{args.path}: {line}")
     if problems:
-        return 1
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise DatasetError(f"{args.path}: check failed: {problems[0]}{more}")
     print(f"{args.path}: ok ({store.committed.episodes} episodes, {store.committed.steps} "
           f"steps, every chunk read)")
     return 0
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    require_torch("pilot train")
     from pilot.policy.config import TrainConfig
     from pilot.policy.train import train
 
@@ -172,6 +173,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
+    require_torch("pilot export")
     from pilot.deploy import Runtime
     from pilot.deploy.export import export_onnx
 
@@ -182,8 +184,18 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse whose mistakes are a :class:`ConfigError` (one line, exit 2) instead of a
+    usage block and exit 2 from inside ``parse_args``."""
+
+    def error(self, message: str):
+        command = self.prog.removeprefix("pilot").strip()
+        where = f"{command}: " if command else ""
+        raise ConfigError(f"{where}{message} (see {self.prog} --help)")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pilot", description=__doc__.splitlines()[0])
+    parser = Parser(prog="pilot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     arena = sub.add_parser("arena", help="generate an arena: JSON, top view and depth image")
     arena.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")
@@ -272,11 +284,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    """Run one command; bad input is one line on stderr and exit status 2."""
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
-    except (ValueError, OSError) as err:
-        print(f"pilot: error: {err}", file=sys.stderr)
+    except (PilotError, OSError) as err:
+        message = " ".join(str(err).split())  # one line, whatever the message held
+        print(f"pilot: error: {message}", file=sys.stderr)
         return 2
 
 

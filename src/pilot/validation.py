@@ -1,10 +1,20 @@
-"""Input checks shared by the world and the sensors: one clear ``ValueError`` each."""
+"""Input checks shared by every layer: one clear :class:`~pilot.errors.ConfigError` each.
+
+:func:`coerce_options` turns ``KEY=VALUE`` options (strings from the command line, or typed
+values from Python) into the fields of an options dataclass, by each field's type.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import math
+import types
+import typing
 from typing import Any
 
 import numpy as np
+
+from pilot.errors import ConfigError
 
 
 def check_points(points: Any, name: str = "points") -> np.ndarray:
@@ -13,9 +23,9 @@ def check_points(points: Any, name: str = "points") -> np.ndarray:
     if p.ndim == 1 and p.shape == (3,):
         p = p[None]
     if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"{name} must have shape [N, 3], got {p.shape}")
+        raise ConfigError(f"{name} must have shape [N, 3], got {p.shape}")
     if not np.all(np.isfinite(p)):
-        raise ValueError(f"{name} must be finite (found NaN or inf)")
+        raise ConfigError(f"{name} must be finite (found NaN or inf)")
     return p
 
 
@@ -24,20 +34,20 @@ def check_rays(origins: Any, directions: Any) -> tuple[np.ndarray, np.ndarray]:
     o = check_points(origins, "origins")
     d = check_points(directions, "directions")
     if d.shape != o.shape:
-        raise ValueError(f"origins {o.shape} and directions {d.shape} must match")
+        raise ConfigError(f"origins {o.shape} and directions {d.shape} must match")
     norms = np.linalg.norm(d, axis=1)
     if not np.allclose(norms, 1.0, atol=1e-6):
-        raise ValueError("directions must be unit vectors")
+        raise ConfigError("directions must be unit vectors")
     return o, d
 
 
 def field_number(value: Any, name: str, positive: bool = False) -> float:
     """A finite float (``> 0`` when ``positive``), else ValueError naming the field."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"field '{name}' must be a number, got {value!r}")
+        raise ConfigError(f"field '{name}' must be a number, got {value!r}")
     x = float(value)
     if not np.isfinite(x) or (positive and x <= 0):
-        raise ValueError(f"field '{name}' must be a finite{' positive' if positive else ''} "
+        raise ConfigError(f"field '{name}' must be a finite{' positive' if positive else ''} "
                          f"number, got {value!r}")
     return x
 
@@ -47,10 +57,10 @@ def field_vector(value: Any, name: str, length: int) -> np.ndarray:
     try:
         v = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"field '{name}' must be a list of {length} numbers, "
+        raise ConfigError(f"field '{name}' must be a list of {length} numbers, "
                          f"got {value!r}") from None
     if v.shape != (length,) or not np.all(np.isfinite(v)):
-        raise ValueError(f"field '{name}' must be a list of {length} finite numbers, "
+        raise ConfigError(f"field '{name}' must be a list of {length} finite numbers, "
                          f"got {value!r}")
     v.setflags(write=False)
     return v
@@ -59,7 +69,7 @@ def field_vector(value: Any, name: str, length: int) -> np.ndarray:
 def check_choice(value: Any, choices: tuple[str, ...] | list[str] | dict, what: str) -> None:
     """ValueError ``unknown {what} {value!r}; choose one of: …`` unless value is a choice."""
     if value not in choices:
-        raise ValueError(f"unknown {what} {value!r}; choose one of: {', '.join(choices)}")
+        raise ConfigError(f"unknown {what} {value!r}; choose one of: {', '.join(choices)}")
 
 
 def fingerprint(config: Any, drop: tuple[str, ...]) -> dict[str, Any]:
@@ -84,3 +94,99 @@ def check_format(path: Any, found: dict[str, Any], expected_format: str, version
     if str(found.get("schema_version")) != str(version):
         raise error(f"{path}: {what} schema version {found.get('schema_version')!r}; this "
                     f"pilot reads version {version}")
+
+
+_TYPE_NAMES = {bool: "a boolean (true/false)", int: "an integer", float: "a finite number",
+               str: "a string"}
+
+
+def _describe(hint: Any) -> str:
+    """What a type hint asks for, in words."""
+    args = typing.get_args(hint)
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        return " or ".join("none" if a is type(None) else _describe(a) for a in args)
+    if typing.get_origin(hint) is tuple:
+        return f"a list of {len(args)} numbers" if args[-1] is not Ellipsis else "a list"
+    return _TYPE_NAMES.get(hint, getattr(hint, "__name__", str(hint)))
+
+
+def _coerce(value: Any, hint: Any) -> Any:
+    """``value`` as the type ``hint`` (a string is parsed), else TypeError/ValueError."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None or (isinstance(value, str) and value.lower() in ("none", "null")):
+            if type(None) in args:
+                return None
+        for arg in (a for a in args if a is not type(None)):
+            try:
+                return _coerce(value, arg)
+            except (TypeError, ValueError):
+                continue
+        raise ValueError(value)
+    if origin is tuple:
+        if isinstance(value, str):
+            import json
+
+            value = json.loads(value) if value.strip().startswith("[") else value.split(",")
+        if not isinstance(value, (list, tuple)):
+            raise TypeError(value)
+        items = args if args[-1] is not Ellipsis else (args[0],) * len(value)
+        if len(items) != len(value):
+            raise ValueError(value)
+        return tuple(_coerce(v, a) for v, a in zip(value, items, strict=True))
+    if hint is bool:
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        words = {"true": True, "yes": True, "1": True, "false": False, "no": False, "0": False}
+        if isinstance(value, str) and value.lower() in words:
+            return words[value.lower()]
+        raise TypeError(value)
+    if hint is int:
+        if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            return int(value)
+        if isinstance(value, str):
+            return int(value.strip())
+        raise TypeError(value)
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.number, str)):
+            raise TypeError(value)
+        x = float(value)
+        if not math.isfinite(x):
+            raise ValueError(value)
+        return x
+    if hint is str:
+        if not isinstance(value, str):
+            raise TypeError(value)
+        return value
+    return value
+
+
+def coerce_options(options_type: type, options: dict[str, Any], what: str) -> dict[str, Any]:
+    """``options`` checked against the fields of the dataclass ``options_type`` and coerced
+    to their types (``"0.5"`` → 0.5 for a float field, ``"none"`` → None where allowed).
+
+    Raises:
+        ConfigError: an unknown key (the message lists the known ones), or a value of the
+            wrong type, NaN or inf (the message names the option, the type it wants and the
+            value given).
+    """
+    known = {f.name: f for f in dataclasses.fields(options_type)}
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise ConfigError(f"{what} has no option {unknown[0]!r}; it takes: "
+                          f"{', '.join(known) or 'none'}")
+    hints = typing.get_type_hints(options_type)
+    coerced = {}
+    for key, value in options.items():
+        try:
+            coerced[key] = _coerce(value, hints[key])
+        except (TypeError, ValueError):
+            raise ConfigError(f"{what} option {key!r} wants {_describe(hints[key])}, got "
+                              f"{value!r}") from None
+    return coerced
+
+
+def make_options(options_type: type, options: dict[str, Any], what: str) -> Any:
+    """The dataclass ``options_type`` built from :func:`coerce_options` (its own checks run
+    in ``__post_init__``)."""
+    return options_type(**coerce_options(options_type, options, what))

@@ -1,12 +1,11 @@
-"""Demonstrations: ``pilot collect`` and the zarr episode dataset (DESIGN §2, §10, §12).
+"""Demonstrations as data: the schema, the zarr store and (with torch) the training view.
 
-The torch ``Dataset`` lives in :mod:`pilot.data.dataset` (imported on demand: torch is
-needed only for training).
+A low layer: numpy and zarr, nothing from the simulator. ``pilot collect``, which flies the
+expert to fill a store, is :mod:`pilot.rollout`. The torch ``Dataset`` lives in
+:mod:`pilot.data.dataset` (imported on demand: torch is needed only for training).
 """
 
-from pilot.data.collect import CollectConfig, CollectResult, collect
-from pilot.data.record import STEP_ARRAYS, Demonstration, record_demonstration
+from pilot.data.schema import OUTCOMES, STEP_ARRAYS, Demonstration
 from pilot.data.store import DatasetError, DemoStore
 
-__all__ = ["STEP_ARRAYS", "CollectConfig", "CollectResult", "DatasetError", "DemoStore",
-           "Demonstration", "collect", "record_demonstration"]
+__all__ = ["OUTCOMES", "STEP_ARRAYS", "DatasetError", "DemoStore", "Demonstration"]

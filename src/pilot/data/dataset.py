@@ -3,7 +3,7 @@
 A sample is one planning step ``t`` of one episode, with the last ``history`` steps of
 that episode (padded at the episode's start by repeating its first step, as the episode
 loop pads the observation). Every tensor is float32 (frames as in
-:mod:`pilot.data.record`: heading frame relative to the vehicle at step ``t``):
+:mod:`pilot.data.schema`: heading frame relative to the vehicle at step ``t``):
 
 ================================  ================  ==============================================
 key                               shape             meaning
@@ -34,8 +34,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from pilot.data.schema import OUTCOMES
 from pilot.data.store import DemoStore
-from pilot.sim.log import OUTCOMES
+from pilot.errors import ConfigError
 
 PER_STEP = ("control_points_h", "accel_cmd_h", "halfspace_normals_h", "halfspace_offsets_h",
             "velocity_normals_h", "acceleration_normals_h", "headings_h")
@@ -55,14 +56,14 @@ class DemoDataset(torch.utils.data.Dataset):
     def __init__(self, path: str | Path, history: int = 10, episodes=None,
                  success_only: bool = False, skip_fallbacks: bool = True) -> None:
         if not isinstance(history, int) or history < 1:
-            raise ValueError(f"history must be a positive integer, got {history!r}")
+            raise ConfigError(f"history must be a positive integer, got {history!r}")
         self.store = store = DemoStore(path)
         self.history = history
         self.ends = ends = store.episode_ends()  # int[E] exclusive end step per episode
         self.starts = starts = np.concatenate([[0], ends[:-1]])
         chosen = np.arange(len(ends)) if episodes is None else np.asarray(episodes, dtype=int)
         if len(chosen) and (chosen.min() < 0 or chosen.max() >= len(ends)):
-            raise ValueError(f"{store.path} has {len(ends)} episodes; asked for {chosen.max()}")
+            raise ConfigError(f"{store.path} has {len(ends)} episodes; asked for {chosen.max()}")
         if success_only:
             outcomes = store.read("episode_outcome")
             chosen = chosen[outcomes[chosen] == OUTCOMES.index("success")]
@@ -123,7 +124,7 @@ class WindowDataset(DemoDataset):
                  success_only: bool = False) -> None:
         super().__init__(path, history, episodes, success_only, skip_fallbacks=False)
         if not isinstance(window, int) or window < 1:
-            raise ValueError(f"window must be a positive integer, got {window!r}")
+            raise ConfigError(f"window must be a positive integer, got {window!r}")
         self.window = window
         firsts = []
         for e in self.episodes:

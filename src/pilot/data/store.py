@@ -4,10 +4,10 @@ Layout (that of diffusion_policy's ReplayBuffer)::
 
     zarr.json            group attributes: format, schema_version, the collection config,
                          the commit record, per-platform bounds, normalisation statistics
-    data/<name>          one array per entry of pilot.data.record.STEP_ARRAYS, axis 0 = step
+    data/<name>          one array per entry of pilot.data.schema.STEP_ARRAYS, axis 0 = step
     meta/episode_ends    int64[E] exclusive end step of each episode
     meta/episode_seed    int64[E] the episode's seed (arena and sensor noise)
-    meta/episode_outcome uint8[E] index into pilot.sim.log.OUTCOMES
+    meta/episode_outcome uint8[E] index into pilot.data.schema.OUTCOMES
 
 Chunks are Blosc-zstd compressed (bit-shuffled) with a CRC-32C checksum, so a truncated
 or corrupted chunk fails loudly on read instead of decoding to garbage.
@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from pilot.data.record import STEP_ARRAYS, Demonstration
-from pilot.sim.log import OUTCOMES
+from pilot.data.schema import OUTCOMES, STEP_ARRAYS, Demonstration
+from pilot.errors import ConfigError, DatasetError
 from pilot.validation import check_format
 
 FORMAT = "pilot-demonstrations"
@@ -39,10 +39,6 @@ META_ARRAYS = {"episode_ends": "int64", "episode_seed": "int64", "episode_outcom
 STATS_ARRAYS = ("velocity_h", "goal_h", "control_points_h", "accel_cmd_h")
 STEP_CHUNK_BYTES = 4 << 20  # about 4 MiB of raw data per chunk
 META_CHUNK = 4096
-
-
-class DatasetError(ValueError):
-    """A store that is not a pilot dataset, or one with a missing or corrupt chunk."""
 
 
 def _codecs():
@@ -237,7 +233,7 @@ class DemoStore:
         E, T = self.committed.episodes, self.committed.steps
         L = demo.length
         if L == 0:
-            raise ValueError(f"episode seed {demo.seed} has no steps")
+            raise ConfigError(f"episode seed {demo.seed} has no steps")
         for name in STEP_ARRAYS:
             values = demo.steps[name]
             array = self.array(name)

@@ -11,7 +11,7 @@ Units and frames: ``depth_m`` float[H, W] z-depth in metres (0: invalid pixel; N
 read as no return, i.e. the model's max range, and counted in ``nonfinite_pixels``);
 ``velocity_h`` float[3] m/s and ``goal_h`` float[3] m (goal relative to the vehicle) in the
 heading frame: gravity-aligned, x along the vehicle's heading (yaw only; the body frame
-with roll and pitch removed — see :mod:`pilot.data.record`). The output is float[M, m+1, n]
+with roll and pitch removed — see :mod:`pilot.data.schema`). The output is float[M, m+1, n]
 control points in metres, heading frame relative to the vehicle (``pilot-a``: float[H, n]
 accelerations, m/s²).
 """
@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from pilot.errors import RuntimeInputError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.validation import check_format
 
@@ -41,10 +42,6 @@ def fill_nonfinite(depth_m: np.ndarray, max_depth_m: float) -> tuple[np.ndarray,
     bad = ~np.isfinite(depth)
     count = int(bad.sum())
     return (np.where(bad, np.float32(max_depth_m), depth) if count else depth), count
-
-
-class RuntimeInputError(ValueError):
-    """An input of the wrong shape, dtype or units, or an incompatible ONNX file."""
 
 
 def _vector(name: str, x) -> np.ndarray:

@@ -25,7 +25,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pilot.sim.log import OUTCOMES, EpisodeLog
+from pilot.data.schema import OUTCOMES
+from pilot.errors import ConfigError
+from pilot.sim.log import EpisodeLog
 
 MIN_FORWARD_SPEED = 0.1  # m/s
 
@@ -36,7 +38,7 @@ def _successes(logs: Sequence[EpisodeLog]) -> list[EpisodeLog]:
 
 def success_rate(logs: Sequence[EpisodeLog]) -> float:
     if not logs:
-        raise ValueError("no trials to score")
+        raise ConfigError("no trials to score")
     return 100.0 * len(_successes(logs)) / len(logs)
 
 

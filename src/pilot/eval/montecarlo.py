@@ -25,10 +25,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pilot.errors import ConfigError
 from pilot.eval.metrics import summarize
 from pilot.parallel import EXECUTORS, map_unordered
 from pilot.planners import make as make_planner
-from pilot.sim.episode import EpisodeConfig, run_episode
+from pilot.sim.episode import EpisodeConfig, run_episode, typed_options
 from pilot.sim.log import EpisodeLog
 from pilot.validation import check_choice, fingerprint
 from pilot.vehicles import make_vehicle
@@ -64,11 +65,12 @@ class EvaluateConfig:
         check_choice(self.platform, PLATFORMS, "platform")
         check_choice(self.executor, EXECUTORS, "executor")
         if not (isinstance(self.trials, int) and self.trials >= 1):
-            raise ValueError(f"trials must be a positive integer, got {self.trials!r}")
+            raise ConfigError(f"trials must be a positive integer, got {self.trials!r}")
         if not (isinstance(self.workers, int) and self.workers >= 1):
-            raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
+            raise ConfigError(f"workers must be a positive integer, got {self.workers!r}")
         if self.overwrite and self.resume:
-            raise ValueError("choose one of overwrite and resume")
+            raise ConfigError("choose one of overwrite and resume")
+        typed_options(self)
 
     @property
     def arena_is_file(self) -> bool:
@@ -112,7 +114,7 @@ def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
     out = Path(config.out)
     existing = [name for name in RESULT_FILES if (out / name).exists()]
     if existing and not (config.overwrite or config.resume):
-        raise ValueError(f"{out} already holds results ({', '.join(existing)}); pass "
+        raise ConfigError(f"{out} already holds results ({', '.join(existing)}); pass "
                          f"--overwrite to replace them or --resume to complete them")
     if config.overwrite:
         for name in existing:
@@ -125,7 +127,7 @@ def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
         previous = json.loads(config_path.read_text())
         if previous != fingerprint:
             changed = sorted(k for k in previous if previous.get(k) != fingerprint.get(k))
-            raise ValueError(f"{out} was evaluated with other settings ({', '.join(changed)}); "
+            raise ConfigError(f"{out} was evaluated with other settings ({', '.join(changed)}); "
                              f"use another --out or --overwrite")
     config_path.write_text(json.dumps(fingerprint, indent=1) + "\n")
     done = set()
@@ -172,7 +174,7 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
     if saved is None:
         make_arena(config.platform, config.arena, config.seed)  # fail fast on a bad name
     elif saved.platform != config.platform:
-        raise ValueError(f"{config.arena} is a {saved.platform} arena, not "
+        raise ConfigError(f"{config.arena} is a {saved.platform} arena, not "
                          f"{config.platform}")
     out, done = _prepare_out(config)
     seeds = [config.seed + i for i in range(config.trials)]

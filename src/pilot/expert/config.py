@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+from pilot.errors import ConfigError
 from pilot.validation import check_choice
 
 OBSTACLE_POINT_MODES = ("nearest", "all")
@@ -115,17 +116,17 @@ class MPCExpertConfig:
         check_choice(self.linearize, LINEARIZE, "linearize")
         check_choice(self.guide, GUIDES, "guide")
         if self.linearize == "guide" and self.guide == "none":
-            raise ValueError("linearize='guide' needs a guide; use linearize='previous'")
+            raise ConfigError("linearize='guide' needs a guide; use linearize='previous'")
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, (int, float)) and not isinstance(value, bool) and value <= 0:
-                raise ValueError(f"MPCExpertConfig.{f.name} must be > 0, got {value}")
+                raise ConfigError(f"MPCExpertConfig.{f.name} must be > 0, got {value}")
         if self.polytope_directions < 4:
-            raise ValueError("MPCExpertConfig.polytope_directions must be ≥ 4")
+            raise ConfigError("MPCExpertConfig.polytope_directions must be ≥ 4")
         if self.guide_greed < 1:
-            raise ValueError("MPCExpertConfig.guide_greed must be ≥ 1")
+            raise ConfigError("MPCExpertConfig.guide_greed must be ≥ 1")
         if not 0 < self.vertical_fraction < 1:
-            raise ValueError("MPCExpertConfig.vertical_fraction must be in (0, 1)")
+            raise ConfigError("MPCExpertConfig.vertical_fraction must be in (0, 1)")
 
     def spacing_m(self, platform: str) -> float:
         """The point-cloud spacing in use (m)."""
@@ -162,4 +163,5 @@ def check_overrides(overrides: dict[str, Any]) -> None:
     names = {f.name for f in fields(MPCExpertConfig)}
     unknown = sorted(set(overrides) - names)
     if unknown:
-        raise ValueError(f"expert has no option(s) {unknown}; it takes: {', '.join(sorted(names))}")
+        raise ConfigError(f"expert has no option(s) {unknown}; it takes: "
+                          f"{', '.join(sorted(names))}")

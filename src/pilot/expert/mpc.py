@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from pilot.errors import ConfigError
 from pilot.expert.config import MPCExpertConfig, check_overrides
 from pilot.expert.guide import ClearanceMap, GuideFollower, curvature_bounded_path, grid_path
 from pilot.expert.polytope import inner_polytope
@@ -86,6 +87,7 @@ class MPCExpert(Planner):
 
     name = "expert"
     needs_privileged = True
+    options_type = MPCExpertConfig
 
     def __init__(self, **options) -> None:
         check_overrides(options)
@@ -186,7 +188,7 @@ class MPCExpert(Planner):
     # --- the planning step -----------------------------------------------------------
     def plan(self, observation: Observation, privileged: Arena | None = None) -> Plan:
         if privileged is None:
-            raise ValueError("the expert is privileged: it needs the arena")
+            raise ConfigError("the expert is privileged: it needs the arena")
         n, ctx = self.dim, self.context
         basis = ctx.basis
         p0 = observation.position_w[:n].copy()

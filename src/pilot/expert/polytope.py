@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 
+from pilot.errors import ConfigError
+
 
 def inner_polytope(dim: int, directions: int,
                    vertical_fraction: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
@@ -29,9 +31,9 @@ def inner_polytope(dim: int, directions: int,
     if dim == 2:
         return ring, np.full(directions, side)
     if dim != 3:
-        raise ValueError(f"polytopes are built in 2 or 3 dimensions, not {dim}")
+        raise ConfigError(f"polytopes are built in 2 or 3 dimensions, not {dim}")
     if not 0 < vertical_fraction < 1:
-        raise ValueError(f"vertical_fraction must be in (0, 1), got {vertical_fraction}")
+        raise ConfigError(f"vertical_fraction must be in (0, 1), got {vertical_fraction}")
     normals = np.vstack([np.column_stack([ring, np.zeros(directions)]),
                          [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
     bounds = np.concatenate([np.full(directions, side * math.sqrt(1 - vertical_fraction**2)),

@@ -3,21 +3,20 @@
 from __future__ import annotations
 
 import importlib
-import inspect
 
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
-from pilot.validation import check_choice
+from pilot.validation import check_choice, coerce_options
 
 #: name → "module:Class"; imported on demand so that a planner's heavy dependencies (torch,
 #: osqp) load only when it is used
 REGISTRY: dict[str, str] = {
     "straight": "pilot.planners.straight:StraightPlanner",
     "expert": "pilot.expert.mpc:MPCExpert",
-    "pilot": "pilot.policy.planner:StudentPlanner",
-    "pilot-s": "pilot.policy.planner:PilotS",
-    "pilot-a": "pilot.policy.planner:PilotA",
-    "pilot-h5": "pilot.policy.planner:PilotH5",
-    "pilot-h15": "pilot.policy.planner:PilotH15",
+    "pilot": "pilot.planners.student:StudentPlanner",
+    "pilot-s": "pilot.planners.student:PilotS",
+    "pilot-a": "pilot.planners.student:PilotA",
+    "pilot-h5": "pilot.planners.student:PilotH5",
+    "pilot-h15": "pilot.planners.student:PilotH15",
 }
 
 
@@ -25,22 +24,24 @@ def available() -> tuple[str, ...]:
     return tuple(REGISTRY)
 
 
-def make(name: str, **options) -> Planner:
-    """Build a planner by name; ``options`` go to its constructor.
-
-    Raises:
-        ValueError: unknown name (the message lists the valid ones) or unknown option.
-    """
+def planner_class(name: str) -> type[Planner]:
+    """The class registered as ``name`` (its module imported now), else ConfigError."""
     check_choice(name, REGISTRY, "planner")
     module, cls_name = REGISTRY[name].split(":")
-    cls = getattr(importlib.import_module(module), cls_name)
-    accepted = inspect.signature(cls).parameters
-    takes_any = any(p.kind is p.VAR_KEYWORD for p in accepted.values())  # checks its own
-    unknown = sorted(set(options) - set(accepted))
-    if unknown and not takes_any:
-        raise ValueError(f"planner {name!r} has no option(s) {unknown}; it takes: "
-                         f"{', '.join(accepted) or 'none'}")
-    return cls(**options)
+    return getattr(importlib.import_module(module), cls_name)
 
 
-__all__ = ["EpisodeContext", "Observation", "Plan", "Planner", "available", "make"]
+def make(name: str, **options) -> Planner:
+    """Build a planner by name. ``options`` are the fields of its ``options_type`` (a
+    dataclass): typed values, or strings (``"0.5"``, ``"none"``) coerced by field type.
+
+    Raises:
+        ConfigError: an unknown name or option (the message lists the valid ones), or an
+            option value of the wrong type, NaN or inf.
+    """
+    cls = planner_class(name)
+    return cls(**coerce_options(cls.options_type, options, f"planner {name!r}"))
+
+
+__all__ = ["EpisodeContext", "Observation", "Plan", "Planner", "available", "make",
+           "planner_class"]

@@ -13,6 +13,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from pilot.errors import ConfigError
 from pilot.geometry.bezier import BezierBasis, PiecewiseBezier
 from pilot.world import Arena, Bounds
 
@@ -53,7 +54,7 @@ class Observation:
     @property
     def rotation_wh(self) -> np.ndarray:
         """float[3, 3] the heading frame h: gravity-aligned (z up), x along the body's
-        heading (yaw only; the student's frame — see :mod:`pilot.data.record`)."""
+        heading (yaw only; the student's frame — see :mod:`pilot.data.schema`)."""
         x_axis = self.rotation_wb[:, 0]
         yaw = np.arctan2(x_axis[1], x_axis[0])
         c, s = np.cos(yaw), np.sin(yaw)
@@ -128,7 +129,12 @@ class Plan:
 
     def __post_init__(self) -> None:
         if (self.trajectory is None) == (self.velocity_command_w is None):
-            raise ValueError("a Plan holds exactly one of trajectory or velocity_command_w")
+            raise ConfigError("a Plan holds exactly one of trajectory or velocity_command_w")
+
+
+@dataclass(frozen=True)
+class NoOptions:
+    """The options of a planner that takes none."""
 
 
 class Planner(ABC):
@@ -138,6 +144,9 @@ class Planner(ABC):
     name: ClassVar[str]
     #: True: ``plan`` receives the arena as ``privileged``
     needs_privileged: ClassVar[bool] = False
+    #: the dataclass whose fields are the constructor's options (``pilot.planners.make``
+    #: coerces ``KEY=VALUE`` strings by its field types)
+    options_type: ClassVar[type] = NoOptions
 
     def reset(self, context: EpisodeContext) -> None:
         """Start a new trial; the default keeps the context as ``self.context``."""

@@ -8,8 +8,11 @@ the current position to the goal: speed ramps from the current along-line speed 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
 from pilot.planners.base import Observation, Plan, Planner
 from pilot.world import Arena
@@ -32,13 +35,24 @@ def along_line_distance(times: np.ndarray, speed0: float, max_speed: float,
     return np.interp(times, np.arange(steps) * dt, out)
 
 
+@dataclass(frozen=True)
+class StraightOptions:
+    """Attributes: speed_fraction: the cruise speed as a fraction of the vehicle's limit,
+    in (0, 1]."""
+
+    speed_fraction: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not 0 < self.speed_fraction <= 1:
+            raise ConfigError(f"speed_fraction must be in (0, 1], got {self.speed_fraction}")
+
+
 class StraightPlanner(Planner):
     name = "straight"
+    options_type = StraightOptions
 
     def __init__(self, speed_fraction: float = 1.0) -> None:
-        if not 0 < speed_fraction <= 1:
-            raise ValueError(f"speed_fraction must be in (0, 1], got {speed_fraction}")
-        self.speed_fraction = float(speed_fraction)
+        self.speed_fraction = StraightOptions(float(speed_fraction)).speed_fraction
 
     def plan(self, observation: Observation, privileged: Arena | None = None) -> Plan:
         ctx = self.context

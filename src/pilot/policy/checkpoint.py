@@ -13,18 +13,16 @@ import os
 from pathlib import Path
 from typing import Any
 
+from pilot.errors import CheckpointError
+from pilot.models import SHIPPED_CHECKPOINT
 from pilot.policy.config import PolicyConfig
 from pilot.policy.model import PilotPolicy
 from pilot.validation import check_format
 
 FORMAT = "pilot-policy"
 SCHEMA_VERSION = 1
-#: the model ``pilot.planners.make("pilot")`` flies when given no checkpoint
-SHIPPED = Path(__file__).parent / "models" / "pilot-quadrotor-cpu.safetensors"
-
-
-class CheckpointError(ValueError):
-    """A missing, unreadable or incompatible checkpoint."""
+#: the shipped model's checkpoint (``pilot.planners.make("pilot", backend="torch")``)
+SHIPPED = SHIPPED_CHECKPOINT
 
 
 def save_checkpoint(model: PilotPolicy, path: str | Path,

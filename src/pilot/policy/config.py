@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from pilot.errors import ConfigError
 from pilot.validation import check_choice
 
 VARIANTS: dict[str, dict[str, Any]] = {
@@ -104,18 +105,18 @@ class PolicyConfig:
             value = getattr(self, f.name)
             if f.type == "int" and (isinstance(value, bool) or not isinstance(value, int)
                                     or value < 1):
-                raise ValueError(f"PolicyConfig.{f.name} must be a positive integer, "
+                raise ConfigError(f"PolicyConfig.{f.name} must be a positive integer, "
                                  f"got {value!r}")
             if f.type == "float" and not (isinstance(value, (int, float)) and value > 0):
-                raise ValueError(f"PolicyConfig.{f.name} must be > 0, got {value!r}")
+                raise ConfigError(f"PolicyConfig.{f.name} must be > 0, got {value!r}")
         if self.encoder_output_stride not in (16, 32):
-            raise ValueError(f"PolicyConfig.encoder_output_stride must be 16 or 32, got "
+            raise ConfigError(f"PolicyConfig.encoder_output_stride must be 16 or 32, got "
                              f"{self.encoder_output_stride!r}")
         if self.temporal == "none" and self.history != 1:
-            raise ValueError("a policy without a TCN sees one frame: history must be 1")
+            raise ConfigError("a policy without a TCN sees one frame: history must be 1")
         field_ = 1 + (self.tcn_kernel - 1) * 7  # dilations 1 + 2 + 4
         if self.temporal == "tcn" and field_ < self.history:
-            raise ValueError(f"the TCN's receptive field ({field_}) is shorter than the "
+            raise ConfigError(f"the TCN's receptive field ({field_}) is shorter than the "
                              f"history ({self.history})")
 
     @classmethod
@@ -139,7 +140,7 @@ class PolicyConfig:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(d) - known)
         if unknown:
-            raise ValueError(f"unknown policy config field(s) {unknown}")
+            raise ConfigError(f"unknown policy config field(s) {unknown}")
         return cls(**d)
 
 
@@ -196,14 +197,14 @@ class TrainConfig:
         for name in ("epochs", "batch_size", "window"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
         if self.batch_size % self.window:
-            raise ValueError(f"batch_size ({self.batch_size}) must be a multiple of window "
+            raise ConfigError(f"batch_size ({self.batch_size}) must be a multiple of window "
                              f"({self.window})")
         if not 0 <= self.validation_fraction < 1:
-            raise ValueError("validation_fraction must be in [0, 1)")
+            raise ConfigError("validation_fraction must be in [0, 1)")
         if not self.learning_rate > 0:
-            raise ValueError("learning_rate must be > 0")
+            raise ConfigError("learning_rate must be > 0")
         LossWeights(**self.loss)  # unknown names raise TypeError → re-raised by load
         self.policy_config()
 
@@ -227,15 +228,16 @@ class TrainConfig:
         try:
             data = yaml.safe_load(path.read_text()) or {}
         except (OSError, yaml.YAMLError) as err:
-            raise ValueError(f"{path}: cannot read the training config ({err})") from None
+            why = " ".join(str(err).split())  # YAML's messages span lines
+            raise ConfigError(f"{path}: cannot read the training config ({why})") from None
         if not isinstance(data, dict):
-            raise ValueError(f"{path}: a training config is a mapping of fields")
+            raise ConfigError(f"{path}: a training config is a mapping of fields")
         data.update({k: v for k, v in overrides.items() if v is not None})
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
-            raise ValueError(f"{path}: unknown field(s) {unknown}; known: {sorted(known)}")
+            raise ConfigError(f"{path}: unknown field(s) {unknown}; known: {sorted(known)}")
         try:
             return cls(**data)
         except TypeError as err:
-            raise ValueError(f"{path}: {err}") from None
+            raise ConfigError(f"{path}: {err}") from None

@@ -30,6 +30,7 @@ import torch.nn.functional as F
 from torch import nn
 from torchvision.models.resnet import BasicBlock
 
+from pilot.errors import ConfigError
 from pilot.policy.config import PolicyConfig
 
 DILATIONS = (1, 2, 4)
@@ -135,7 +136,7 @@ class PilotPolicy(nn.Module):
         """F̄: depth float[N, H, W], velocity float[N, 3] → float[N, D] (D = feature_dim)."""
         c = self.config
         if tuple(depth_m.shape[-2:]) != (c.depth_height, c.depth_width):
-            raise ValueError(f"the model takes {c.depth_height}×{c.depth_width} depth, got "
+            raise ConfigError(f"the model takes {c.depth_height}×{c.depth_width} depth, got "
                              f"{tuple(depth_m.shape[-2:])}")
         x = (depth_m / c.max_depth_m).unsqueeze(1).contiguous(
             memory_format=torch.channels_last)
@@ -155,7 +156,7 @@ class PilotPolicy(nn.Module):
                 goal_h: torch.Tensor) -> torch.Tensor:
         B, k = depth_m.shape[:2]
         if k != self.config.history:
-            raise ValueError(f"the model takes {self.config.history} frames, got {k}")
+            raise ConfigError(f"the model takes {self.config.history} frames, got {k}")
         features = self.encode(depth_m.flatten(0, 1), velocity_h.flatten(0, 1))
         return self.head(features.reshape(B, k, -1), goal_h)
 

@@ -31,6 +31,7 @@ import numpy as np
 import torch
 
 from pilot.data.dataset import WindowDataset
+from pilot.errors import ConfigError
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
 from pilot.policy.config import TrainConfig
 from pilot.policy.loss import TERMS, PilotLoss
@@ -88,7 +89,7 @@ def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
         changed = sorted(k for k in saved["train"]
                          if k not in free and saved["train"][k] != resolved["train"].get(k))
         changed = changed or ["policy"]
-        raise ValueError(f"{out} was trained with other settings ({', '.join(changed)}); use "
+        raise ConfigError(f"{out} was trained with other settings ({', '.join(changed)}); use "
                          f"another --out")
 
 
@@ -104,7 +105,7 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
     if resume and (out / "config.json").exists():
         _check_resume(out, resolved)
     elif (out / "config.json").exists():
-        raise ValueError(f"{out} already holds a run; pass --resume to continue it or use "
+        raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use "
                          f"another --out")
     if config.threads:
         torch.set_num_threads(config.threads)
@@ -117,7 +118,7 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
     train_set = every.subset(train_ep)
     val_set = every.subset(val_ep) if len(val_ep) else None
     if len(train_set) == 0:
-        raise ValueError(f"{config.dataset}: no training windows (episodes too short or none "
+        raise ConfigError(f"{config.dataset}: no training windows (episodes too short or none "
                          f"successful)")
     bounds = train_set.bounds
     loss_fn = PilotLoss(policy_config, config.loss_weights(), bounds["velocity"],

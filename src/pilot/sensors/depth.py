@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pilot.errors import ConfigError
 from pilot.geometry.frames import R_BODY_OPTICAL, check_rotation
 from pilot.validation import check_choice, field_vector
 from pilot.world import Arena, kernels
@@ -74,12 +75,12 @@ class DepthCamera:
         dropout: float = 0.01,
     ) -> None:
         if not (isinstance(height, int) and isinstance(width, int) and height > 0 and width > 0):
-            raise ValueError(f"image size must be positive integers, got {height}×{width}")
+            raise ConfigError(f"image size must be positive integers, got {height}×{width}")
         if not 0 <= min_range_m < max_range_m < np.inf:
-            raise ValueError(f"need 0 ≤ min_range_m < max_range_m < inf, got {min_range_m}, "
+            raise ConfigError(f"need 0 ≤ min_range_m < max_range_m < inf, got {min_range_m}, "
                              f"{max_range_m}")
         if not 0 <= dropout < 1 or disparity_noise_px < 0 or baseline_m <= 0:
-            raise ValueError("noise parameters: need 0 ≤ dropout < 1, disparity_noise_px ≥ 0 "
+            raise ConfigError("noise parameters: need 0 ≤ dropout < 1, disparity_noise_px ≥ 0 "
                              "and baseline_m > 0")
         self.max_range_m, self.min_range_m = float(max_range_m), float(min_range_m)
         self.translation_b = field_vector(translation_b, "translation_b", 3)
@@ -157,7 +158,7 @@ class DepthCamera:
         the pixel has no return (``≥ max_range``) or is invalid (``≤ 0`` or non-finite)."""
         z = np.asarray(depth, dtype=np.float64)
         if z.shape != self.shape:
-            raise ValueError(f"depth must have shape {self.shape}, got {z.shape}")
+            raise ConfigError(f"depth must have shape {self.shape}, got {z.shape}")
         origin, r_wo = self.pose(position_w, rotation_wb)
         points = origin + (self._rays_o * z[..., None]).reshape(-1, 3) @ r_wo.T
         valid = (np.isfinite(z) & (z > 0) & (z < self.max_range_m)).reshape(-1)

@@ -23,6 +23,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.geometry.frames import points_body_to_world
 from pilot.planners.base import Observation, Plan
@@ -74,7 +75,7 @@ class PilotEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         points_b = np.asarray(action, dtype=float).reshape(self.basis.shape)
         if not np.all(np.isfinite(points_b)):
-            raise ValueError("action control points must be finite")
+            raise ConfigError("action control points must be finite")
         obs = self._last
         points_w = points_body_to_world(points_b, obs.position_w, obs.rotation_wb)
         plan = Plan(trajectory=PiecewiseBezier(points_w, self.basis.segment_duration))

@@ -17,16 +17,20 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
+from pilot.data.schema import OUTCOMES
+from pilot.errors import ConfigError
 from pilot.geometry.bezier import BezierBasis, PiecewiseBezier
+from pilot.planners import planner_class
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 from pilot.sensors import DepthCamera
-from pilot.sim.log import OUTCOMES, EpisodeLog
-from pilot.vehicles import Reference, Vehicle, make_vehicle
+from pilot.sim.log import EpisodeLog
+from pilot.validation import coerce_options
+from pilot.vehicles import Reference, Vehicle, make_vehicle, vehicle_options
 from pilot.world import Arena
 
 GOAL_TOLERANCE_M = {"quadrotor": 0.5, "fixedwing": 3.0}
@@ -68,10 +72,10 @@ class EpisodeConfig:
         for name in ("planning_hz", "history", "depth_height", "depth_width", "segments"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
-                raise ValueError(f"EpisodeConfig.{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"EpisodeConfig.{name} must be a positive integer, got {value!r}")
         for name in ("segment_duration_s", "yaw_rate_max", "lookahead_s", "time_limit_factor"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"EpisodeConfig.{name} must be > 0")
+                raise ConfigError(f"EpisodeConfig.{name} must be > 0")
 
 
 def constant_velocity_trajectory(basis: BezierBasis, position: np.ndarray,
@@ -90,12 +94,12 @@ class Episode:
                  config: EpisodeConfig | None = None) -> None:
         platform = platform or arena.platform
         if platform != arena.platform:
-            raise ValueError(f"arena {arena.name!r} is a {arena.platform} arena, not {platform}")
+            raise ConfigError(f"arena {arena.name!r} is a {arena.platform} arena, not {platform}")
         self.arena, self.seed, self.platform = arena, int(seed), platform
         self.config = cfg = config or EpisodeConfig()
         self.vehicle: Vehicle = make_vehicle(platform, **cfg.vehicle)
         if self.vehicle.rate_hz % cfg.planning_hz:
-            raise ValueError(f"physics rate {self.vehicle.rate_hz} Hz is not divisible by the "
+            raise ConfigError(f"physics rate {self.vehicle.rate_hz} Hz is not divisible by the "
                              f"planning rate {cfg.planning_hz} Hz")
         self.steps_per_plan = self.vehicle.rate_hz // cfg.planning_hz
         self.camera = DepthCamera.for_platform(platform, height=cfg.depth_height,
@@ -185,11 +189,11 @@ class Episode:
         if plan.trajectory is None:
             command = np.asarray(plan.velocity_command_w, dtype=float).reshape(-1)
             if command.shape != (n,) or not np.all(np.isfinite(command)):
-                raise ValueError(f"velocity command must be {n} finite numbers, got {command}")
+                raise ConfigError(f"velocity command must be {n} finite numbers, got {command}")
             return constant_velocity_trajectory(self.basis, self.vehicle.state.position_w[:n],
                                                 command)
         if plan.trajectory.basis.dim != n:
-            raise ValueError(f"a {self.platform} plan has {n} dimensions, got "
+            raise ConfigError(f"a {self.platform} plan has {n} dimensions, got "
                              f"{plan.trajectory.basis.dim}")
         return plan.trajectory
 
@@ -250,3 +254,15 @@ def run_episode(planner: Planner, arena: Arena, seed: int, platform: str | None 
         observation = episode.advance(plan)
     episode.log.planner = getattr(planner, "name", type(planner).__name__)
     return episode.log
+
+
+def typed_options(config: Any) -> None:
+    """Coerce a frozen job config's ``planner_options`` and ``episode.vehicle`` to their
+    types in place (``KEY=VALUE`` strings from the command line), so that a bad one fails
+    before anything runs and the saved config holds typed values."""
+    planner = planner_class(config.planner)
+    options = coerce_options(planner.options_type, config.planner_options,
+                             f"planner {config.planner!r}")
+    vehicle = vehicle_options(config.platform, config.episode.vehicle)
+    object.__setattr__(config, "planner_options", options)
+    object.__setattr__(config, "episode", replace(config.episode, vehicle=vehicle))

@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-OUTCOMES = ("success", "collision", "timeout", "out_of_bounds")
+from pilot.errors import ConfigError
+
 ARRAYS = ("t", "position", "velocity", "acceleration", "acceleration_cmd", "yaw", "clearance",
           "plan_index", "plan_compute_s")
 
@@ -127,7 +128,7 @@ class EpisodeLog:
                 meta = json.loads(str(data["meta"]))
                 arrays = {k: data[k] for k in ARRAYS}
         except (OSError, ValueError, KeyError) as err:
-            raise ValueError(f"{path}: not a readable episode log ({err})") from None
+            raise ConfigError(f"{path}: not a readable episode log ({err})") from None
         return cls(meta["seed"], meta["platform"], meta["arena"], np.array(meta["start"]),
                    np.array(meta["goal"]), outcome=meta["outcome"], planner=meta["planner"],
                    fallbacks=meta["fallbacks"],

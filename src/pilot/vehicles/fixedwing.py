@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pilot.errors import ConfigError
 from pilot.geometry.frames import rotation_z
 from pilot.vehicles.base import Reference, Vehicle, VehicleState
 
@@ -36,11 +37,11 @@ class FixedWingConfig:
 
     def __post_init__(self) -> None:
         if not 0 < self.min_speed <= self.cruise_speed <= self.max_speed:
-            raise ValueError("FixedWingConfig needs 0 < min_speed ≤ cruise_speed ≤ max_speed")
+            raise ConfigError("FixedWingConfig needs 0 < min_speed ≤ cruise_speed ≤ max_speed")
         for name in ("rate_hz", "max_lateral_acceleration", "max_longitudinal_acceleration",
                      "speed_lag_s", "radius_m"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"FixedWingConfig.{name} must be > 0")
+                raise ConfigError(f"FixedWingConfig.{name} must be > 0")
 
 
 def l1_lateral_acceleration(position: np.ndarray, heading: float, speed: float,

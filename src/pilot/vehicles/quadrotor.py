@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pilot.errors import ConfigError
 from pilot.geometry.frames import rotation_z
 from pilot.validation import check_choice
 from pilot.vehicles.base import Reference, Vehicle, VehicleState
@@ -53,9 +54,9 @@ class QuadrotorConfig:
                     "max_speed", "max_acceleration")
         for name in positive:
             if not getattr(self, name) > 0:
-                raise ValueError(f"QuadrotorConfig.{name} must be > 0, got {getattr(self, name)}")
+                raise ConfigError(f"QuadrotorConfig.{name} must be > 0, got {getattr(self, name)}")
         if self.thrust_to_weight <= 1:
-            raise ValueError("QuadrotorConfig.thrust_to_weight must exceed 1 to hover")
+            raise ConfigError("QuadrotorConfig.thrust_to_weight must exceed 1 to hover")
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

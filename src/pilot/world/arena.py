@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from pilot.errors import ConfigError
 from pilot.validation import check_choice, check_points, check_rays, field_vector
 from pilot.world import kernels
 from pilot.world.primitives import Primitive, primitive_from_dict
@@ -43,7 +44,7 @@ class Bounds:
         for axis in "xyz":
             pair = field_vector(getattr(self, axis), f"bounds.{axis}", 2)
             if not pair[0] < pair[1]:
-                raise ValueError(f"field 'bounds.{axis}' must be [lo, hi] with lo < hi, "
+                raise ConfigError(f"field 'bounds.{axis}' must be [lo, hi] with lo < hi, "
                                  f"got {pair.tolist()}")
             object.__setattr__(self, axis, (float(pair[0]), float(pair[1])))
 
@@ -111,7 +112,7 @@ class Arena:
         float[N], ``inf`` for none, 0 for an origin inside an obstacle."""
         o, d = check_rays(origins, directions)
         if not max_range > 0:
-            raise ValueError(f"max_range must be > 0 m, got {max_range!r}")
+            raise ConfigError(f"max_range must be > 0 m, got {max_range!r}")
         return kernels.raycast_rays(o, d, float(max_range), *self.packed)
 
     def surface_points(self, spacing_m: float) -> np.ndarray:
@@ -132,31 +133,31 @@ class Arena:
         """Inverse of ``to_dict``; a malformed description raises one ValueError naming the
         field."""
         if not isinstance(d, dict):
-            raise ValueError(f"an arena must be a JSON object, got {type(d).__name__}")
+            raise ConfigError(f"an arena must be a JSON object, got {type(d).__name__}")
         version = d.get("schema_version", SCHEMA_VERSION)
         if version != SCHEMA_VERSION:
-            raise ValueError(f"field 'schema_version' is {version!r}; this pilot reads "
+            raise ConfigError(f"field 'schema_version' is {version!r}; this pilot reads "
                              f"{SCHEMA_VERSION}")
         known = {"schema_version", "platform", "name", "seed", "start", "goal", "bounds",
                  "obstacles"}
         if set(d) - known:
-            raise ValueError(f"unknown field(s) {sorted(set(d) - known)} in arena")
+            raise ConfigError(f"unknown field(s) {sorted(set(d) - known)} in arena")
         missing = sorted(known - {"schema_version"} - set(d))
         if missing:
-            raise ValueError(f"missing field(s) {missing} in arena")
+            raise ConfigError(f"missing field(s) {missing} in arena")
         if not isinstance(d["seed"], int) or isinstance(d["seed"], bool):
-            raise ValueError(f"field 'seed' must be an integer, got {d['seed']!r}")
+            raise ConfigError(f"field 'seed' must be an integer, got {d['seed']!r}")
         bounds = d["bounds"]
         if not isinstance(bounds, dict) or set(bounds) != {"x", "y", "z"}:
-            raise ValueError("field 'bounds' must be an object with keys x, y, z")
+            raise ConfigError("field 'bounds' must be an object with keys x, y, z")
         if not isinstance(d["obstacles"], list):
-            raise ValueError("field 'obstacles' must be a list")
+            raise ConfigError("field 'obstacles' must be a list")
         obstacles = []
         for i, item in enumerate(d["obstacles"]):
             try:
                 obstacles.append(primitive_from_dict(item))
             except ValueError as err:
-                raise ValueError(f"obstacles[{i}]: {err}") from None
+                raise ConfigError(f"obstacles[{i}]: {err}") from None
         return cls(d["platform"], d["name"], d["seed"], d["start"], d["goal"],
                    Bounds(**bounds), obstacles)
 
@@ -173,11 +174,11 @@ class Arena:
         try:
             data = json.loads(path.read_text())
         except (OSError, json.JSONDecodeError) as err:
-            raise ValueError(f"{path}: not a readable arena JSON file ({err})") from None
+            raise ConfigError(f"{path}: not a readable arena JSON file ({err})") from None
         try:
             return cls.from_dict(data)
         except ValueError as err:
-            raise ValueError(f"{path}: {err}") from None
+            raise ConfigError(f"{path}: {err}") from None
 
     def __repr__(self) -> str:
         return (f"Arena({self.platform}/{self.name}, seed={self.seed}, "

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pilot.errors import ConfigError
 from pilot.validation import check_choice
 from pilot.world.arena import PLATFORMS, Arena, Bounds
 from pilot.world.primitives import Box, Cylinder, Primitive
@@ -192,7 +193,7 @@ def make_arena(platform: str, name: str, seed: int) -> Arena:
     _check_platform(platform)
     check_choice(name, ARENAS[platform], f"{platform} arena")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
     spec, lay = ARENAS[platform][name], LAYOUTS[platform]
     rng = arena_rng(platform, name, int(seed))
     start = np.array([lay.start_x, rng.uniform(-lay.endpoint_y, lay.endpoint_y), lay.altitude])

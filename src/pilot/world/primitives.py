@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from pilot.errors import ConfigError
 from pilot.validation import check_points, check_rays, field_number, field_vector
 from pilot.world import kernels
 
@@ -35,7 +36,7 @@ def _grid(extent_m: float, spacing_m: float) -> np.ndarray:
 
 def _check_spacing(spacing_m: float) -> float:
     if not np.isfinite(spacing_m) or spacing_m <= 0:
-        raise ValueError(f"surface spacing must be > 0 m, got {spacing_m!r}")
+        raise ConfigError(f"surface spacing must be > 0 m, got {spacing_m!r}")
     return float(spacing_m)
 
 
@@ -102,7 +103,7 @@ class Cylinder(Primitive):
         axis = field_vector(self.axis, "axis", 3)
         norm = np.linalg.norm(axis)
         if not norm > 0:
-            raise ValueError("field 'axis' must be a non-zero vector")
+            raise ConfigError("field 'axis' must be a non-zero vector")
         object.__setattr__(self, "center", center)
         object.__setattr__(self, "axis", axis / norm)
         object.__setattr__(self, "radius", field_number(self.radius, "radius", positive=True))
@@ -159,7 +160,7 @@ class Box(Primitive):
         object.__setattr__(self, "center", field_vector(self.center, "center", 3))
         size = field_vector(self.size, "size", 3)
         if not np.all(size > 0):
-            raise ValueError(f"field 'size' must be positive, got {size.tolist()}")
+            raise ConfigError(f"field 'size' must be positive, got {size.tolist()}")
         object.__setattr__(self, "size", size)
         object.__setattr__(self, "yaw", field_number(self.yaw, "yaw"))
 
@@ -202,17 +203,17 @@ PRIMITIVE_TYPES: dict[str, type[Primitive]] = {"cylinder": Cylinder, "box": Box}
 def primitive_from_dict(d: dict[str, Any]) -> Primitive:
     """Build a primitive from its ``to_dict`` form; unknown types or fields raise ValueError."""
     if not isinstance(d, dict):
-        raise ValueError(f"an obstacle must be an object, got {type(d).__name__}")
+        raise ConfigError(f"an obstacle must be an object, got {type(d).__name__}")
     kind = d.get("type")
     if kind not in PRIMITIVE_TYPES:
-        raise ValueError(f"field 'type' must be one of {sorted(PRIMITIVE_TYPES)}, got {kind!r}")
+        raise ConfigError(f"field 'type' must be one of {sorted(PRIMITIVE_TYPES)}, got {kind!r}")
     cls = PRIMITIVE_TYPES[kind]
     fields = set(cls.__dataclass_fields__)
     given = set(d) - {"type"}
     if given - fields:
-        raise ValueError(f"unknown field(s) {sorted(given - fields)} for a {kind}")
+        raise ConfigError(f"unknown field(s) {sorted(given - fields)} for a {kind}")
     required = {"center", "axis", "radius", "height"} if kind == "cylinder" else {"center",
                                                                                   "size"}
     if required - given:
-        raise ValueError(f"missing field(s) {sorted(required - given)} for a {kind}")
+        raise ConfigError(f"missing field(s) {sorted(required - given)} for a {kind}")
     return cls(**{k: d[k] for k in given})

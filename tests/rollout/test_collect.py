@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 from pilot.cli import main
-from pilot.data import CollectConfig, DatasetError, DemoStore, collect
-from pilot.data.collect import collect_episode
-from pilot.sim.log import OUTCOMES
+from pilot.data import DatasetError, DemoStore
+from pilot.data.schema import OUTCOMES
+from pilot.rollout import CollectConfig, collect
+from pilot.rollout.collect import collect_episode
 
 
 def store_bytes(path: Path) -> dict[str, bytes]:

@@ -20,11 +20,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pilot.data.record import Demonstration, record_demonstration
+from pilot.data.schema import Demonstration
 from pilot.data.store import DemoStore
+from pilot.errors import ConfigError
 from pilot.parallel import EXECUTORS, map_unordered
 from pilot.planners import make as make_planner
-from pilot.sim.episode import EpisodeConfig
+from pilot.rollout.record import record_demonstration
+from pilot.sim.episode import EpisodeConfig, typed_options
 from pilot.validation import check_choice, fingerprint
 from pilot.world import PLATFORMS, make_arena
 
@@ -71,11 +73,12 @@ class CollectConfig:
         for name in ("episodes", "workers", "slots"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
         if not (isinstance(self.perturb_mps, (int, float)) and self.perturb_mps >= 0):
-            raise ValueError(f"perturb_mps must be >= 0, got {self.perturb_mps!r}")
+            raise ConfigError(f"perturb_mps must be >= 0, got {self.perturb_mps!r}")
+        typed_options(self)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
 
     def fingerprint(self) -> dict[str, Any]:
         """What the output records and a resumed run must match."""

@@ -1,0 +1,203 @@
+"""The student as a planner: ``pilot.planners.make("pilot", checkpoint=..., backend=...)``.
+
+Streaming, as onboard: each ``plan`` encodes only the newest depth frame, keeps the last k
+encoder features (with their velocities) in a ring buffer — filled with the first one at
+the start of a trial, as the training data is padded — and runs the TCN + MLP head on it.
+The network's heading-frame output becomes a world-frame plan: control points directly;
+``pilot-a``'s accelerations are integrated from the current velocity (piecewise constant
+over Δt = T_h / H) and fitted by a Bézier pinned at the vehicle.
+
+Backends (the ``backend`` option):
+
+- ``onnx`` (the default, and all the core install has): the ONNX graph on onnxruntime
+  through :class:`pilot.deploy.Runtime`, i.e. what flies onboard. The checkpoint is an
+  ``.onnx`` file (``pilot``: the shipped one when omitted); a ``.safetensors`` checkpoint is
+  first exported to a temporary ONNX file, which needs torch.
+- ``torch``: the eager model (``pilot-uav[train]``); the checkpoint is a ``.safetensors``
+  file (``pilot``: the shipped one when omitted).
+
+Non-finite depth pixels (NaN, ±inf) are read as no return (the model's max range) and
+counted: ``plan.info["nonfinite_pixels"]`` per step, summed per trial by the episode log.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from pilot.deploy.runtime import Runtime, fill_nonfinite
+from pilot.errors import CheckpointError, ConfigError, require_torch
+from pilot.geometry.bezier import PiecewiseBezier, fit_positions
+from pilot.models import SHIPPED_CHECKPOINT, SHIPPED_ONNX
+from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
+from pilot.validation import check_choice
+
+if TYPE_CHECKING:
+    from pilot.world import Arena
+
+BACKENDS = ("onnx", "torch")
+
+
+@dataclass(frozen=True)
+class StudentOptions:
+    """Options of every student planner.
+
+    Attributes:
+        checkpoint: an ``.onnx`` export or a ``.safetensors`` checkpoint; None: the shipped
+            model (``pilot`` only).
+        threads: intra-op threads of the network (1: one per trial worker).
+        backend: ``onnx`` (onnxruntime, the default) or ``torch`` (needs ``[train]``).
+    """
+
+    checkpoint: str | None = None
+    threads: int = 1
+    backend: str = "onnx"
+
+    def __post_init__(self) -> None:
+        check_choice(self.backend, BACKENDS, "backend")
+        if self.threads < 1:
+            raise ConfigError(f"threads must be ≥ 1, got {self.threads}")
+
+
+class TorchStep:
+    """The eager model behind :class:`Runtime`'s ``reset`` / ``step`` interface."""
+
+    def __init__(self, checkpoint: str | Path, variant: str, threads: int) -> None:
+        self.torch = require_torch("backend=torch")
+        from pilot.policy.checkpoint import load_checkpoint
+
+        if Path(checkpoint).suffix == ".onnx":
+            raise CheckpointError(f"{checkpoint}: backend=torch needs a .safetensors "
+                                  f"checkpoint, not an ONNX file (use backend=onnx)")
+        self.model, _ = load_checkpoint(checkpoint, {"variant": variant})
+        self.config: dict[str, Any] = self.model.config.to_dict()
+        self.threads = threads
+        self.last_nonfinite_pixels = 0
+        self.reset()
+
+    def reset(self) -> None:
+        self.torch.set_num_threads(self.threads)
+        self._buffer: deque = deque(maxlen=self.config["history"])
+
+    def step(self, depth_m: np.ndarray, velocity_h: np.ndarray, goal_h: np.ndarray
+             ) -> np.ndarray:
+        torch = self.torch
+        depth, self.last_nonfinite_pixels = fill_nonfinite(depth_m, self.config["max_depth_m"])
+        with torch.no_grad():
+            feature = self.model.encode(torch.from_numpy(depth)[None],
+                                        torch.as_tensor(velocity_h, dtype=torch.float32)[None])
+            if not self._buffer:
+                self._buffer.extend([feature] * self._buffer.maxlen)
+            else:
+                self._buffer.append(feature)
+            window = torch.stack(list(self._buffer), dim=1)  # [1, k, D]
+            goal = torch.as_tensor(goal_h, dtype=torch.float32)[None]
+            return self.model.head(window, goal)[0].numpy().astype(float)
+
+
+def onnx_runtime(checkpoint: str | Path, variant: str, threads: int,
+                 keep: list) -> Runtime:
+    """A :class:`Runtime` of ``checkpoint``: an ``.onnx`` file as it is; a ``.safetensors``
+    checkpoint exported first into a temporary directory (appended to ``keep``, which must
+    outlive the runtime)."""
+    path = Path(checkpoint)
+    if path.suffix != ".onnx":
+        require_torch(f"backend=onnx with the .safetensors checkpoint {path} (an ONNX export)")
+        from pilot.deploy.export import export_onnx
+
+        tmp = tempfile.TemporaryDirectory(prefix="pilot-onnx-")
+        keep.append(tmp)
+        path = export_onnx(path, Path(tmp.name) / "model.onnx")
+    return Runtime(path, threads=threads, expect={"variant": variant})
+
+
+class StudentPlanner(Planner):
+    """The PILOT student (see the module docstring; options: :class:`StudentOptions`)."""
+
+    name: ClassVar[str] = "pilot"
+    variant: ClassVar[str] = "pilot"
+    options_type: ClassVar[type] = StudentOptions
+
+    def __init__(self, checkpoint: str | None = None, threads: int = 1,
+                 backend: str = "onnx") -> None:
+        options = StudentOptions(checkpoint, threads, backend)
+        if checkpoint is None:
+            if self.variant != "pilot":
+                raise CheckpointError(f"planner {self.name!r} needs a checkpoint (only the "
+                                      f"'pilot' variant is shipped): --checkpoint FILE")
+            checkpoint = str(SHIPPED_ONNX if backend == "onnx" else SHIPPED_CHECKPOINT)
+        self.checkpoint, self.threads, self.backend = str(checkpoint), threads, backend
+        self._keep: list = []  # temporary export directories
+        if backend == "torch":
+            self.network: Runtime | TorchStep = TorchStep(checkpoint, self.variant, threads)
+        else:
+            self.network = onnx_runtime(checkpoint, self.variant, options.threads, self._keep)
+        self.config: dict[str, Any] = self.network.config
+
+    def reset(self, context: EpisodeContext) -> None:
+        super().reset(context)
+        c, b = self.config, context.basis
+        mine = (c["segments"], c["degree"], c["segment_duration_s"], c["plan_dim"])
+        theirs = (b.num_segments, b.degree, b.segment_duration, b.dim)
+        if mine != theirs:
+            raise CheckpointError(f"{self.checkpoint}: trained for plans (M, m, T_s, n) = "
+                                  f"{mine}, the episode flies {theirs}")
+        if context.platform != c["platform"]:
+            raise CheckpointError(f"{self.checkpoint}: trained for the {c['platform']}, not "
+                                  f"the {context.platform}")
+        self.network.reset()
+        horizon = c["segments"] * c["segment_duration_s"]
+        self._dt = horizon / c["horizon_samples"]
+        self._fit_times = np.linspace(0.0, horizon, 4 * b.num_points)
+
+    def plan(self, observation: Observation, privileged: Arena | None = None) -> Plan:
+        output = self.network.step(observation.depth_m[-1], observation.velocity_h,
+                                   observation.goal_h)
+        n = self.context.basis.dim
+        r_wh = observation.rotation_wh[:n, :n]
+        p0 = observation.position_w[:n]
+        basis = self.context.basis
+        if self.config["target"] == "acceleration":
+            accelerations_w = output @ r_wh.T  # [H, n]
+            samples = integrate_accelerations(p0, observation.velocity_w[:n], accelerations_w,
+                                              self._dt, self._fit_times)
+            points = fit_positions(basis, self._fit_times, samples, p0)
+        else:
+            points = output @ r_wh.T + p0
+        return Plan(trajectory=PiecewiseBezier(points, basis.segment_duration),
+                    info={"nonfinite_pixels": self.network.last_nonfinite_pixels})
+
+
+def integrate_accelerations(p0: np.ndarray, v0: np.ndarray, a: np.ndarray, dt: float,
+                            times: np.ndarray) -> np.ndarray:
+    """Positions float[T, n] at ``times`` (s) from p0 (m) and v0 (m/s) under the
+    piecewise-constant accelerations a[i] (float[H, n], m/s²) on [iΔt, (i+1)Δt); the last one
+    holds past HΔt."""
+    index = np.minimum((times / dt).astype(int), len(a) - 1)
+    # state at the start of each interval
+    v_start = v0 + np.concatenate([np.zeros((1, len(v0))), np.cumsum(a * dt, 0)[:-1]])
+    p_start = p0 + np.concatenate([np.zeros((1, len(p0))),
+                                   np.cumsum(v_start[:-1] * dt + 0.5 * a[:-1] * dt**2, 0)])
+    tau = (times - index * dt)[:, None]
+    return p_start[index] + v_start[index] * tau + 0.5 * a[index] * tau**2
+
+
+class PilotS(StudentPlanner):
+    name = variant = "pilot-s"
+
+
+class PilotA(StudentPlanner):
+    name = variant = "pilot-a"
+
+
+class PilotH5(StudentPlanner):
+    name = variant = "pilot-h5"
+
+
+class PilotH15(StudentPlanner):
+    name = variant = "pilot-h15"
