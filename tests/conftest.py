@@ -1,8 +1,16 @@
-"""Shared fixtures: a tiny demonstration store collected once per test session."""
+"""Shared fixtures, and the rule that no test may vanish by skipping.
+
+Everything the tests need is installed by ``pip install -e '.[dev]'``, so a skipped test
+means a broken install or a broken test: the run fails (exit status 1) and names each one.
+A skip that is expected on some machine would be listed in :data:`EXPECTED_SKIPS` (a
+substring of its reason); today there is none.
+"""
 
 from __future__ import annotations
 
 import pytest
+
+EXPECTED_SKIPS: tuple[str, ...] = ()
 
 
 @pytest.fixture(scope="session")
@@ -13,3 +21,30 @@ def small_store(tmp_path_factory):
     out = tmp_path_factory.mktemp("store") / "q.zarr"
     collect(CollectConfig(episodes=2, out=str(out), progress=False))
     return out
+
+
+def _unexpected_skips(session) -> list[str]:
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    skipped = reporter.stats.get("skipped", []) if reporter is not None else []
+    lines = []
+    for report in skipped:
+        reason = str(report.longrepr[-1]) if isinstance(report.longrepr, tuple) else ""
+        if not any(expected in reason for expected in EXPECTED_SKIPS):
+            lines.append(f"{report.nodeid}: {reason}")
+    return lines
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config.unexpected_skips = unexpected = _unexpected_skips(session)
+    if unexpected and exitstatus == pytest.ExitCode.OK:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    unexpected = getattr(config, "unexpected_skips", [])
+    if unexpected:
+        terminalreporter.section("unexpected skips", red=True)
+        terminalreporter.write_line(f"{len(unexpected)} test(s) skipped for a reason not in "
+                                    f"tests/conftest.py EXPECTED_SKIPS (the run fails):")
+        for line in unexpected:
+            terminalreporter.write_line(f"  {line}")

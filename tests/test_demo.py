@@ -4,14 +4,10 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
-torch = pytest.importorskip("torch")
-
-from pilot.cli import main  # noqa: E402
-from pilot.policy.checkpoint import save_checkpoint  # noqa: E402
-from pilot.policy.config import PolicyConfig  # noqa: E402
-from pilot.policy.model import PilotPolicy  # noqa: E402
+from pilot.cli import main
+from pilot.policy.checkpoint import save_checkpoint
+from pilot.policy.config import PolicyConfig
+from pilot.policy.model import PilotPolicy
 
 
 def test_demo_writes_the_figure_and_both_summaries(tmp_path, capsys):

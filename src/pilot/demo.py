@@ -19,6 +19,7 @@ import numpy as np
 
 from pilot.eval.montecarlo import EvaluateConfig, evaluate
 from pilot.eval.report import table_markdown
+from pilot.planners import make as make_planner
 from pilot.sim.log import EpisodeLog
 from pilot.vehicles import make_vehicle
 from pilot.viz import plot_top_view, plt, save_figure
@@ -32,12 +33,15 @@ def run_demo(out: str | Path = "pilot-demo", trials: int = 5, seed: int = 1000,
              progress: bool = True) -> dict[str, Any]:
     """Evaluate the expert and the student; write the figure and ``summary.json``."""
     out = Path(out)
+    configs = [EvaluateConfig(planner=planner, arena=arena, trials=trials, seed=seed,
+                              workers=workers, out=str(out / planner), overwrite=True,
+                              progress=progress,
+                              checkpoint=checkpoint if planner == "pilot" else None)
+               for planner in ("expert", "pilot")]
+    make_planner("pilot", **configs[1].options())  # a bad checkpoint fails before any flight
     logs, summaries = {}, {}
-    for planner in ("expert", "pilot"):
-        config = EvaluateConfig(planner=planner, arena=arena, trials=trials, seed=seed,
-                                workers=workers, out=str(out / planner), overwrite=True,
-                                progress=progress,
-                                checkpoint=checkpoint if planner == "pilot" else None)
+    for config in configs:
+        planner = config.planner
         result = evaluate(config)
         logs[planner], summaries[planner] = result.logs, result.summary
     summary = {"arena": arena, "trials": trials, "seed": seed,

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
-torch = pytest.importorskip("torch")
-
-from pilot.data import DemoStore  # noqa: E402
-from pilot.data.dataset import DemoDataset, WindowDataset  # noqa: E402
+from pilot.data import DemoStore
+from pilot.data.dataset import DemoDataset, WindowDataset
 
 
 @pytest.fixture(scope="module")

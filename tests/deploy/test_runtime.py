@@ -4,19 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
-torch = pytest.importorskip("torch")
-pytest.importorskip("onnxruntime")
-
-from pilot.cli import main  # noqa: E402
-from pilot.deploy import Runtime, RuntimeInputError  # noqa: E402
-from pilot.deploy.export import export_onnx, last_output_taps, weights_sha256  # noqa: E402
-from pilot.planners import make  # noqa: E402
-from pilot.policy.checkpoint import load_checkpoint, save_checkpoint  # noqa: E402
-from pilot.policy.config import PolicyConfig  # noqa: E402
-from pilot.policy.model import PilotPolicy  # noqa: E402
-from pilot.sim import Episode  # noqa: E402
-from pilot.world import make_arena  # noqa: E402
+from pilot.cli import main
+from pilot.deploy import Runtime, RuntimeInputError
+from pilot.deploy.export import export_onnx, last_output_taps, weights_sha256
+from pilot.planners import make
+from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
+from pilot.policy.config import PolicyConfig
+from pilot.policy.model import PilotPolicy
+from pilot.sim import Episode
+from pilot.world import make_arena
 
 TINY = {"encoder_width": 4, "tcn_channels": 16, "mlp_hidden": 32}
 

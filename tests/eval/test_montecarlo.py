@@ -105,7 +105,7 @@ def test_saved_arena_file_is_flown_as_is(tmp_path):
 
 
 def test_ray_executor_equals_the_process_pool(tmp_path):
-    ray = pytest.importorskip("ray")
+    import ray
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         evaluate(config(tmp_path / "ray", executor="ray", trials=3))

@@ -1,10 +1,9 @@
 import numpy as np
 import pytest
+import torch
 
-torch = pytest.importorskip("torch")
-
-from pilot.geometry.bezier import BezierBasis, PiecewiseBezier  # noqa: E402
-from pilot.geometry.bezier_torch import TorchBezierMaps  # noqa: E402
+from pilot.geometry.bezier import BezierBasis, PiecewiseBezier
+from pilot.geometry.bezier_torch import TorchBezierMaps
 
 TIMES = np.arange(1, 16) * 0.1  # H = 15 samples every 0.1 s
 

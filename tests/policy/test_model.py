@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
-torch = pytest.importorskip("torch")
-
-from pilot.policy.config import VARIANTS, PolicyConfig  # noqa: E402
-from pilot.policy.model import TCN, PilotPolicy, goal_feature  # noqa: E402
+from pilot.policy.config import VARIANTS, PolicyConfig
+from pilot.policy.model import TCN, PilotPolicy, goal_feature
 
 TINY = {"encoder_width": 4, "tcn_channels": 16, "mlp_hidden": 32}
 

@@ -5,13 +5,12 @@ from __future__ import annotations
 import json
 
 import pytest
+import torch
 
-torch = pytest.importorskip("torch")
-
-from pilot.cli import main  # noqa: E402
-from pilot.policy.checkpoint import load_checkpoint  # noqa: E402
-from pilot.policy.config import TrainConfig  # noqa: E402
-from pilot.policy.train import split_episodes, train  # noqa: E402
+from pilot.cli import main
+from pilot.policy.checkpoint import load_checkpoint
+from pilot.policy.config import TrainConfig
+from pilot.policy.train import split_episodes, train
 
 TINY = {"variant": "pilot-h5", "encoder_width": 4, "tcn_channels": 16, "mlp_hidden": 32}
 

@@ -124,7 +124,7 @@ def test_worker_count_does_not_change_the_store(tmp_path, reference):
 
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
 def test_ray_executor_equals_the_process_pool(tmp_path, reference):
-    ray = pytest.importorskip("ray")
+    import ray
     out = tmp_path / "q.zarr"
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:

@@ -54,25 +54,3 @@ def check_rotation(rotation: np.ndarray, name: str = "rotation") -> np.ndarray:
     if np.abs(r.T @ r - np.eye(3)).max() > 1e-6 or np.linalg.det(r) < 0:
         raise ValueError(f"{name} is not a proper rotation matrix")
     return r
-
-
-def points_body_to_world(points_b: np.ndarray, position_w: np.ndarray,
-                         rotation_wb: np.ndarray) -> np.ndarray:
-    """Points relative to the vehicle in the body frame → world points (m).
-
-    Args:
-        points_b: float[..., n] with n = 3, or n = 2 for planar (fixed-wing) plans, where
-            only the heading of ``rotation_wb`` is used.
-        position_w: float[3] vehicle position.
-        rotation_wb: float[3, 3] body-to-world attitude.
-    Returns:
-        float[..., n] world points.
-    """
-    p = np.asarray(points_b, dtype=float)
-    n = p.shape[-1]
-    if n == 3:
-        return p @ rotation_wb.T + position_w
-    if n == 2:
-        yaw = np.arctan2(rotation_wb[1, 0], rotation_wb[0, 0])
-        return p @ rotation_z(yaw)[:2, :2].T + position_w[:2]
-    raise ValueError(f"points must have 2 or 3 coordinates, got {n}")

@@ -8,6 +8,59 @@ from pilot.sim.env import OBSERVATION_KEYS, PilotEnv
 
 #: names that would mean privileged state has leaked into the student's observation
 PRIVILEGED_WORDS = ("arena", "obstacle", "sdf", "clearance", "surface", "map", "privileged")
+#: tolerance of the frame checks (m, m/s, m/s²): the observation is float32
+FRAME_ATOL = 1e-3
+
+
+def heading_rotation(rotation_wb: np.ndarray) -> np.ndarray:
+    """R_wh float[3, 3] of an attitude: the yaw rotation of its body x axis (z up)."""
+    r = np.asarray(rotation_wb, dtype=float)
+    yaw = np.arctan2(r[1, 0], r[0, 0])
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def straight_ahead(env: PilotEnv, speed: float) -> np.ndarray:
+    """The action float32[M, m+1, n] that flies along the heading at ``speed`` (m/s), level:
+    control points at x_h = speed · t, every other coordinate 0."""
+    basis = env.basis
+    times = (np.arange(basis.num_segments)[:, None]
+             + np.arange(basis.points_per_segment)[None] / basis.degree) * basis.segment_duration
+    action = np.zeros(basis.shape, np.float32)
+    action[..., 0] = speed * times
+    return action
+
+
+def check_frames(env: PilotEnv, obs: dict[str, np.ndarray]) -> None:
+    """The observation's vectors are the vehicle's state in the heading frame (gravity-aligned,
+    x along the heading of ``obs["rotation_wb"]``): R_wh v_h is the world vector."""
+    episode = env.episode
+    state = episode.vehicle.state
+    r_wh = heading_rotation(obs["rotation_wb"])
+    world = {"goal_h": episode.arena.goal - state.position_w,
+             "velocity_h": state.velocity_w, "acceleration_h": state.acceleration_w}
+    for key, expected in world.items():
+        got = r_wh @ np.asarray(obs[key], dtype=float)
+        assert np.allclose(got, expected, atol=FRAME_ATOL), (
+            f"observation {key} is not the heading-frame vector: R_wh·{key} = {got}, "
+            f"world {expected}")
+    assert np.allclose(obs["position_w"], state.position_w, atol=FRAME_ATOL), (
+        "observation position_w is not the vehicle's position")
+
+
+def check_action(env: PilotEnv, obs: dict[str, np.ndarray], action: np.ndarray,
+                 info: dict) -> None:
+    """The action was flown as the student planner flies its output: control points relative
+    to the vehicle in the heading frame of ``obs`` (the observation it was chosen on)."""
+    assert "control_points_w" in info, "step() info lacks control_points_w (the flown plan)"
+    n = env.basis.dim
+    r_wh = heading_rotation(obs["rotation_wb"])[:n, :n]
+    expected = (np.asarray(action, dtype=float).reshape(env.basis.shape) @ r_wh.T
+                + np.asarray(obs["position_w"], dtype=float)[:n])
+    got = np.asarray(info["control_points_w"])
+    assert got.shape == expected.shape and np.allclose(got, expected, atol=FRAME_ATOL), (
+        "the action is not flown as heading-frame control points relative to the vehicle "
+        f"(points_w = action @ R_whᵀ + p): max error {np.abs(got - expected).max():.3g} m")
 
 
 def check_env(env: PilotEnv, seed: int = 0, steps: int = 3) -> None:
@@ -15,7 +68,10 @@ def check_env(env: PilotEnv, seed: int = 0, steps: int = 3) -> None:
 
     spaces hold what reset and step return; ``reset(seed)`` replays exactly (observations,
     rewards); the physics rate is a multiple of the planning rate; the observation holds
-    only sensor fields.
+    only sensor fields; its vectors are in the heading frame and an action is flown as
+    heading-frame control points relative to the vehicle (the student's convention),
+    checked while flying straight ahead — the quadrotor tilts as it speeds up, so a body
+    frame in either place fails.
     """
     assert env.physics_hz % env.planning_hz == 0, (
         f"physics rate {env.physics_hz} Hz is not divisible by planning {env.planning_hz} Hz")
@@ -23,16 +79,24 @@ def check_env(env: PilotEnv, seed: int = 0, steps: int = 3) -> None:
     assert keys == set(OBSERVATION_KEYS), f"observation keys {sorted(keys)}"
     leaked = [k for k in keys if any(word in k.lower() for word in PRIVILEGED_WORDS)]
     assert not leaked, f"privileged field(s) in the observation: {leaked}"
+    assert env.action_space.shape == env.basis.shape, (
+        f"action space {env.action_space.shape}, the plan's control points {env.basis.shape}")
 
     def rollout():
         obs, _ = env.reset(seed=seed)
         assert env.observation_space.contains(obs), "reset() observation outside its space"
+        check_frames(env, obs)
+        context = env.episode.context()
+        ahead = straight_ahead(env, max(0.5 * context.max_speed, context.min_speed))
+        assert env.action_space.contains(ahead), "a straight-ahead action outside the space"
         trace = [obs]
-        hover = np.zeros(env.action_space.shape, dtype=np.float32)
         for _ in range(steps):
-            obs, reward, terminated, truncated, _ = env.step(hover)
+            before = obs
+            obs, reward, terminated, truncated, info = env.step(ahead)
             assert env.observation_space.contains(obs), "step() observation outside its space"
             assert isinstance(reward, float) and np.isfinite(reward), f"reward {reward!r}"
+            check_frames(env, obs)
+            check_action(env, before, ahead, info)
             trace.append((obs, reward))
             if terminated or truncated:
                 break

@@ -3,16 +3,38 @@
 Registered ids: ``pilot/Quadrotor-v0`` and ``pilot/FixedWing-v0`` (registered when this
 module is imported; ``gymnasium.make("pilot.sim.env:pilot/Quadrotor-v0")`` imports it).
 
-- Observation: a dict of the :class:`~pilot.planners.Observation` fields (sensor data
-  only): ``depth_m`` float32[k, H, W], ``velocity_b``, ``acceleration_b``, ``goal_b``,
-  ``position_w`` float32[3], ``rotation_wb`` float32[3, 3].
-- Action: control points float32[M, m+1, n] in metres, body frame, relative to the vehicle
-  (n = 3 quadrotor; n = 2 fixed-wing, in the horizontal plane along its heading) — the
-  student's output convention.
+Frames: the vectors of the observation and the action are in the student's **heading
+frame relative to the vehicle** (see :mod:`pilot.data.schema`): h is gravity-aligned (z up)
+with x along the body's heading (the yaw of ``rotation_wb``'s x axis, nothing else of the
+attitude), ``R_wh`` its rotation to the world, and a world point p_w is
+p_h = R_whᵀ (p_w − p_vehicle). Not the body frame: the quadrotor tilts while it accelerates
+(~22° at its 4 m/s² limit, more on a jump in the plan), and a body-frame target would depend
+on that tilt. So a student's output
+(:mod:`pilot.planners.student`) is an action as it is, and the env flies it exactly as the
+student planner would.
+
+- Observation: a dict of sensor data only, the fields of
+  :class:`~pilot.planners.Observation` with its vectors as its ``*_h`` properties:
+  ``depth_m`` float32[k, H, W] (the last k z-depth frames, m, oldest first),
+  ``velocity_h`` float32[3] (m/s), ``acceleration_h`` float32[3] (m/s², gravity excluded),
+  ``goal_h`` float32[3] (goal relative to the vehicle, m) — all three in the heading frame —
+  ``position_w`` float32[3] (odometry, m, world) and ``rotation_wb`` float32[3, 3]
+  (odometry attitude, body to world; R_wh is the yaw rotation of its heading).
+- Action: control points float32[M, m+1, n] (or the same M·(m+1)·n numbers flattened) in
+  metres, heading frame, relative to the vehicle at the planning time: n = 3 for the
+  quadrotor; n = 2 for the fixed-wing, in the horizontal plane (x along the heading, y
+  left), the plane rotation being the top-left 2 × 2 block of R_wh. The world-frame plan is
+  ``points_w = action @ R_wh[:n, :n]ᵀ + position_w[:n]`` (:func:`action_to_world`, the rule
+  of the student planner), a piecewise Bézier of M segments of T_s s (its t = 0 is now); so
+  zeros hold the vehicle where it is, and ``action[..., 0] = v·t`` flies straight ahead
+  along the heading at v m/s, level whatever the tilt. Bounds: ±2 · max speed · M·T_s m
+  per coordinate.
 - Reward (our choice; the paper trains by imitation): metres of progress toward the goal
   per step, +10 on success, −10 on a collision or leaving the bounds.
 - ``terminated`` on success, collision or out-of-bounds; ``truncated`` on the time limit.
-- ``reset(seed=s)`` flies ``make_arena(platform, arena, s)`` with sensor seed ``s``.
+- ``reset(seed=s)`` flies ``make_arena(platform, arena, s)`` with sensor seed ``s``; its
+  ``info`` holds ``seed``. ``step``'s ``info``: ``outcome`` (None while flying) and
+  ``control_points_w`` float64[M, m+1, n], the world-frame plan the action was flown as (m).
 """
 
 from __future__ import annotations
@@ -25,16 +47,29 @@ from gymnasium import spaces
 
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier
-from pilot.geometry.frames import points_body_to_world
 from pilot.planners.base import Observation, Plan
 from pilot.sim.episode import Episode, EpisodeConfig
 from pilot.world import make_arena
 
 TERMINAL_REWARD = {"success": 10.0, "collision": -10.0, "out_of_bounds": -10.0,
                    "timeout": 0.0}
-OBSERVATION_KEYS = ("depth_m", "velocity_b", "acceleration_b", "goal_b", "position_w",
+OBSERVATION_KEYS = ("depth_m", "velocity_h", "acceleration_h", "goal_h", "position_w",
                     "rotation_wb")
 ENV_IDS = {"quadrotor": "pilot/Quadrotor-v0", "fixedwing": "pilot/FixedWing-v0"}
+
+
+def action_to_world(points_h: np.ndarray, observation: Observation) -> np.ndarray:
+    """Control points float[..., n] relative to the vehicle, heading frame → world (m).
+
+    The student planner's rule (:mod:`pilot.planners.student`): the top-left n × n block
+    of ``observation.rotation_wh`` and the first n coordinates of its position (n = 3, or
+    n = 2 for the fixed-wing's planar plans).
+    """
+    p = np.asarray(points_h, dtype=float)
+    n = p.shape[-1]
+    if n not in (2, 3):
+        raise ConfigError(f"control points must have 2 or 3 coordinates, got {n}")
+    return p @ observation.rotation_wh[:n, :n].T + observation.position_w[:n]
 
 
 class PilotEnv(gym.Env):
@@ -54,7 +89,7 @@ class PilotEnv(gym.Env):
         vec = spaces.Box(-np.inf, np.inf, (3,), np.float32)
         self.observation_space = spaces.Dict({
             "depth_m": spaces.Box(0.0, probe.camera.max_range_m, (k, h, w), np.float32),
-            "velocity_b": vec, "acceleration_b": vec, "goal_b": vec, "position_w": vec,
+            "velocity_h": vec, "acceleration_h": vec, "goal_h": vec, "position_w": vec,
             "rotation_wb": spaces.Box(-1.0, 1.0, (3, 3), np.float32)})
         self.episode: Episode | None = None
 
@@ -73,21 +108,22 @@ class PilotEnv(gym.Env):
     def step(self, action):
         if self.episode is None or self.episode.done:
             raise RuntimeError("call reset() before step()")
-        points_b = np.asarray(action, dtype=float).reshape(self.basis.shape)
-        if not np.all(np.isfinite(points_b)):
+        points_h = np.asarray(action, dtype=float).reshape(self.basis.shape)
+        if not np.all(np.isfinite(points_h)):
             raise ConfigError("action control points must be finite")
         obs = self._last
-        points_w = points_body_to_world(points_b, obs.position_w, obs.rotation_wb)
+        points_w = action_to_world(points_h, obs)
         plan = Plan(trajectory=PiecewiseBezier(points_w, self.basis.segment_duration))
-        before = np.linalg.norm(obs.goal_b)
+        before = np.linalg.norm(obs.goal_h)
         nxt = self.episode.advance(plan)
         self._last = nxt if nxt is not None else self.episode.observation()
         outcome = self.episode.outcome
-        reward = float(before - np.linalg.norm(self._last.goal_b))
+        reward = float(before - np.linalg.norm(self._last.goal_h))
         reward += TERMINAL_REWARD.get(outcome, 0.0)
         terminated = outcome in ("success", "collision", "out_of_bounds")
         truncated = outcome == "timeout"
-        return self._obs(self._last), reward, terminated, truncated, {"outcome": outcome}
+        info = {"outcome": outcome, "control_points_w": points_w}
+        return self._obs(self._last), reward, terminated, truncated, info
 
 
 def register_envs() -> None:

@@ -1,0 +1,413 @@
+"""Every table of the docs, rendered from committed files, and a check that the docs agree.
+
+The sources: ``results/<planner>/<platform>_<arena>/summary.json`` (one evaluation run each,
+with its ``config.json``; ``results/machine.json`` holds the machine and each run's wall
+time), ``benchmarks/results/*.json``, the paper's Table III and VI (:data:`PAPER`) and a few
+of the code's own constants (the arenas, the demonstration schema).
+
+A generated table sits in ``README.md`` or ``docs/*.md`` between two markers::
+
+    <!-- table: expert -->
+
+    | … |
+
+    <!-- /table -->
+
+``python -m pilot.eval.tables`` rewrites every such block in place from the files;
+``python -m pilot.eval.tables --check`` writes nothing and exits 1, naming each block that
+differs from what the files give (or that names no known table). The tests run the check,
+and also fail on any markdown table outside a block, so no figure in the docs goes stale
+silently.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from pilot.eval.report import ARENA_LABELS, table_markdown
+
+#: the repository root of a source checkout (src/pilot/eval/tables.py → four levels up)
+ROOT = Path(__file__).resolve().parents[3]
+QUADROTOR_ARENAS = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap")
+FIXEDWING_ARENAS = ("sparse", "moderate", "dense")
+STUDENT = "pilot"  # the shipped student's directory under results/
+
+#: the paper's figures (SR %, D2NO m, TL m, CT ms): Table III (quadrotor) and Table VI
+#: (fixed-wing) of paper/pilot-paper.tex, measured on an Intel NUC / Isaac Sim set-up
+PAPER: dict[str, dict[str, dict[str, tuple[float, float, float, float]]]] = {
+    "quadrotor": {  # Table III
+        "sparse": {"MPC": (100, 0.646, 20.211, 53.779), "PILOT": (100, 0.458, 20.546, 8.593)},
+        "moderate": {"MPC": (100, 0.602, 20.282, 54.379),
+                     "PILOT": (100, 0.424, 20.559, 8.816)},
+        "dense": {"MPC": (100, 0.519, 20.860, 55.200), "PILOT": (96, 0.393, 20.934, 8.752)},
+        "tilted": {"MPC": (100, 0.603, 20.279, 55.671), "PILOT": (91, 0.417, 20.577, 8.696)},
+        "cube": {"MPC": (100, 0.603, 20.280, 55.827), "PILOT": (97, 0.437, 20.536, 8.971)},
+        "narrow_gap": {"MPC": (100, 0.679, 20.635, 53.046),
+                       "PILOT": (83, 0.406, 20.928, 8.759)},
+    },
+    "fixedwing": {  # Table VI
+        "sparse": {"MPC": (100, 3.102, 100.159, 51.914),
+                   "PILOT": (100, 2.441, 100.148, 8.272)},
+        "moderate": {"MPC": (100, 2.041, 100.238, 58.734),
+                     "PILOT": (100, 1.818, 100.308, 8.683)},
+        "dense": {"MPC": (100, 1.681, 100.444, 51.402), "PILOT": (98, 1.651, 100.483, 8.597)},
+    },
+}
+PAPER_TABLE = {"quadrotor": "Table III", "fixedwing": "Table VI"}
+
+BLOCK = re.compile(r"(<!-- table: ([\w-]+) -->\n)(.*?)(<!-- /table -->)", re.S)
+
+
+# -- reading the files ------------------------------------------------------------------------
+
+def run_dir(planner: str, platform: str, arena: str, root: Path = ROOT) -> Path:
+    """Where one committed run lives."""
+    return Path(root) / "results" / planner / f"{platform}_{arena}"
+
+
+def load_summary(planner: str, platform: str, arena: str, root: Path = ROOT) -> dict[str, Any]:
+    """A committed run's ``summary.json`` (a missing file raises FileNotFoundError)."""
+    return json.loads((run_dir(planner, platform, arena, root) / "summary.json").read_text())
+
+
+def committed_runs(root: Path = ROOT) -> list[Path]:
+    """Every committed run directory (those holding a ``summary.json``), sorted."""
+    return sorted(p.parent for p in (Path(root) / "results").glob("*/*/summary.json"))
+
+
+def load_machine(root: Path = ROOT) -> dict[str, Any]:
+    return json.loads((Path(root) / "results" / "machine.json").read_text())
+
+
+def load_benchmark(name: str, root: Path = ROOT) -> dict[str, Any]:
+    return json.loads((Path(root) / "benchmarks" / "results" / f"{name}.json").read_text())
+
+
+# -- formatting -------------------------------------------------------------------------------
+
+def sig(x: float | None, digits: int = 3) -> str:
+    """``x`` to ``digits`` significant figures, trailing zeros kept (2.70), no exponent."""
+    if x is None:
+        return "-"
+    if abs(x) >= 10 ** (digits - 1):
+        return f"{x:.0f}"
+    return f"{x:#.{digits}g}".rstrip(".")
+
+
+def _f3(x: float | None) -> str:
+    return "-" if x is None else f"{x:.3f}"
+
+
+def _table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def arena_label(platform: str, arena: str) -> str:
+    label = ARENA_LABELS.get(arena, arena)
+    return label if platform == "quadrotor" else f"Fixed-wing {label}"
+
+
+def _relabel(summary: dict[str, Any], planner: str | None = None) -> dict[str, Any]:
+    """A copy whose arena (and planner) read as the docs name them in ``table_markdown``."""
+    out = dict(summary, arena=arena_label(summary["platform"], summary["arena"]))
+    if planner is not None:
+        out["planner"] = planner
+    return out
+
+
+# -- the tables -------------------------------------------------------------------------------
+
+def table_expert(root: Path = ROOT) -> str:
+    """The expert (``nearest``) in the nine arenas: every metric, as ``table_markdown``."""
+    runs = [("quadrotor", a) for a in QUADROTOR_ARENAS]
+    runs += [("fixedwing", a) for a in FIXEDWING_ARENAS]
+    return table_markdown([_relabel(load_summary("expert", p, a, root)) for p, a in runs])
+
+
+def table_student(root: Path = ROOT) -> str:
+    """The shipped student (onnx backend) in the six quadrotor arenas, every metric."""
+    return table_markdown([_relabel(load_summary(STUDENT, "quadrotor", a, root),
+                                    "pilot (shipped)") for a in QUADROTOR_ARENAS])
+
+
+def table_straight(root: Path = ROOT) -> str:
+    """The harness check: ``straight`` on quadrotor Sparse."""
+    return table_markdown([load_summary("straight", "quadrotor", "sparse", root)])
+
+
+def _paper_rows(platform: str, arena: str, ours: Sequence[tuple[str, dict]],
+                paper: Sequence[str]) -> list[list[str]]:
+    rows = [[name, f"{s['sr']:.0f}", _f3(s["d2no"]), _f3(s["tl"]), _f3(s["ct_ms"])]
+            for name, s in ours]
+    for algorithm in paper:
+        sr, d2no, tl, ct = PAPER[platform][arena][algorithm]
+        rows.append([f"paper {algorithm}", f"{sr:.0f}", _f3(d2no), _f3(tl), _f3(ct)])
+    label = arena_label(platform, arena)
+    return [[label if i == 0 else "", *row] for i, row in enumerate(rows)]
+
+
+HEAD = ("Evaluation arenas", "Algorithms", "SR (%)", "D2NO (m)", "TL (m)", "CT (ms)")
+
+
+def table_headline(root: Path = ROOT) -> str:
+    """Quadrotor, six arenas: our expert and shipped student beside the paper's MPC and
+    PILOT (Table III)."""
+    rows = []
+    for a in QUADROTOR_ARENAS:
+        ours = [("expert", load_summary("expert", "quadrotor", a, root)),
+                ("pilot (shipped)", load_summary(STUDENT, "quadrotor", a, root))]
+        rows += _paper_rows("quadrotor", a, ours, ("MPC", "PILOT"))
+    return _table(HEAD, rows)
+
+
+def table_fixedwing_paper(root: Path = ROOT) -> str:
+    """Fixed-wing, three arenas: our expert beside the paper's MPC (Table VI)."""
+    rows = []
+    for a in FIXEDWING_ARENAS:
+        rows += _paper_rows("fixedwing", a, [("expert", load_summary("expert", "fixedwing", a,
+                                                                      root))], ("MPC",))
+    return _table(HEAD, rows)
+
+
+def table_runs(root: Path = ROOT) -> str:
+    """Each committed run: its outcomes and wall time (``results/machine.json``)."""
+    machine = load_machine(root)
+    rows = []
+    for path in committed_runs(root):
+        key = f"{path.parent.name}/{path.name}"
+        s = json.loads((path / "summary.json").read_text())
+        o = s["outcomes"]
+        wall = machine["runs"].get(key, {}).get("wall_s")
+        rows.append([f"`results/{key}`", str(s["trials"]), str(o["success"]),
+                     str(o["collision"]), str(o["timeout"]), str(o["out_of_bounds"]),
+                     "-" if wall is None else f"{wall:.0f}"])
+    return _table(("run", "trials", "success", "collision", "timeout", "out of bounds",
+                   "wall (s)"), rows)
+
+
+def table_bench_depth(root: Path = ROOT) -> str:
+    d = load_benchmark("bench_depth", root)
+    rows = [[r["resolution"], f"{r['pilot_render_ms']:.3f} ms",
+             f"{r['pilot_render_with_noise_ms']:.3f} ms", f"{r['embree_ms']:.2f} ms",
+             f"{r['pilot_rays_per_s'] / 1e6:.1f} M", f"{r['embree_rays_per_s'] / 1e6:.1f} M",
+             f"{r['speedup_vs_embree']:.1f}×",
+             f"{r['embree_mesh_max_abs_depth_error_m'] * 1e3:.1f} mm"] for r in d["depth"]]
+    return _table(("resolution", "PILOT render", "with noise", "Embree", "PILOT rays/s",
+                   "Embree rays/s", "speed-up", "Embree mesh error"), rows)
+
+
+def table_bench_episode(root: Path = ROOT) -> str:
+    rows = []
+    for c in load_benchmark("bench_episode", root)["cases"]:
+        label = (f"{c['platform']}, {c['mode'].replace('_', ' ')}" if c["mode"]
+                 else c["platform"])
+        rows.append([f"{label} ({c['physics_steps_per_plan']:.0f} physics steps)",
+                     f"{c['loop_overhead_ms_per_plan']:.2f}", f"{c['render_ms_per_plan']:.2f}",
+                     f"{c['vehicle_physics_ms_per_plan']:.2f}", f"{c['sdf_ms_per_plan']:.2f}",
+                     f"{c['other_ms_per_plan']:.2f}", f"{c['simulated_s_per_wall_s']:.0f}"])
+    return _table(("platform / vehicle", "loop ms per plan", "depth render", "vehicle physics",
+                   "SDF checks", "other", "simulated s per wall s"), rows)
+
+
+def table_bench_expert(root: Path = ROOT) -> str:
+    cases = load_benchmark("bench_expert", root)["cases"]
+    base = next(c["step_ms_median"] for c in cases if c["obstacle_points"] == "nearest")
+    rows = [[f"`{c['obstacle_points']}`", f"{c['platform']} {c['arena']}", str(c["plans"]),
+             sig(c["step_ms_median"]), sig(c["step_ms_p95"]),
+             f"{c['step_ms_median'] / base:.1f}", f"{c['osqp_iterations_median']:.0f}",
+             f"{c['osqp_iterations_p95']:.0f}", f"{c['obstacle_slots_per_step_median']:.0f}",
+             str(c["fallbacks"])] for c in cases]
+    return _table(("obstacle_points", "arena", "plans", "step median (ms)", "step p95 (ms)",
+                   "× nearest", "OSQP iterations median", "p95", "obstacle rows median",
+                   "fallbacks"), rows)
+
+
+def table_bench_collect(root: Path = ROOT) -> str:
+    d = load_benchmark("bench_collect", root)
+    rows = []
+    for key, r in d["runs"].items():
+        rows.append([key.split("_")[-1], str(r["episodes"]), f"{r['wall_s']:.1f}",
+                     f"{r['episodes_per_min']:.0f}", f"{r['steps_per_s']:.0f}",
+                     f"{r['share_expert'] * 100:.0f} %", f"{r['share_render'] * 100:.0f} %",
+                     f"{r['share_physics'] * 100:.0f} %", f"{r['bytes_per_step'] / 1e3:.1f}"])
+    return _table(("workers", "episodes", "wall (s)", "episodes/min", "steps/s",
+                   "expert", "depth render", "physics, SDF, log", "kB per step"), rows)
+
+
+def table_bench_train(root: Path = ROOT) -> str:
+    rows = [[r["preset"], "bf16 autocast" if r["bf16"] else "float32",
+             f"{r['parameters'] / 1e6:.2f} M", f"{r['median_step_s']:.3f}",
+             f"{r['samples_per_s']:.1f}"] for r in load_benchmark("bench_train", root)["runs"]]
+    return _table(("preset", "precision", "parameters", "median step (s)", "samples/s"), rows)
+
+
+def table_bench_latency(root: Path = ROOT) -> str:
+    d = load_benchmark("bench_latency", root)
+    e, cpu, paper = d["expert"], d["student"]["cpu"], d["student"]["paper"]
+
+    def step(r: dict, bold: bool = False) -> str:
+        m = sig(r["median_ms"])
+        return f"{f'**{m}**' if bold else m} ({sig(r['p95_ms'])})"
+
+    def both(f: Callable[[dict], str]) -> list[str]:
+        return [f(cpu), f(paper)]
+
+    rows = [
+        ["expert, `obstacle_points=all` (paper-faithful)", step(e["all"]), ""],
+        ["expert, `nearest` (default)", step(e["nearest"]), ""],
+        ["student, torch eager, full k = 10 recomputation",
+         *both(lambda s: step(s["torch_eager_full"]))],
+        ["student, onnxruntime, full recomputation", *both(lambda s: step(s["onnx_full"]))],
+        ["student, onnxruntime streaming (`Runtime`)",
+         *both(lambda s: step(s["onnx_streaming"], bold=True))],
+        ["streaming / expert `all`", *both(lambda s: sig(s["streaming_over_expert_all"], 2))],
+        ["streaming / expert `nearest`",
+         *both(lambda s: sig(s["streaming_over_expert_nearest"], 2))],
+        ["arithmetic floor: encoder FLOPs / 1-thread GEMM rate "
+         f"({sig(cpu['gemm_peak_gflops_beside_streaming'])} / "
+         f"{sig(paper['gemm_peak_gflops_beside_streaming'])} GFLOP/s)",
+         *both(lambda s: f"{sig(s['floor_ms'])} ({s['encoder_gflop_per_frame'] * 1e3:.0f} "
+                         "MFLOP)")],
+        ["streaming / arithmetic floor", *both(lambda s: f"**{sig(s['streaming_over_floor'])}**")],
+        ["memory floor: weights / 1-thread L3 read rate "
+         f"({cpu['weight_read_gb_s']:.0f} / {paper['weight_read_gb_s']:.0f} GB/s)",
+         *both(lambda s: f"{sig(s['memory_floor_ms'], 2)} ({s['weights_mb']:.1f} MB)")],
+    ]
+    return _table(("planner", f"CPU preset (width {cpu['encoder_width']})",
+                   f"paper preset (width {paper['encoder_width']})"), rows)
+
+
+def table_arenas(root: Path = ROOT) -> str:
+    """The named arenas of both platforms, from :mod:`pilot.world.arenas`."""
+    from pilot.world import arenas as A
+
+    def one(d: float) -> str:
+        return f"1/{round(1 / d)}" if d > 0 else "0"
+
+    def density(lo: float, hi: float) -> str:
+        return one(lo) if lo == hi else f"U[{one(lo)}, {one(hi)}]"
+
+    rows = []
+    for platform, specs in A.ARENAS.items():
+        lay = A.LAYOUTS[platform]
+        r0, r1 = lay.radius
+        what = {
+            A.vertical_cylinder: f"vertical cylinders, r ~ U[{r0:g}, {r1:g}] m, "
+                                 f"{lay.obstacle_top:g} m tall",
+            A.tilted_cylinder: f"cylinders, r ~ U[{r0:g}, {r1:g}] m, each axis tilted "
+                               f"U[0°, {math.degrees(A.MAX_TILT_RAD):.0f}°] toward a random "
+                               "azimuth",
+            A.cube: f"cubes, side U[{A.CUBE_SIDE_M[0]:g}, {A.CUBE_SIDE_M[1]:g}] m, random yaw, "
+                    "centres over the flight band",
+            None: f"2–3 walls across the whole flight region, each with one "
+                  f"{A.GAP_SIDE_M:g} m square opening",
+        }
+        for name, spec in specs.items():
+            lo, hi = (round(d * lay.region_area) for d in spec.density)
+            count = "-" if spec.draw is None else (str(lo) if lo == hi else f"{lo}–{hi}")
+            rows.append([platform, f"`{name}`", what[spec.draw],
+                         "-" if spec.draw is None else density(*spec.density), count])
+    return _table(("platform", "name", "obstacles", "density (per m²)", "count"), rows)
+
+
+def table_zarr_arrays(root: Path = ROOT) -> str:
+    """The per-step arrays of a demonstration store, from :mod:`pilot.data.schema`."""
+    from pilot.data.schema import STEP_ARRAYS
+
+    return _table(("`data/<name>`", "dtype", "shape and meaning"),
+                  [[f"`{k}`", dtype, text.replace("|", "\\|")]
+                   for k, (dtype, text) in STEP_ARRAYS.items()])
+
+
+TABLES: dict[str, Callable[[Path], str]] = {
+    "headline": table_headline,
+    "expert": table_expert,
+    "student": table_student,
+    "fixedwing_paper": table_fixedwing_paper,
+    "straight": table_straight,
+    "runs": table_runs,
+    "bench_depth": table_bench_depth,
+    "bench_episode": table_bench_episode,
+    "bench_expert": table_bench_expert,
+    "bench_collect": table_bench_collect,
+    "bench_train": table_bench_train,
+    "bench_latency": table_bench_latency,
+    "arenas": table_arenas,
+    "zarr_arrays": table_zarr_arrays,
+}
+
+
+# -- the docs ---------------------------------------------------------------------------------
+
+def doc_files(root: Path = ROOT) -> list[Path]:
+    """README.md and every docs/*.md."""
+    root = Path(root)
+    return [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+
+
+def render(name: str, root: Path = ROOT) -> str:
+    """The body of block ``name``: the table with a blank line either side."""
+    if name not in TABLES:
+        raise KeyError(f"no table named {name!r} (known: {', '.join(TABLES)})")
+    return "\n" + TABLES[name](Path(root)) + "\n"
+
+
+def blocks(text: str) -> Iterator[tuple[str, str]]:
+    """(name, body) of each generated block in ``text``."""
+    for m in BLOCK.finditer(text):
+        yield m.group(2), m.group(3)
+
+
+def rewrite(text: str, root: Path = ROOT) -> str:
+    """``text`` with every block's body rendered afresh."""
+    return BLOCK.sub(lambda m: m.group(1) + render(m.group(2), root) + m.group(4), text)
+
+
+def stale_blocks(root: Path = ROOT) -> list[str]:
+    """``file: table`` for each block that differs from its rendering or names no table."""
+    root = Path(root)
+    out = []
+    for path in doc_files(root):
+        for name, body in blocks(path.read_text()):
+            try:
+                fresh = render(name, root)
+            except KeyError:
+                fresh = None
+            if body != fresh:
+                out.append(f"{path.relative_to(root)}: {name}")
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m pilot.eval.tables",
+                                     description="render the docs' tables from results/ and "
+                                                 "benchmarks/results/")
+    parser.add_argument("--check", action="store_true",
+                        help="write nothing; exit 1 naming every block that differs")
+    parser.add_argument("--root", type=Path, default=ROOT, help="the repository root")
+    args = parser.parse_args(argv)
+    if args.check:
+        stale = stale_blocks(args.root)
+        for entry in stale:
+            print(f"stale table: {entry}", file=sys.stderr)
+        return 1 if stale else 0
+    for path in doc_files(args.root):
+        text = path.read_text()
+        fresh = rewrite(text, args.root)
+        if fresh != text:
+            path.write_text(fresh)
+            print(f"rewrote {path.relative_to(args.root)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
