@@ -10,6 +10,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -155,3 +156,27 @@ def test_help_still_prints_usage(capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["evaluate", "--help"])
     assert exit_.value.code == 0 and "usage: pilot evaluate" in capsys.readouterr().out
+
+
+NEEDS_TORCH = [
+    ["train", "--config", "configs/pilot-cpu.yaml"],
+    ["export", "--out", "{tmp}/m.onnx"],
+    ["evaluate", "--planner", "pilot", "--backend", "torch", "--trials", "1", "--out",
+     "{tmp}/e"],
+    ["evaluate", "--planner", "pilot", "--checkpoint",
+     "src/pilot/models/pilot-quadrotor-cpu.safetensors", "--trials", "1", "--out", "{tmp}/e"],
+]
+
+
+@pytest.mark.parametrize("argv", NEEDS_TORCH, ids=[" ".join(a[:4]) for a in NEEDS_TORCH])
+def test_without_torch_a_torch_command_says_how_to_install_it(argv, tmp_path):
+    # ``sys.modules["torch"] = None`` makes every ``import torch`` fail, as in the core install
+    code = ("import sys\nfor m in ('torch', 'torchvision', 'safetensors', 'onnx'):\n"
+            "    sys.modules[m] = None\nfrom pilot.cli import main\n"
+            f"sys.exit(main({[a.format(tmp=tmp_path) for a in argv]!r}))")
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=root)
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.count("\n") == 1 and "pip install 'pilot-uav[train]'" in out.stderr
+    assert "needs PyTorch" in out.stderr

@@ -213,11 +213,14 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
     ev.add_argument("--workers", type=int, default=1, help="processes (results do not change)")
     ev.add_argument("--out", default="out/evaluate", help="output directory")
-    ev.add_argument("--checkpoint", help="model checkpoint, passed to the planner")
-    ev.add_argument("--backend", choices=["torch", "onnx"],
-                    help="student planners: run in torch or on onnxruntime")
+    ev.add_argument("--checkpoint", help="student planners: an .onnx export or a .safetensors "
+                    "checkpoint (default for pilot: the shipped model)")
+    ev.add_argument("--backend", choices=["onnx", "torch"],
+                    help="student planners: onnxruntime (the default) or eager torch (needs "
+                    "pilot-uav[train])")
     ev.add_argument("--planner-option", action="append", default=[], metavar="KEY=VALUE",
-                    help="planner option (repeatable), e.g. speed_fraction=0.5")
+                    help="planner option (repeatable), e.g. speed_fraction=0.5; coerced to "
+                    "the option's type")
     ev.add_argument("--vehicle-option", action="append", default=[], metavar="KEY=VALUE",
                     help="vehicle config field (repeatable), e.g. mode=point_mass")
     ev.add_argument("--executor", default="process", choices=["process", "ray"])
@@ -270,7 +273,8 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--trials", type=int, default=5)
     de.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
     de.add_argument("--arena", default="dense", help="quadrotor arena name")
-    de.add_argument("--checkpoint", help="a student checkpoint (default: the shipped model)")
+    de.add_argument("--checkpoint", help="a student: .onnx, or .safetensors with "
+                    "pilot-uav[train] (default: the shipped model)")
     de.add_argument("--workers", type=int, default=1)
     de.add_argument("--no-progress", action="store_true", help="no progress bar")
     de.set_defaults(func=_cmd_demo)

@@ -45,11 +45,11 @@ def recorded_inputs(steps: int = 13):
 def test_onnxruntime_agrees_with_torch_streaming(exported):
     checkpoint, onnx_path = exported
     runtime = Runtime(onnx_path)
-    planner = make("pilot", checkpoint=str(checkpoint))
+    planner = make("pilot", checkpoint=str(checkpoint), backend="torch")
     episode = Episode(make_arena("quadrotor", "dense", 2), 2)
     planner.reset(episode.context())
     for depth, velocity, goal in recorded_inputs():
-        torch_out, _ = planner.step(depth, velocity, goal)
+        torch_out = planner.network.step(depth, velocity, goal)
         onnx_out = runtime.step(depth, velocity, goal)
         assert onnx_out.shape == runtime.output_shape
         np.testing.assert_allclose(onnx_out, torch_out, atol=1e-4)
@@ -58,7 +58,7 @@ def test_onnxruntime_agrees_with_torch_streaming(exported):
     planner.reset(episode.context())
     depth, velocity, goal = recorded_inputs(1)[0]
     np.testing.assert_allclose(runtime.step(depth, velocity, goal),
-                               planner.step(depth, velocity, goal)[0], atol=1e-4)
+                               planner.network.step(depth, velocity, goal), atol=1e-4)
 
 
 @pytest.mark.parametrize("variant", ["pilot-h5", "pilot-h15", "pilot-a"])
@@ -71,11 +71,11 @@ def test_every_history_and_target_streams_like_torch(variant, tmp_path):
                                 0.5 + torch.rand(model.config.output_shape))
     checkpoint = save_checkpoint(model, tmp_path / "m.safetensors")
     runtime = Runtime(export_onnx(checkpoint, tmp_path / "m.onnx"))
-    planner = make(variant, checkpoint=str(checkpoint))
+    planner = make(variant, checkpoint=str(checkpoint), backend="torch")
     planner.reset(Episode(make_arena("quadrotor", "dense", 2), 2).context())
     for depth, velocity, goal in recorded_inputs(17):
         np.testing.assert_allclose(runtime.step(depth, velocity, goal),
-                                   planner.step(depth, velocity, goal)[0], atol=1e-4)
+                                   planner.network.step(depth, velocity, goal), atol=1e-4)
 
 
 def test_last_output_taps_of_the_paper_tcn():
@@ -178,13 +178,13 @@ def test_export_cli_and_onnx_backend(exported, tmp_path, capsys):
 
 def test_shipped_onnx_is_the_shipped_model():
     """The committed export is of the committed weights, in this schema, and flies alike."""
-    from pilot.policy.checkpoint import SHIPPED
+    from pilot.models import SHIPPED_CHECKPOINT, SHIPPED_ONNX
 
-    runtime = Runtime(SHIPPED.with_suffix(".onnx"))
-    model, _ = load_checkpoint(SHIPPED)
+    runtime = Runtime(SHIPPED_ONNX)
+    model, _ = load_checkpoint(SHIPPED_CHECKPOINT)
     assert runtime.weights_sha256 == weights_sha256(model)
-    planner = make("pilot")
+    planner = make("pilot", backend="torch")
     planner.reset(Episode(make_arena("quadrotor", "dense", 2), 2).context())
     for depth, velocity, goal in recorded_inputs(4):
         np.testing.assert_allclose(runtime.step(depth, velocity, goal),
-                                   planner.step(depth, velocity, goal)[0], atol=1e-4)
+                                   planner.network.step(depth, velocity, goal), atol=1e-4)

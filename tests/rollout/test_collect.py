@@ -161,13 +161,14 @@ def test_a_corrupt_chunk_is_named_by_check_and_the_loader(tmp_path, reference, c
     chunk = chunk if chunk.is_file() else next(p for p in chunk.rglob("*") if p.is_file())
     data = chunk.read_bytes()
     chunk.write_bytes(data[: len(data) // 2])  # truncated
-    assert main(["dataset", "check", str(out)]) == 1
-    assert "data/depth_mm/c/0" in capsys.readouterr().out
+    assert main(["dataset", "check", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "check failed" in err[0] and "data/depth_mm/c/0" in err[0]
     with pytest.raises(DatasetError, match=r"q\.zarr: chunk data/depth_mm/c/0.*corrupt"):
         DemoStore(out).read("depth_mm")
     os.remove(chunk)  # missing
-    assert main(["dataset", "check", str(out)]) == 1
-    assert "missing" in capsys.readouterr().out
+    assert main(["dataset", "check", str(out)]) == 2
+    assert "missing" in capsys.readouterr().err
 
 
 def test_dataset_cli_on_a_path_that_is_not_a_dataset(tmp_path, capsys):

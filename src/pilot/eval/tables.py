@@ -233,13 +233,16 @@ def table_bench_expert(root: Path = ROOT) -> str:
 
 def table_bench_collect(root: Path = ROOT) -> str:
     d = load_benchmark("bench_collect", root)
+    runs = d["runs"]
+    base = runs["workers_1"]["steps_per_s"]
     rows = []
-    for key, r in d["runs"].items():
+    for key, r in runs.items():
         rows.append([key.split("_")[-1], str(r["episodes"]), f"{r['wall_s']:.1f}",
                      f"{r['episodes_per_min']:.0f}", f"{r['steps_per_s']:.0f}",
+                     f"{r['steps_per_s'] / base:.2f}",
                      f"{r['share_expert'] * 100:.0f} %", f"{r['share_render'] * 100:.0f} %",
                      f"{r['share_physics'] * 100:.0f} %", f"{r['bytes_per_step'] / 1e3:.1f}"])
-    return _table(("workers", "episodes", "wall (s)", "episodes/min", "steps/s",
+    return _table(("workers", "episodes", "wall (s)", "episodes/min", "steps/s", "× 1 worker",
                    "expert", "depth render", "physics, SDF, log", "kB per step"), rows)
 
 

@@ -113,7 +113,11 @@ def onnx_runtime(checkpoint: str | Path, variant: str, threads: int,
         tmp = tempfile.TemporaryDirectory(prefix="pilot-onnx-")
         keep.append(tmp)
         path = export_onnx(path, Path(tmp.name) / "model.onnx")
-    return Runtime(path, threads=threads, expect={"variant": variant})
+    runtime = Runtime(path, threads=threads)
+    if runtime.config.get("variant") != variant:
+        raise CheckpointError(f"{checkpoint}: a {runtime.config.get('variant')!r} model, not "
+                              f"{variant!r}")
+    return runtime
 
 
 class StudentPlanner(Planner):
