@@ -227,6 +227,10 @@ class ExpertQP:
         if x0 is not None:
             self.solver.warm_start(x=x0, y=y0)
         result = self.solver.solve(raise_error=False)
+        if result.info.status_val == osqp.SolverStatus.OSQP_SIGINT:
+            # OSQP catches Ctrl-C itself during a solve: re-raise it, so that the run stops
+            # instead of recording a braking fallback as if the solve had failed
+            raise KeyboardInterrupt("OSQP solve interrupted")
         x = result.x
         ok = (result.info.status_val in ACCEPTED and x is not None
               and np.all(np.isfinite(x)))
