@@ -48,7 +48,7 @@ def field_number(value: Any, name: str, positive: bool = False) -> float:
     x = float(value)
     if not np.isfinite(x) or (positive and x <= 0):
         raise ConfigError(f"field '{name}' must be a finite{' positive' if positive else ''} "
-                         f"number, got {value!r}")
+                          f"number, got {value!r}")
     return x
 
 
@@ -58,10 +58,10 @@ def field_vector(value: Any, name: str, length: int) -> np.ndarray:
         v = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise ConfigError(f"field '{name}' must be a list of {length} numbers, "
-                         f"got {value!r}") from None
+                          f"got {value!r}") from None
     if v.shape != (length,) or not np.all(np.isfinite(v)):
         raise ConfigError(f"field '{name}' must be a list of {length} finite numbers, "
-                         f"got {value!r}")
+                          f"got {value!r}")
     v.setflags(write=False)
     return v
 

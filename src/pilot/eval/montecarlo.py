@@ -115,7 +115,7 @@ def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
     existing = [name for name in RESULT_FILES if (out / name).exists()]
     if existing and not (config.overwrite or config.resume):
         raise ConfigError(f"{out} already holds results ({', '.join(existing)}); pass "
-                         f"--overwrite to replace them or --resume to complete them")
+                          f"--overwrite to replace them or --resume to complete them")
     if config.overwrite:
         for name in existing:
             path = out / name
@@ -128,7 +128,7 @@ def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
         if previous != fingerprint:
             changed = sorted(k for k in previous if previous.get(k) != fingerprint.get(k))
             raise ConfigError(f"{out} was evaluated with other settings ({', '.join(changed)}); "
-                             f"use another --out or --overwrite")
+                              f"use another --out or --overwrite")
     config_path.write_text(json.dumps(fingerprint, indent=1) + "\n")
     done = set()
     jsonl = out / "trials.jsonl"
@@ -175,7 +175,7 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
         make_arena(config.platform, config.arena, config.seed)  # fail fast on a bad name
     elif saved.platform != config.platform:
         raise ConfigError(f"{config.arena} is a {saved.platform} arena, not "
-                         f"{config.platform}")
+                          f"{config.platform}")
     out, done = _prepare_out(config)
     seeds = [config.seed + i for i in range(config.trials)]
     _execute(config, [s for s in seeds if s not in done], saved, out)

@@ -106,18 +106,18 @@ class PolicyConfig:
             if f.type == "int" and (isinstance(value, bool) or not isinstance(value, int)
                                     or value < 1):
                 raise ConfigError(f"PolicyConfig.{f.name} must be a positive integer, "
-                                 f"got {value!r}")
+                                  f"got {value!r}")
             if f.type == "float" and not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"PolicyConfig.{f.name} must be > 0, got {value!r}")
         if self.encoder_output_stride not in (16, 32):
             raise ConfigError(f"PolicyConfig.encoder_output_stride must be 16 or 32, got "
-                             f"{self.encoder_output_stride!r}")
+                              f"{self.encoder_output_stride!r}")
         if self.temporal == "none" and self.history != 1:
             raise ConfigError("a policy without a TCN sees one frame: history must be 1")
         field_ = 1 + (self.tcn_kernel - 1) * 7  # dilations 1 + 2 + 4
         if self.temporal == "tcn" and field_ < self.history:
             raise ConfigError(f"the TCN's receptive field ({field_}) is shorter than the "
-                             f"history ({self.history})")
+                              f"history ({self.history})")
 
     @classmethod
     def from_variant(cls, variant: str, preset: str = "cpu", **overrides) -> PolicyConfig:
@@ -200,7 +200,7 @@ class TrainConfig:
                 raise ConfigError(f"{name} must be a positive integer, got {value!r}")
         if self.batch_size % self.window:
             raise ConfigError(f"batch_size ({self.batch_size}) must be a multiple of window "
-                             f"({self.window})")
+                              f"({self.window})")
         if not 0 <= self.validation_fraction < 1:
             raise ConfigError("validation_fraction must be in [0, 1)")
         if not self.learning_rate > 0:

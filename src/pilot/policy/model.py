@@ -137,7 +137,7 @@ class PilotPolicy(nn.Module):
         c = self.config
         if tuple(depth_m.shape[-2:]) != (c.depth_height, c.depth_width):
             raise ConfigError(f"the model takes {c.depth_height}×{c.depth_width} depth, got "
-                             f"{tuple(depth_m.shape[-2:])}")
+                              f"{tuple(depth_m.shape[-2:])}")
         x = (depth_m / c.max_depth_m).unsqueeze(1).contiguous(
             memory_format=torch.channels_last)
         return torch.cat([self.encoder(x), velocity_h / c.max_speed_mps], dim=-1)

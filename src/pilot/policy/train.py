@@ -90,7 +90,7 @@ def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
                          if k not in free and saved["train"][k] != resolved["train"].get(k))
         changed = changed or ["policy"]
         raise ConfigError(f"{out} was trained with other settings ({', '.join(changed)}); use "
-                         f"another --out")
+                          f"another --out")
 
 
 def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> TrainResult:
@@ -106,7 +106,7 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
         _check_resume(out, resolved)
     elif (out / "config.json").exists():
         raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use "
-                         f"another --out")
+                          f"another --out")
     if config.threads:
         torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
@@ -119,7 +119,7 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
     val_set = every.subset(val_ep) if len(val_ep) else None
     if len(train_set) == 0:
         raise ConfigError(f"{config.dataset}: no training windows (episodes too short or none "
-                         f"successful)")
+                          f"successful)")
     bounds = train_set.bounds
     loss_fn = PilotLoss(policy_config, config.loss_weights(), bounds["velocity"],
                         bounds["acceleration"], bounds["min_speed"])

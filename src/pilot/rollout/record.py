@@ -77,7 +77,7 @@ def record_demonstration(planner: Planner, arena: Arena, seed: int,
         constraints = plan.info.get("constraints")
         if plan.trajectory is None or constraints is None:
             raise ConfigError(f"planner {planner.name!r} gives no trajectory with constraints; "
-                             f"only the expert can be recorded")
+                              f"only the expert can be recorded")
         r_hw = observation.rotation_wh.T[:n, :n]  # world → heading frame, plan dimensions
         p0 = observation.position_w[:n]
         trajectory = plan.trajectory

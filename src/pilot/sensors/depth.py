@@ -78,10 +78,10 @@ class DepthCamera:
             raise ConfigError(f"image size must be positive integers, got {height}×{width}")
         if not 0 <= min_range_m < max_range_m < np.inf:
             raise ConfigError(f"need 0 ≤ min_range_m < max_range_m < inf, got {min_range_m}, "
-                             f"{max_range_m}")
+                              f"{max_range_m}")
         if not 0 <= dropout < 1 or disparity_noise_px < 0 or baseline_m <= 0:
             raise ConfigError("noise parameters: need 0 ≤ dropout < 1, disparity_noise_px ≥ 0 "
-                             "and baseline_m > 0")
+                              "and baseline_m > 0")
         self.max_range_m, self.min_range_m = float(max_range_m), float(min_range_m)
         self.translation_b = field_vector(translation_b, "translation_b", 3)
         self.rotation_bo = check_rotation(rotation_bo, "rotation_bo")

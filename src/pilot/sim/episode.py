@@ -100,7 +100,7 @@ class Episode:
         self.vehicle: Vehicle = make_vehicle(platform, **cfg.vehicle)
         if self.vehicle.rate_hz % cfg.planning_hz:
             raise ConfigError(f"physics rate {self.vehicle.rate_hz} Hz is not divisible by the "
-                             f"planning rate {cfg.planning_hz} Hz")
+                              f"planning rate {cfg.planning_hz} Hz")
         self.steps_per_plan = self.vehicle.rate_hz // cfg.planning_hz
         self.camera = DepthCamera.for_platform(platform, height=cfg.depth_height,
                                                width=cfg.depth_width)
@@ -194,7 +194,7 @@ class Episode:
                                                 command)
         if plan.trajectory.basis.dim != n:
             raise ConfigError(f"a {self.platform} plan has {n} dimensions, got "
-                             f"{plan.trajectory.basis.dim}")
+                              f"{plan.trajectory.basis.dim}")
         return plan.trajectory
 
     def _yaw_rule(self, position_w: np.ndarray, ahead_w: np.ndarray, dt: float) -> float:

@@ -45,7 +45,7 @@ class Bounds:
             pair = field_vector(getattr(self, axis), f"bounds.{axis}", 2)
             if not pair[0] < pair[1]:
                 raise ConfigError(f"field 'bounds.{axis}' must be [lo, hi] with lo < hi, "
-                                 f"got {pair.tolist()}")
+                                  f"got {pair.tolist()}")
             object.__setattr__(self, axis, (float(pair[0]), float(pair[1])))
 
     @property
@@ -137,7 +137,7 @@ class Arena:
         version = d.get("schema_version", SCHEMA_VERSION)
         if version != SCHEMA_VERSION:
             raise ConfigError(f"field 'schema_version' is {version!r}; this pilot reads "
-                             f"{SCHEMA_VERSION}")
+                              f"{SCHEMA_VERSION}")
         known = {"schema_version", "platform", "name", "seed", "start", "goal", "bounds",
                  "obstacles"}
         if set(d) - known:
