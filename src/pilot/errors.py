@@ -31,6 +31,11 @@ class RuntimeInputError(PilotError):
     """An input of the wrong shape, dtype or units, or an incompatible ONNX file."""
 
 
+class NonFiniteError(PilotError):
+    """A NaN or an infinity where a finite number must be (a config value, data, weights, a
+    loss, a network's output)."""
+
+
 class MissingDependencyError(PilotError):
     """A command or option needs an extra that is not installed (e.g. torch)."""
 
@@ -48,4 +53,4 @@ def require_torch(what: str):
 
 
 __all__ = ["CheckpointError", "ConfigError", "DatasetError", "MissingDependencyError",
-           "PilotError", "RuntimeInputError", "require_torch"]
+           "NonFiniteError", "PilotError", "RuntimeInputError", "require_torch"]

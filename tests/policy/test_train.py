@@ -102,3 +102,117 @@ def test_split_holds_out_the_last_episodes():
     train_ep, val_ep = split_episodes(10, 0.2)
     assert train_ep.tolist() == list(range(8)) and val_ep.tolist() == [8, 9]
     assert split_episodes(1, 0.5)[1].size == 0
+
+
+def _same_weights(a_path, b_path):
+    a, b = load_checkpoint(a_path)[0], load_checkpoint(b_path)[0]
+    for (name, x), (_, y) in zip(a.state_dict().items(), b.state_dict().items(), strict=True):
+        assert torch.equal(x, y), name
+
+
+def test_killed_between_the_state_and_the_checkpoint_resumes_to_the_same_weights(
+        small_store, tmp_path, monkeypatch):
+    """The resume unit is one file: a kill after it is committed and before the planners'
+    checkpoint is rewritten resumes from the unit (epoch 2), not from stale weights."""
+    import pilot.policy.train as train_module
+
+    whole = train(config(small_store, tmp_path / "whole", 3), progress=False)
+    real, calls = train_module.save_checkpoint, []
+
+    def dies_on_the_second(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(train_module, "save_checkpoint", dies_on_the_second)
+    run = config(small_store, tmp_path / "killed", 3)
+    with pytest.raises(KeyboardInterrupt):
+        train(run, progress=False)
+    monkeypatch.undo()
+    # the planners' file still says epoch 1; the unit holds epoch 2
+    assert load_checkpoint(tmp_path / "killed" / "model.safetensors")[1]["epochs"] == 1
+    resumed = train(run, resume=True, progress=False)
+    assert [r["epoch"] for r in resumed.history] == [1, 2, 3]
+    _same_weights(whole.checkpoint, resumed.checkpoint)
+
+
+def test_a_full_disk_is_one_oserror_keeps_the_last_epoch_and_resumes(small_store, tmp_path,
+                                                                      monkeypatch):
+    import pilot.policy.train as train_module
+
+    whole = train(config(small_store, tmp_path / "whole", 2), progress=False)
+    real, calls = torch.save, []
+
+    def disk_full_on_the_second(obj, f, *args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            open(f, "wb").write(b"partial")  # torch leaves a partial file behind
+            raise RuntimeError("PytorchStreamWriter failed writing file data/3: file write "
+                               "failed")
+        return real(obj, f, *args, **kwargs)
+
+    monkeypatch.setattr(train_module.torch, "save", disk_full_on_the_second)
+    run = config(small_store, tmp_path / "full", 2)
+    with pytest.raises(OSError, match="cannot write the training state") as err:
+        train(run, progress=False)
+    monkeypatch.undo()
+    assert "\n" not in str(err.value)
+    assert not list((tmp_path / "full").glob("*.tmp"))
+    assert load_checkpoint(tmp_path / "full" / "model.safetensors")[1]["epochs"] == 1
+    _same_weights(whole.checkpoint, train(run, resume=True, progress=False).checkpoint)
+
+
+def test_a_non_finite_loss_stops_the_run_naming_epoch_and_batch(small_store, tmp_path,
+                                                                 monkeypatch):
+    import pilot.policy.train as train_module
+    from pilot.errors import NonFiniteError
+
+    real_loss, real_commit, committed = train_module._step_loss, train_module._commit_state, []
+
+    def commit(*args, **kwargs):
+        real_commit(*args, **kwargs)
+        committed.append(1)
+
+    def nan_after_epoch_1(*args, **kwargs):
+        total, *rest = real_loss(*args, **kwargs)
+        return (total * float("nan") if committed else total), *rest
+
+    monkeypatch.setattr(train_module, "_commit_state", commit)
+    monkeypatch.setattr(train_module, "_step_loss", nan_after_epoch_1)
+    run = config(small_store, tmp_path / "nan", 3)
+    with pytest.raises(NonFiniteError, match=r"^epoch 2 batch 1: the loss is nan") as err:
+        train(run, progress=False)
+    assert "keeps the last complete epoch (1)" in str(err.value)
+    monkeypatch.undo()
+    state = torch.load(tmp_path / "nan" / "train_state.pt", weights_only=False)
+    assert state["epoch"] == 1
+    assert load_checkpoint(tmp_path / "nan" / "model.safetensors")[1]["epochs"] == 1
+
+
+def test_non_finite_weights_are_refused_by_load_and_export(tmp_path, capsys):
+    from pilot.errors import CheckpointError
+    from pilot.policy.checkpoint import save_checkpoint
+    from pilot.policy.config import PolicyConfig
+    from pilot.policy.model import PilotPolicy
+
+    model = PilotPolicy(PolicyConfig.from_variant("pilot-h5", **{
+        k: v for k, v in TINY.items() if k != "variant"}))
+    with torch.no_grad():
+        next(model.parameters())[0].fill_(float("nan"))
+    path = save_checkpoint(model, tmp_path / "nan.safetensors")
+    with pytest.raises(CheckpointError, match="non-finite weights"):
+        load_checkpoint(path)
+    assert main(["export", "--checkpoint", str(path), "--out", str(tmp_path / "m.onnx")]) == 2
+    assert "non-finite weights" in capsys.readouterr().err
+    assert not (tmp_path / "m.onnx").exists()
+
+
+@pytest.mark.parametrize("field", ["learning_rate", "validation_fraction", "loss"])
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_non_finite_config_values_are_refused(field, value):
+    from pilot.errors import ConfigError
+
+    given = {"obstacle": value} if field == "loss" else value
+    with pytest.raises(ConfigError, match=field):
+        TrainConfig(policy=TINY, **{field: given})

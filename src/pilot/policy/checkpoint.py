@@ -37,8 +37,13 @@ def save_checkpoint(model: PilotPolicy, path: str | Path,
                 "training": json.dumps(training or {}, sort_keys=True)}
     tensors = {k: v.detach().contiguous().clone() for k, v in model.state_dict().items()}
     tmp = path.with_suffix(".tmp")
-    save_file(tensors, str(tmp), metadata=metadata)
-    os.replace(tmp, path)
+    try:
+        save_file(tensors, str(tmp), metadata=metadata)
+        os.replace(tmp, path)
+    except (OSError, RuntimeError) as err:  # a full disk; safetensors may raise either
+        tmp.unlink(missing_ok=True)
+        why = getattr(err, "strerror", None) or " ".join(str(err).split())[:200]
+        raise OSError(f"{path}: cannot write the checkpoint ({why})") from None
     return path
 
 
@@ -78,7 +83,13 @@ def load_checkpoint(path: str | Path, expect: dict[str, Any] | None = None
                                   f"expected {value!r}")
     model = PilotPolicy(config)
     try:
-        model.load_state_dict(load_file(str(path)))
+        tensors = load_file(str(path))
+        model.load_state_dict(tensors)
     except (RuntimeError, OSError) as err:
         raise CheckpointError(f"{path}: weights do not fit the config ({err})") from None
+    bad = sorted(name for name, t in tensors.items()
+                 if t.is_floating_point() and not bool(t.isfinite().all()))
+    if bad:
+        raise CheckpointError(f"{path}: non-finite weights in {len(bad)} tensor(s), e.g. "
+                              f"{bad[0]} (a diverged training run?)")
     return model.eval(), json.loads(metadata.get("training", "{}"))

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from pilot.errors import ConfigError
-from pilot.validation import check_choice
+from pilot.validation import check_choice, field_number
 
 VARIANTS: dict[str, dict[str, Any]] = {
     "pilot": {"history": 10, "temporal": "tcn", "target": "control_points"},
@@ -201,11 +201,13 @@ class TrainConfig:
         if self.batch_size % self.window:
             raise ConfigError(f"batch_size ({self.batch_size}) must be a multiple of window "
                               f"({self.window})")
-        if not 0 <= self.validation_fraction < 1:
+        if not 0 <= field_number(self.validation_fraction, "validation_fraction") < 1:
             raise ConfigError("validation_fraction must be in [0, 1)")
-        if not self.learning_rate > 0:
-            raise ConfigError("learning_rate must be > 0")
-        LossWeights(**self.loss)  # unknown names raise TypeError → re-raised by load
+        field_number(self.learning_rate, "learning_rate", positive=True)
+        weights = LossWeights(**self.loss)  # unknown names raise TypeError → re-raised by load
+        for name, value in asdict(weights).items():
+            if field_number(value, f"loss.{name}") < 0:
+                raise ConfigError(f"loss.{name} must be ≥ 0, got {value!r}")
         self.policy_config()
 
     def policy_config(self) -> PolicyConfig:

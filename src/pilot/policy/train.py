@@ -6,10 +6,17 @@ last ``validation_fraction`` of the episodes are held out. Every epoch ends with
 validation pass and a checkpoint; the run directory holds::
 
     config.json           the resolved TrainConfig and PolicyConfig (checked on --resume)
-    model.safetensors     the latest weights (pilot.policy.checkpoint)
-    train_state.pt        optimizer state, epoch, RNG state (for --resume)
+    train_state.pt        the resume unit: weights, optimizer, RNG state, epoch, history —
+                          one file, replaced atomically (a temporary file, then a rename)
+                          after each epoch, so a kill or a full disk leaves the last
+                          complete epoch, never weights and counters of two epochs
+    model.safetensors     the latest weights for planners (pilot.policy.checkpoint), written
+                          from the resume unit after it; ``--resume`` rewrites it from there
     history.jsonl         one line of mean loss terms per epoch (train and validation)
     tb/                   TensorBoard scalars: every loss term per step, validation per epoch
+
+A non-finite loss stops the run with one line naming the epoch and batch; the last
+complete epoch stays on disk, resumable.
 
 The shuffling of epoch e is seeded by (seed, e), so ``resume`` after a kill continues to
 the same weights as an uninterrupted run (same machine, same thread count). A resumed run
@@ -31,8 +38,8 @@ import numpy as np
 import torch
 
 from pilot.data.dataset import WindowDataset
-from pilot.errors import ConfigError
-from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
+from pilot.errors import CheckpointError, ConfigError, NonFiniteError
+from pilot.policy.checkpoint import save_checkpoint
 from pilot.policy.config import TrainConfig
 from pilot.policy.loss import TERMS, PilotLoss
 from pilot.policy.model import PilotPolicy
@@ -104,7 +111,7 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
     checkpoint, state_path = out / "model.safetensors", out / "train_state.pt"
     if resume and (out / "config.json").exists():
         _check_resume(out, resolved)
-    elif (out / "config.json").exists():
+    elif state_path.exists():
         raise ConfigError(f"{out} already holds a run; pass --resume to continue it or use "
                           f"another --out")
     if config.threads:
@@ -124,12 +131,13 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
     loss_fn = PilotLoss(policy_config, config.loss_weights(), bounds["velocity"],
                         bounds["acceleration"], bounds["min_speed"])
 
-    state = torch.load(state_path, weights_only=False) if resume and state_path.exists() \
-        else None
+    state = _load_state(state_path) if resume and state_path.exists() else None
     if state is not None:
-        model, _ = load_checkpoint(checkpoint)
+        model = PilotPolicy(policy_config)
+        model.load_state_dict(state["model"])
         torch.set_rng_state(state["torch_rng"])
         first_epoch, history = state["epoch"], state["history"]
+        _publish(model, checkpoint, state["training"], out, history)
     else:
         model = PilotPolicy(policy_config)
         target = "accel_cmd_h" if policy_config.target == "acceleration" else "control_points_h"
@@ -159,6 +167,11 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
                 for group in optimizer.param_groups:
                     group["lr"] = config.learning_rate * 0.5 * (1 + math.cos(math.pi * done))
             total, terms, _, _ = _step_loss(model, loss_fn, batch, config.bf16)
+            if not torch.isfinite(total):
+                raise NonFiniteError(
+                    f"epoch {epoch + 1} batch {i + 1}: the loss is {total.item()} (a non-finite "
+                    f"value in the data or a learning rate too high); {out} keeps the last "
+                    f"complete epoch ({epoch}), resumable with --resume")
             optimizer.zero_grad(set_to_none=True)
             total.backward()
             optimizer.step()
@@ -181,15 +194,51 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
                     if key.startswith("val_"):
                         writer.add_scalar(f"val/{key[4:]}", value, epoch + 1)
         history.append(row)
-        save_checkpoint(model, checkpoint, {"epochs": epoch + 1, "dataset": config.dataset,
-                                            "seed": config.seed, **row})
-        torch.save({"optimizer": optimizer.state_dict(), "torch_rng": torch.get_rng_state(),
-                    "epoch": epoch + 1, "history": history}, state_path.with_suffix(".tmp"))
-        state_path.with_suffix(".tmp").replace(state_path)
-        (out / "history.jsonl").write_text("".join(json.dumps(r) + "\n" for r in history))
+        training = {"epochs": epoch + 1, "dataset": config.dataset, "seed": config.seed, **row}
+        _commit_state(state_path, {"model": model.state_dict(), "training": training,
+                                   "optimizer": optimizer.state_dict(),
+                                   "torch_rng": torch.get_rng_state(), "epoch": epoch + 1,
+                                   "history": history})
+        _publish(model, checkpoint, training, out, history)
     if writer:
         writer.close()
     return TrainResult(out, checkpoint, config.epochs, history, time.perf_counter() - started)
+
+
+def _commit_state(path: Path, state: dict[str, Any]) -> None:
+    """Write the resume unit atomically; a failed write (a full disk) removes its temporary
+    file and raises OSError naming it, the previous unit untouched."""
+    tmp = path.with_suffix(".tmp")
+    try:
+        torch.save(state, tmp)
+        tmp.replace(path)
+    except (OSError, RuntimeError) as err:  # torch reports a failed write as RuntimeError
+        tmp.unlink(missing_ok=True)
+        why = getattr(err, "strerror", None) or " ".join(str(err).split())[:200]
+        raise OSError(f"{path}: cannot write the training state ({why}); the previous "
+                      f"epoch is kept, resumable with --resume") from None
+
+
+def _load_state(path: Path) -> dict[str, Any]:
+    try:
+        state = torch.load(path, weights_only=False)
+        missing = {"model", "optimizer", "torch_rng", "epoch", "history"} - set(state)
+    except Exception as err:  # torch raises many types for a corrupt file
+        raise CheckpointError(f"{path}: not a readable training state ({err})") from None
+    if missing:
+        raise CheckpointError(f"{path}: a training state without {sorted(missing)} (written by "
+                              f"an older pilot? start a new run)")
+    return state
+
+
+def _publish(model: PilotPolicy, checkpoint: Path, training: dict[str, Any], out: Path,
+             history: list[dict[str, Any]]) -> None:
+    """The files derived from the resume unit: the planners' checkpoint and history.jsonl
+    (each written atomically)."""
+    save_checkpoint(model, checkpoint, training)
+    tmp = out / "history.jsonl.tmp"
+    tmp.write_text("".join(json.dumps(r) + "\n" for r in history))
+    tmp.replace(out / "history.jsonl")
 
 
 @torch.no_grad()
