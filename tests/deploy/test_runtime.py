@@ -188,3 +188,62 @@ def test_shipped_onnx_is_the_shipped_model():
     for depth, velocity, goal in recorded_inputs(4):
         np.testing.assert_allclose(runtime.step(depth, velocity, goal),
                                    planner.network.step(depth, velocity, goal), atol=1e-4)
+
+
+def _frame(value, dtype=np.float32, where=(5, 7)):
+    depth = np.full((64, 112), 3.0, dtype=dtype)
+    depth[where] = value
+    return depth
+
+
+# (depth, velocity, goal, refused?) — one input rule on both backends
+INPUT_RULE = [
+    (_frame(np.nan), [1, 0, 0], [5, 0, 0], False),
+    (_frame(np.inf), [1, 0, 0], [5, 0, 0], False),
+    (_frame(0.0), [1, 0, 0], [5, 0, 0], False),  # an invalid pixel
+    (np.full((64, 112), np.nan, dtype=np.float32), [1, 0, 0], [5, 0, 0], False),
+    (_frame(-0.5), [1, 0, 0], [5, 0, 0], True),
+    (_frame(1e6), [1, 0, 0], [5, 0, 0], True),
+    (_frame(1e300, np.float64), [1, 0, 0], [5, 0, 0], True),  # would be inf in float32
+    (_frame(3000.0).astype(np.uint16), [1, 0, 0], [5, 0, 0], True),
+    (_frame(3.0), [1e30, 0, 0], [5, 0, 0], True),
+    (_frame(3.0), [np.nan, 0, 0], [5, 0, 0], True),
+    (_frame(3.0), [1, 0, 0], [np.inf, 0, 0], True),
+    (_frame(3.0), [1, 0, 0], [5, 0], True),
+]
+
+
+@pytest.mark.parametrize(("depth", "velocity", "goal", "refused"), INPUT_RULE)
+def test_both_backends_refuse_and_accept_the_same_inputs(exported, depth, velocity, goal,
+                                                         refused):
+    checkpoint, onnx_path = exported
+    context = Episode(make_arena("quadrotor", "dense", 2), 2).context()
+    networks = []
+    for backend, path in (("onnx", onnx_path), ("torch", checkpoint)):
+        planner = make("pilot", checkpoint=str(path), backend=backend)
+        planner.reset(context)
+        networks.append(planner.network)
+    outcomes = []
+    for network in networks:
+        try:
+            outcomes.append(network.step(depth, velocity, goal))
+        except RuntimeInputError as err:
+            outcomes.append(str(err))
+    assert [isinstance(o, str) for o in outcomes] == [refused, refused], outcomes
+    if refused:
+        assert outcomes[0] == outcomes[1]  # the same one line
+    else:
+        np.testing.assert_allclose(outcomes[0], outcomes[1], atol=1e-4)
+        assert networks[0].last_nonfinite_pixels == networks[1].last_nonfinite_pixels
+
+
+def test_broken_metadata_is_a_runtime_input_error(exported, tmp_path):
+    import onnx
+
+    graph = onnx.load(str(exported[1]))
+    for entry in graph.metadata_props:
+        if entry.key == "policy_config":
+            entry.value = "{not json"
+    onnx.save(graph, str(tmp_path / "broken.onnx"))
+    with pytest.raises(RuntimeInputError, match="broken policy_config metadata"):
+        Runtime(tmp_path / "broken.onnx")

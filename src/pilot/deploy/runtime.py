@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from pilot.errors import RuntimeInputError
+from pilot.errors import NonFiniteError, RuntimeInputError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.validation import check_format
 
@@ -33,24 +33,64 @@ ONNX_FORMAT = "pilot-onnx"
 ONNX_SCHEMA_VERSION = 2
 #: finite depth beyond this many times the max range is taken for a unit mistake (mm)
 UNIT_FACTOR = 10.0
+#: bounds on the vector inputs beyond which a value is taken for a unit or frame mistake
+MAX_SPEED_MPS = 100.0
+MAX_GOAL_M = 1.0e5
 
 
-def fill_nonfinite(depth_m: np.ndarray, max_depth_m: float) -> tuple[np.ndarray, int]:
-    """float32 depth with NaN/±inf read as no return (``max_depth_m``), and how many there
-    were (the student planner's torch path and the runtime share this rule)."""
-    depth = np.asarray(depth_m, dtype=np.float32)
-    bad = ~np.isfinite(depth)
-    count = int(bad.sum())
-    return (np.where(bad, np.float32(max_depth_m), depth) if count else depth), count
-
-
-def _vector(name: str, x) -> np.ndarray:
-    """3 finite numbers (any layout: [3], [1, 3], a list) → float32[1, 3]."""
-    v = np.asarray(x, dtype=np.float32)
+def _vector(name: str, x, limit: float) -> np.ndarray:
+    """3 finite numbers of magnitude ≤ ``limit`` (any layout: [3], [1, 3], a list) →
+    float32[1, 3]."""
+    v = np.asarray(x, dtype=np.float64)
     if v.size != 3 or not np.isfinite(v).all():
         raise RuntimeInputError(f"{name} must be 3 finite numbers (heading frame), got "
                                 f"{v.reshape(-1).tolist()}")
-    return v.reshape(1, 3)
+    if float(np.abs(v).max()) > limit:
+        raise RuntimeInputError(f"{name} must have components within ±{limit:g}, got "
+                                f"{v.reshape(-1).tolist()} (units?)")
+    return v.astype(np.float32).reshape(1, 3)
+
+
+def check_inputs(depth_m, velocity_h, goal_h, depth_shape: tuple[int, int],
+                 max_depth_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """The one input rule of the student, on every backend: (depth float32[H, W] with
+    NaN/±inf read as ``max_depth_m``, velocity float32[1, 3], goal float32[1, 3], how many
+    depth pixels were non-finite), or RuntimeInputError naming what is wrong.
+
+    Refused: a depth of another shape, of integer dtype (millimetres), or with finite
+    values outside [0, UNIT_FACTOR × max range] (checked before any cast, so 1e300 in float64
+    is refused rather than read as no return); a velocity or goal that is not 3 finite
+    numbers, or beyond ±MAX_SPEED_MPS / ±MAX_GOAL_M. Few numpy calls: this runs every step.
+    """
+    depth = np.asarray(depth_m)
+    if depth.shape != depth_shape:
+        raise RuntimeInputError(f"depth must be float[{depth_shape[0]}, {depth_shape[1]}] "
+                                f"(m), got shape {depth.shape}")
+    if depth.dtype.kind != "f":
+        raise RuntimeInputError(f"depth must be floating-point metres, got {depth.dtype} "
+                                f"(millimetres? divide by 1000)")
+    lo, hi, count = float(depth.min()), float(depth.max()), 0
+    if not (math.isfinite(lo) and math.isfinite(hi)):  # NaN and ±inf reach min or max
+        finite = np.isfinite(depth)
+        count = int(depth.size - np.count_nonzero(finite))
+        lo, hi = ((float(depth[finite].min()), float(depth[finite].max())) if count < depth.size
+                  else (max_depth_m, max_depth_m))
+        depth = np.where(finite, depth, max_depth_m)
+    limit = UNIT_FACTOR * max_depth_m
+    if lo < 0.0 or hi > limit:
+        raise RuntimeInputError(f"depth must be metres in [0, {max_depth_m}]; got values in "
+                                f"[{lo:g}, {hi:g}] (millimetres? divide by 1000)")
+    depth = depth.astype(np.float32, copy=False)
+    return (depth, _vector("velocity_h", velocity_h, MAX_SPEED_MPS),
+            _vector("goal_h", goal_h, MAX_GOAL_M), count)
+
+
+def check_output(output: np.ndarray) -> np.ndarray:
+    """The network's output as float64, or NonFiniteError (never handed to a controller)."""
+    if not np.isfinite(output).all():
+        raise NonFiniteError("the network's output is not finite (non-finite weights or an "
+                             "input far outside the training data)")
+    return output.astype(np.float64)
 
 
 class Runtime:
@@ -81,7 +121,14 @@ class Runtime:
         meta = self.session.get_modelmeta().custom_metadata_map
         check_format(self.path, meta, ONNX_FORMAT, ONNX_SCHEMA_VERSION, "pilot ONNX export",
                      RuntimeInputError)
-        self.config: dict[str, Any] = json.loads(meta["policy_config"])
+        try:
+            self.config: dict[str, Any] = json.loads(meta["policy_config"])
+            self._depth_shape = (int(self.config["depth_height"]),
+                                 int(self.config["depth_width"]))
+            float(self.config["max_depth_m"])
+        except (KeyError, TypeError, ValueError) as err:  # JSONDecodeError is a ValueError
+            raise RuntimeInputError(f"{self.path}: broken policy_config metadata ({err!r})"
+                                    ) from None
         self.weights_sha256 = meta.get("weights_sha256", "")
         for key, value in (expect or {}).items():
             if self.config.get(key) != value:
@@ -91,8 +138,6 @@ class Runtime:
         self._stateful = "features_in" in inputs  # pilot-s (k = 1) keeps no state
         self._state_shape = tuple(inputs["features_in"].shape) if self._stateful else (1, 1)
         self._not_first = np.zeros((1, 1), dtype=bool)
-        self._depth_shape = (self.config["depth_height"], self.config["depth_width"])
-        self._depth_limit_m = UNIT_FACTOR * self.config["max_depth_m"]
         #: non-finite depth pixels read as max range: in all, and in the latest step
         self.nonfinite_pixels = self.last_nonfinite_pixels = 0
         self.reset()
@@ -114,43 +159,22 @@ class Runtime:
         self._state = np.zeros(self._state_shape, dtype=np.float32)
         self._first = np.ones((1, 1), dtype=bool)
 
-    def _check(self, depth_m, velocity_h, goal_h) -> tuple[np.ndarray, ...]:
-        """The graph's inputs from the caller's, or RuntimeInputError (few numpy calls: this
-        runs every step, and each call costs about a microsecond)."""
-        depth = np.asarray(depth_m)
-        if depth.shape != self._depth_shape:
-            raise RuntimeInputError(f"depth must be float[{self._depth_shape[0]}, "
-                                    f"{self._depth_shape[1]}] (m), got shape {depth.shape}")
-        if depth.dtype != np.float32:
-            if depth.dtype.kind != "f":
-                raise RuntimeInputError(f"depth must be floating-point metres, got "
-                                        f"{depth.dtype} (millimetres? divide by 1000)")
-            depth = depth.astype(np.float32)
-        lo, hi, count = float(depth.min()), float(depth.max()), 0
-        if not (math.isfinite(lo) and math.isfinite(hi)):  # NaN and ±inf reach min or max
-            depth, count = fill_nonfinite(depth, self.config["max_depth_m"])
-            lo, hi = float(depth.min()), float(depth.max())
-        if lo < 0.0 or hi > self._depth_limit_m:
-            raise RuntimeInputError(f"depth must be metres in [0, {self.config['max_depth_m']}]"
-                                    f"; got values in [{lo:g}, {hi:g}] "
-                                    f"(millimetres? divide by 1000)")
-        velocity, goal = _vector("velocity_h", velocity_h), _vector("goal_h", goal_h)
-        self.nonfinite_pixels += count  # counted once the step is sure to run
-        self.last_nonfinite_pixels = count
-        return depth[None, None], velocity, goal
-
     def step(self, depth_m: np.ndarray, velocity_h: np.ndarray,
              goal_h: np.ndarray) -> np.ndarray:
         """One planning step (see the module docstring for units): the output, float64."""
-        depth, velocity, goal = self._check(depth_m, velocity_h, goal_h)
-        feed = {"depth_m": depth, "velocity_h": velocity, "goal_h": goal}
+        depth, velocity, goal, count = check_inputs(depth_m, velocity_h, goal_h,
+                                                    self._depth_shape,
+                                                    self.config["max_depth_m"])
+        self.nonfinite_pixels += count  # counted once the step is sure to run
+        self.last_nonfinite_pixels = count
+        feed = {"depth_m": depth[None, None], "velocity_h": velocity, "goal_h": goal}
         if self._stateful:
             feed["features_in"], feed["first"] = self._state, self._first
         output, state = self.session.run(None, feed)
         if self._stateful:
             self._state = state
         self._first = self._not_first
-        return output[0].astype(np.float64)
+        return check_output(output[0])
 
     def trajectory(self, control_points: np.ndarray) -> PiecewiseBezier:
         """The output of ``step`` as a curve (heading frame at the planning time, relative):

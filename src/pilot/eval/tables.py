@@ -15,7 +15,8 @@ A generated table sits in ``README.md`` or ``docs/*.md`` between two markers::
 
 ``python -m pilot.eval.tables`` rewrites every such block in place from the files;
 ``python -m pilot.eval.tables --check`` writes nothing and exits 1, naming each block that
-differs from what the files give (or that names no known table). The tests run the check,
+differs from what the files give (or that names no known table, which a rewrite leaves as
+it is and also exits 1 for). The tests run the check,
 and also fail on any markdown table outside a block, so no figure in the docs goes stale
 silently.
 """
@@ -371,8 +372,14 @@ def blocks(text: str) -> Iterator[tuple[str, str]]:
 
 
 def rewrite(text: str, root: Path = ROOT) -> str:
-    """``text`` with every block's body rendered afresh."""
-    return BLOCK.sub(lambda m: m.group(1) + render(m.group(2), root) + m.group(4), text)
+    """``text`` with every known block's body rendered afresh (unknown ones left as they
+    are: :func:`stale_blocks` names them)."""
+    def fresh(m: re.Match) -> str:
+        if m.group(2) not in TABLES:
+            return m.group(0)
+        return m.group(1) + render(m.group(2), root) + m.group(4)
+
+    return BLOCK.sub(fresh, text)
 
 
 def stale_blocks(root: Path = ROOT) -> list[str]:
@@ -403,13 +410,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         for entry in stale:
             print(f"stale table: {entry}", file=sys.stderr)
         return 1 if stale else 0
+    unknown = 0
     for path in doc_files(args.root):
         text = path.read_text()
         fresh = rewrite(text, args.root)
         if fresh != text:
             path.write_text(fresh)
             print(f"rewrote {path.relative_to(args.root)}")
-    return 0
+        for name, _ in blocks(fresh):
+            if name not in TABLES:
+                unknown += 1
+                print(f"unknown table: {path.relative_to(args.root)}: {name}", file=sys.stderr)
+    return 1 if unknown else 0
 
 
 if __name__ == "__main__":

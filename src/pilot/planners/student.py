@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from pilot.deploy.runtime import Runtime, fill_nonfinite
+from pilot.deploy.runtime import Runtime, check_inputs, check_output
 from pilot.errors import CheckpointError, ConfigError, require_torch
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
 from pilot.models import SHIPPED_CHECKPOINT, SHIPPED_ONNX
@@ -86,18 +86,20 @@ class TorchStep:
 
     def step(self, depth_m: np.ndarray, velocity_h: np.ndarray, goal_h: np.ndarray
              ) -> np.ndarray:
-        torch = self.torch
-        depth, self.last_nonfinite_pixels = fill_nonfinite(depth_m, self.config["max_depth_m"])
+        """One streaming step under the runtime's input rule (:func:`check_inputs`)."""
+        torch, c = self.torch, self.config
+        depth, velocity, goal, self.last_nonfinite_pixels = check_inputs(
+            depth_m, velocity_h, goal_h, (c["depth_height"], c["depth_width"]),
+            c["max_depth_m"])
         with torch.no_grad():
             feature = self.model.encode(torch.from_numpy(depth)[None],
-                                        torch.as_tensor(velocity_h, dtype=torch.float32)[None])
+                                        torch.from_numpy(velocity))
             if not self._buffer:
                 self._buffer.extend([feature] * self._buffer.maxlen)
             else:
                 self._buffer.append(feature)
             window = torch.stack(list(self._buffer), dim=1)  # [1, k, D]
-            goal = torch.as_tensor(goal_h, dtype=torch.float32)[None]
-            return self.model.head(window, goal)[0].numpy().astype(float)
+            return check_output(self.model.head(window, torch.from_numpy(goal))[0].numpy())
 
 
 def onnx_runtime(checkpoint: str | Path, variant: str, threads: int,
