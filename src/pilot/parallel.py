@@ -8,6 +8,8 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from typing import Any
 
+from pilot.validation import check_choice
+
 EXECUTORS = ("process", "ray")
 
 
@@ -29,6 +31,7 @@ def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 
     the cluster at ``ray_address``), which schedules them on its own cores. Close the
     iterator (``contextlib.closing``) to cancel what has not started.
     """
+    check_choice(executor, EXECUTORS, "executor")
     if executor == "ray":
         import ray
 

@@ -1,0 +1,217 @@
+"""pilot.parallel.map_unordered: the same results as a serial map for any worker count and
+either executor, yielded as they finish; worker errors surface; closing cancels the rest."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pilot.parallel import EXECUTORS, map_unordered
+
+
+# --- jobs (module level: the spawn pool pickles them by reference) ---------------------
+def draw(seed: int, scale: float) -> tuple[int, float, list[float]]:
+    """A deterministic result that depends on both arguments."""
+    return seed, scale, (scale * np.random.default_rng(seed).normal(size=3)).tolist()
+
+
+def whereabouts(job: int) -> tuple[int, int, str | None, int]:
+    """The job, the process that ran it, its OMP_NUM_THREADS and numba's thread count."""
+    import numba
+
+    return job, os.getpid(), os.environ.get("OMP_NUM_THREADS"), numba.get_num_threads()
+
+
+def fails_on(job: int, bad: int) -> int:
+    if job == bad:
+        raise ValueError(f"job {job} is bad")
+    return job
+
+
+def wait_for(path: str, result: str) -> str:
+    """Return ``result`` once ``path`` exists (60 s at most, so a broken test cannot hang)."""
+    deadline = time.monotonic() + 60
+    while not Path(path).exists():
+        if time.monotonic() > deadline:
+            raise TimeoutError(path)
+        time.sleep(0.01)
+    return result
+
+
+def immediately(result: str) -> str:
+    return result
+
+
+def mark_and_sleep(directory: str, job: int) -> int:
+    """Leave a file named after the job when it starts, then take a while."""
+    (Path(directory) / f"{job}.started").touch()
+    time.sleep(0.3)
+    return job
+
+
+JOBS = [(seed, 0.5 + seed) for seed in range(7)]
+
+
+def serial(fn, jobs):
+    return [fn(*job) for job in jobs]
+
+
+def test_executors_are_the_documented_two():
+    assert EXECUTORS == ("process", "ray")
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3])
+def test_results_equal_a_serial_map_for_any_worker_count(workers):
+    results = list(map_unordered(draw, JOBS, workers=workers))
+    assert len(results) == len(JOBS)  # every job once, none twice
+    assert sorted(results) == sorted(serial(draw, JOBS))
+
+
+def test_more_workers_than_jobs_and_no_jobs():
+    assert sorted(map_unordered(draw, JOBS[:2], workers=4)) == sorted(serial(draw, JOBS[:2]))
+    assert list(map_unordered(draw, [], workers=1)) == []
+    assert list(map_unordered(draw, [], workers=2)) == []
+
+
+def test_one_worker_runs_lazily_in_this_process_in_job_order():
+    calls = []
+
+    def record(x):  # a closure: it could not be pickled, so it must run here
+        calls.append(x)
+        return x, os.getpid()
+
+    it = map_unordered(record, [(i,) for i in range(5)], workers=1)
+    assert calls == []  # nothing runs before the first result is asked for
+    assert next(it) == (0, os.getpid())
+    assert next(it) == (1, os.getpid())
+    it.close()
+    assert calls == [0, 1]  # closing cancels what has not started
+    assert list(map_unordered(record, [(i,) for i in range(3)])) == [
+        (i, os.getpid()) for i in range(3)]
+
+
+def test_a_pool_runs_in_other_processes_with_one_thread_each():
+    results = list(map_unordered(whereabouts, [(i,) for i in range(6)], workers=2))
+    assert sorted(r[0] for r in results) == list(range(6))
+    pids = {r[1] for r in results}
+    assert os.getpid() not in pids and 1 <= len(pids) <= 2
+    parent_omp = os.environ.get("OMP_NUM_THREADS")  # inherited if set, else set to 1
+    assert all(r[2] == (parent_omp or "1") for r in results)
+    assert all(r[3] == 1 for r in results)  # numba: one thread per worker process
+
+
+def either(path: str, result: str) -> str:
+    """Job "slow" waits for ``path``; job "fast" (path "") returns at once."""
+    return wait_for(path, result) if path else immediately(result)
+
+
+def test_results_come_in_the_order_they_finish(tmp_path):
+    """The first job cannot finish before the second one's result has been received here,
+    so a map that kept job order would never return."""
+    flag = tmp_path / "fast-received"
+    it = map_unordered(either, [(str(flag), "slow"), ("", "fast")], workers=2)
+    assert next(it) == "fast"
+    flag.touch()
+    assert next(it) == "slow"
+    assert list(it) == []
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_an_error_in_a_job_surfaces_with_its_type_and_message(workers):
+    jobs = [(i, 3) for i in range(6)]
+    with pytest.raises(ValueError, match="job 3 is bad"):
+        list(map_unordered(fails_on, jobs, workers=workers))
+
+
+def test_closing_a_pool_iterator_cancels_the_jobs_not_started(tmp_path):
+    jobs = [(str(tmp_path), i) for i in range(16)]
+    with contextlib.closing(map_unordered(mark_and_sleep, jobs, workers=2)) as it:
+        first = next(it)
+    assert 0 <= first < 16
+    # the pool is shut down on close (running jobs finish, queued ones are cancelled)
+    started = len(list(tmp_path.glob("*.started")))
+    assert 1 <= started < len(jobs)
+    time.sleep(0.5)  # nothing more starts after the iterator is closed
+    assert len(list(tmp_path.glob("*.started"))) == started
+
+
+# --- Ray --------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def local_ray():
+    """A 2-CPU local instance (map_unordered uses one that is running; it would otherwise
+    start one sized to the machine)."""
+    import ray
+
+    started = not ray.is_initialized()
+    if started:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    if started:
+        ray.shutdown()
+
+
+def test_ray_equals_a_serial_map_and_surfaces_errors(local_ray, tmp_path):
+    # Ray's workers do not see this test module: local functions travel by value
+    def draw_here(seed, scale):
+        return seed, scale, (scale * np.random.default_rng(seed).normal(size=3)).tolist()
+
+    def fails_here(job, bad):
+        if job == bad:
+            raise ValueError(f"job {job} is bad")
+        return job
+
+    results = list(map_unordered(draw_here, JOBS, executor="ray"))
+    assert len(results) == len(JOBS)
+    assert sorted(results) == sorted(serial(draw, JOBS))
+    with pytest.raises(ValueError, match="job 2 is bad"):
+        list(map_unordered(fails_here, [(i, 2) for i in range(4)], executor="ray"))
+    assert list(map_unordered(draw_here, [], executor="ray")) == []
+
+
+def test_ray_yields_in_the_order_jobs_finish(local_ray, tmp_path):
+    flag = tmp_path / "fast-received"
+
+    def either(path, result):
+        deadline = time.monotonic() + 60
+        while path and not os.path.exists(path):
+            if time.monotonic() > deadline:
+                raise TimeoutError(path)
+            time.sleep(0.01)
+        return result
+
+    it = map_unordered(either, [(str(flag), "slow"), ("", "fast")], executor="ray")
+    assert next(it) == "fast"
+    flag.touch()
+    assert next(it) == "slow"
+    assert list(it) == []
+
+
+def test_closing_a_ray_iterator_cancels_the_jobs_not_started(local_ray, tmp_path):
+    def mark_and_sleep_here(directory, job):
+        import pathlib
+        import time as time_
+
+        (pathlib.Path(directory) / f"{job}.started").touch()
+        time_.sleep(0.3)
+        return job
+
+    jobs = [(str(tmp_path), i) for i in range(20)]
+    with contextlib.closing(map_unordered(mark_and_sleep_here, jobs, executor="ray")) as it:
+        assert 0 <= next(it) < 20
+    # uncancelled, 2 CPUs at 0.3 s a job would start ~10 more in this time (measured: 12
+    # started without the cancel, 3-4 with it)
+    time.sleep(1.5)
+    started = len(list(tmp_path.glob("*.started")))
+    assert 1 <= started <= 8
+
+
+def test_an_unknown_executor_is_refused():
+    from pilot.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="unknown executor 'bogus'"):
+        list(map_unordered(abs, [(-1,)], executor="bogus"))
