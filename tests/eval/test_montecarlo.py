@@ -125,3 +125,35 @@ def test_cli_bad_input_is_one_line(tmp_path, capsys):
     assert main(["evaluate", "--planner", "straight", "--planner-option", "speed_fraction",
                  "--out", str(tmp_path / "z")]) == 2
     assert "KEY=VALUE" in capsys.readouterr().err
+
+
+def test_overwrite_validates_before_it_deletes(tmp_path, capsys):
+    from pilot.cli import main
+
+    out = str(tmp_path / "e")
+    base = ["evaluate", "--planner", "straight", "--trials", "1", "--no-progress", "--out", out]
+    assert main(base) == 0
+    before = (tmp_path / "e" / "summary.json").read_bytes()
+    for bad in (["--vehicle-option", "mode=flying"], ["--planner-option", "speed_fraction=9"],
+                ["--arena", "forest"], ["--vehicle-option", "rate_hz=155"]):
+        assert main([*base, "--overwrite", *bad]) == 2, bad
+        assert (tmp_path / "e" / "summary.json").read_bytes() == before, bad
+    capsys.readouterr()
+
+
+def test_a_run_that_fails_before_its_first_trial_does_not_block_a_rerun(tmp_path,
+                                                                         monkeypatch):
+    import pilot.eval.montecarlo as mc
+
+    config = EvaluateConfig(planner="straight", trials=1, out=str(tmp_path / "e"),
+                            progress=False)
+
+    def dies(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(mc, "run_episode", dies)
+    with pytest.raises(KeyboardInterrupt):
+        evaluate(config)
+    monkeypatch.undo()
+    assert (tmp_path / "e" / "config.json").exists()  # a stub, holding no trial
+    assert evaluate(config).summary["trials"] == 1  # a plain re-run, no --overwrite

@@ -29,7 +29,7 @@ from pilot.errors import ConfigError
 from pilot.eval.metrics import summarize
 from pilot.parallel import EXECUTORS, map_unordered
 from pilot.planners import make as make_planner
-from pilot.sim.episode import EpisodeConfig, run_episode, typed_options
+from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
 from pilot.sim.log import EpisodeLog
 from pilot.validation import check_choice, fingerprint
 from pilot.vehicles import make_vehicle
@@ -100,19 +100,33 @@ class EvaluationResult:
 _PLANNER_CACHE: dict[str, Any] = {}
 
 
-def run_trial(config: EvaluateConfig, seed: int, saved: Arena | None) -> EpisodeLog:
-    """Fly one trial (in this process or a worker); planners are built once per process."""
+def planner_for(config: EvaluateConfig):
+    """The configured planner, built once per process."""
     key = json.dumps([config.planner, config.options()], sort_keys=True, default=str)
     if key not in _PLANNER_CACHE:
         _PLANNER_CACHE[key] = make_planner(config.planner, **config.options())
+    return _PLANNER_CACHE[key]
+
+
+def run_trial(config: EvaluateConfig, seed: int, saved: Arena | None) -> EpisodeLog:
+    """Fly one trial (in this process or a worker)."""
     arena = config.arena_for(seed, saved)
-    return run_episode(_PLANNER_CACHE[key], arena, seed, config.platform, config.episode)
+    return run_episode(planner_for(config), arena, seed, config.platform, config.episode)
+
+
+def _holds_trials(out: Path) -> bool:
+    """Whether ``out`` holds a finished trial or a summary (what --overwrite would lose)."""
+    jsonl = out / "trials.jsonl"
+    return ((out / "summary.json").exists() or (jsonl.exists() and jsonl.stat().st_size > 0)
+            or any((out / "trials").glob("*.npz")))
 
 
 def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
     """Create or check the output directory; returns it and the seeds already done."""
     out = Path(config.out)
     existing = [name for name in RESULT_FILES if (out / name).exists()]
+    if existing and not _holds_trials(out):
+        existing = []  # a run that failed before its first trial: nothing to keep
     if existing and not (config.overwrite or config.resume):
         raise ConfigError(f"{out} already holds results ({', '.join(existing)}); pass "
                           f"--overwrite to replace them or --resume to complete them")
@@ -169,13 +183,15 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
     """Run (or complete, with ``resume``) a Monte Carlo evaluation and write its outputs."""
     from pilot.eval.report import plot_profiles, plot_trajectories, write_table
 
-    make_planner(config.planner, **config.options())  # fail fast on a bad name or option
     saved = Arena.load(config.arena) if config.arena_is_file else None
-    if saved is None:
-        make_arena(config.platform, config.arena, config.seed)  # fail fast on a bad name
-    elif saved.platform != config.platform:
+    if saved is not None and saved.platform != config.platform:
         raise ConfigError(f"{config.arena} is a {saved.platform} arena, not "
                           f"{config.platform}")
+    # everything is checked before a file is touched: the planner, its options and its
+    # checkpoint, the arena, the vehicle and the episode settings (a first trial's start)
+    start = Episode(config.arena_for(config.seed, saved), config.seed, config.platform,
+                    config.episode)
+    planner_for(config).reset(start.context())
     out, done = _prepare_out(config)
     seeds = [config.seed + i for i in range(config.trials)]
     _execute(config, [s for s in seeds if s not in done], saved, out)

@@ -41,7 +41,8 @@ FIXEDWING_ARENAS = ("sparse", "moderate", "dense")
 STUDENT = "pilot"  # the shipped student's directory under results/
 
 #: the paper's figures (SR %, D2NO m, TL m, CT ms): Table III (quadrotor) and Table VI
-#: (fixed-wing) of paper/pilot-paper.tex, measured on an Intel NUC / Isaac Sim set-up
+#: (fixed-wing) of paper/pilot-paper.tex, simulated in Isaac Sim on a workstation (Intel Xeon
+#: Gold 5218R, NVIDIA RTX A6000)
 PAPER: dict[str, dict[str, dict[str, tuple[float, float, float, float]]]] = {
     "quadrotor": {  # Table III
         "sparse": {"MPC": (100, 0.646, 20.211, 53.779), "PILOT": (100, 0.458, 20.546, 8.593)},
@@ -61,7 +62,6 @@ PAPER: dict[str, dict[str, dict[str, tuple[float, float, float, float]]]] = {
         "dense": {"MPC": (100, 1.681, 100.444, 51.402), "PILOT": (98, 1.651, 100.483, 8.597)},
     },
 }
-PAPER_TABLE = {"quadrotor": "Table III", "fixedwing": "Table VI"}
 
 BLOCK = re.compile(r"(<!-- table: ([\w-]+) -->\n)(.*?)(<!-- /table -->)", re.S)
 
@@ -290,6 +290,23 @@ def table_bench_latency(root: Path = ROOT) -> str:
                    f"paper preset (width {paper['encoder_width']})"), rows)
 
 
+def table_bench_startup(root: Path = ROOT) -> str:
+    d = load_benchmark("bench_startup", root)
+    rows = [[f"`{statement}`", f"{r['s_median']:.2f}", str(r["pilot_modules"]),
+             "yes" if r["torch"] else "no"] for statement, r in d["cold_start"].items()]
+    return _table((f"statement (fresh interpreter, median of {d['repeats']})", "wall (s)",
+                   "pilot modules loaded", "torch loaded"), rows)
+
+
+def table_bench_startup_step(root: Path = ROOT) -> str:
+    step = load_benchmark("bench_startup", root)["student_step"]
+    base = step["plan_us_median"]["onnx"]
+    rows = [[f"`{backend}`", f"{us:.0f}", f"{us / base:.2f}"]
+            for backend, us in step["plan_us_median"].items()]
+    return _table((f"backend ({step['steps']} recorded steps)", "`plan` median (µs)",
+                   "× onnx"), rows)
+
+
 def table_arenas(root: Path = ROOT) -> str:
     """The named arenas of both platforms, from :mod:`pilot.world.arenas`."""
     from pilot.world import arenas as A
@@ -345,6 +362,8 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "bench_collect": table_bench_collect,
     "bench_train": table_bench_train,
     "bench_latency": table_bench_latency,
+    "bench_startup": table_bench_startup,
+    "bench_startup_step": table_bench_startup_step,
     "arenas": table_arenas,
     "zarr_arrays": table_zarr_arrays,
 }
