@@ -94,6 +94,11 @@ CASES = [
     (["train", "--config", "{tmp}/unknown.yaml"], "unknown field(s) ['flavour']"),
     (["train", "--config", "{tmp}/unknown.yaml", "--epochs", "many"],
      "invalid int value: 'many'"),
+    (["train", "--config", "{tmp}/lr_inf.yaml"], "'learning_rate' must be a finite positive"),
+    (["train", "--config", "{tmp}/lr_nan.yaml"], "'learning_rate' must be a finite positive"),
+    (["train", "--config", "{tmp}/loss_nan.yaml"], "'loss.obstacle' must be a finite number"),
+    (["train", "--config", "{tmp}/epochs_str.yaml"], "epochs must be a positive integer"),
+    (["train", "--config", "{tmp}/list.yaml"], "a training config is a mapping"),
     # export
     (["export", "--checkpoint", "{tmp}/missing.safetensors", "--out", "{tmp}/m.onnx"],
      "missing.safetensors: no such checkpoint"),
@@ -111,6 +116,11 @@ def _bad_files(tmp):
     (tmp / "garbage.onnx").write_bytes(b"\x00\x01 not a model")
     (tmp / "malformed.yaml").write_text("dataset: [unclosed\n  epochs: : 3\n")
     (tmp / "unknown.yaml").write_text("flavour: vanilla\n")
+    (tmp / "lr_inf.yaml").write_text("learning_rate: .inf\n")
+    (tmp / "lr_nan.yaml").write_text("learning_rate: .nan\n")
+    (tmp / "loss_nan.yaml").write_text("loss: {obstacle: .nan}\n")
+    (tmp / "epochs_str.yaml").write_text("epochs: ten\n")
+    (tmp / "list.yaml").write_text("- epochs\n- 3\n")
 
 
 @pytest.fixture(scope="module")
