@@ -3,14 +3,16 @@
 Everything the tests need is installed by ``pip install -e '.[dev]'``, so a skipped test
 means a broken install or a broken test: the run fails (exit status 1) and names each one.
 A skip that is expected on some machine would be listed in :data:`EXPECTED_SKIPS` (a
-substring of its reason); today there is none.
+substring of its reason): only the disk-full tests, which need root to mount a tmpfs.
 """
 
 from __future__ import annotations
 
 import pytest
 
-EXPECTED_SKIPS: tuple[str, ...] = ()
+EXPECTED_SKIPS: tuple[str, ...] = (
+    "needs root to mount a tmpfs",  # tests/test_disk_full.py: CI runs as root, so it runs
+)
 
 
 @pytest.fixture(scope="session")

@@ -215,3 +215,65 @@ def test_an_unknown_executor_is_refused():
 
     with pytest.raises(ConfigError, match="unknown executor 'bogus'"):
         list(map_unordered(abs, [(-1,)], executor="bogus"))
+
+
+# --- a Ray address that cannot be reached: one line, at once, before Ray logs anything ---
+def test_an_unreachable_ray_address_is_one_line_without_rays_logging(capfd):
+    from pilot.errors import ConfigError
+
+    start = time.monotonic()
+    with pytest.raises(ConfigError) as info:
+        list(map_unordered(abs, [(-1,)], executor="ray", ray_address="127.0.0.1:1"))
+    assert time.monotonic() - start < 5  # Ray itself retries for minutes
+    assert str(info.value) == ("cannot reach a Ray cluster at 127.0.0.1:1 (Connection "
+                               "refused); start one (ray start --head) or leave out "
+                               "--ray-address for a local instance")
+    captured = capfd.readouterr()
+    assert captured.err == "" and captured.out == ""  # not one line of Ray's
+
+
+@pytest.mark.parametrize("address", ["nonsense", "127.0.0.1", "127.0.0.1:0",
+                                     "127.0.0.1:99999", ":6379", "127.0.0.1:http",
+                                     "ray://", "[::1]"])
+def test_a_malformed_ray_address_is_one_line(address):
+    from pilot.errors import ConfigError
+    from pilot.parallel import check_ray_address
+
+    with pytest.raises(ConfigError, match=r"is not host:port \(e.g. 127.0.0.1:6379\)"):
+        check_ray_address(address)
+
+
+def test_a_reachable_address_passes_the_check():
+    import socket
+
+    from pilot.parallel import check_ray_address
+
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        port = server.getsockname()[1]
+        check_ray_address(f"127.0.0.1:{port}")
+        check_ray_address(f"ray://127.0.0.1:{port}")
+    check_ray_address(None)
+    check_ray_address("auto")  # resolved by Ray itself
+
+
+def test_what_ray_init_refuses_is_one_line():
+    from pilot.errors import ConfigError
+    from pilot.parallel import _init_ray
+
+    class Refusing:
+        @staticmethod
+        def init(**kwargs):
+            raise ConnectionError("Could not find any running Ray instance.\n  Please "
+                                  "specify the one to connect to.")
+
+    with pytest.raises(ConfigError) as info:
+        _init_ray(Refusing, "auto")
+    assert str(info.value) == ("cannot start Ray on auto: Could not find any running Ray "
+                               "instance. Please specify the one to connect to.")
+
+
+def test_an_unreachable_address_is_refused_even_with_ray_running(local_ray):
+    from pilot.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"cannot reach a Ray cluster at 127\.0\.0\.1:1 "):
+        list(map_unordered(abs, [(-1,)], executor="ray", ray_address="127.0.0.1:1"))

@@ -1,16 +1,70 @@
 """Run independent jobs in this process, a process pool or on Ray, yielding results as they
-finish (``pilot evaluate`` and ``pilot collect`` share it)."""
+finish (``pilot evaluate`` and ``pilot collect`` share it).
+
+A Ray address that cannot be reached is one :class:`~pilot.errors.ConfigError` line, before
+Ray prints anything: ``host:port`` (or ``ray://host:port``) is first tried with a plain TCP
+connection (``RAY_CONNECT_TIMEOUT_S``), since Ray itself would log a screenful of retries
+for a minute or more; what ``ray.init`` still refuses (``auto`` with no running cluster, a
+version mismatch) is caught and reported as one line too.
+"""
 
 from __future__ import annotations
 
+import socket
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from typing import Any
 
+from pilot.errors import ConfigError
 from pilot.validation import check_choice
 
 EXECUTORS = ("process", "ray")
+#: how long the reachability check of a Ray address waits for a TCP connection (s)
+RAY_CONNECT_TIMEOUT_S = 3.0
+#: addresses Ray resolves itself (no host:port to try first)
+RAY_SPECIAL_ADDRESSES = ("auto", "local")
+
+
+def _host_port(address: str) -> tuple[str, int]:
+    """``host:port`` (optionally ``ray://``-prefixed, IPv6 as ``[::1]:port``) parsed, or one
+    ConfigError."""
+    rest = address[len("ray://"):] if address.startswith("ray://") else address
+    host, sep, port = rest.rpartition(":")
+    host = host[1:-1] if host.startswith("[") and host.endswith("]") else host
+    if not sep or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise ConfigError(f"--ray-address {address!r} is not host:port (e.g. 127.0.0.1:6379), "
+                          f"ray://host:port, auto or local")
+    return host, int(port)
+
+
+def check_ray_address(address: str | None) -> None:
+    """One ConfigError line unless ``address`` is None (a local instance), ``auto``,
+    ``local`` or a ``host:port`` that accepts a TCP connection within
+    ``RAY_CONNECT_TIMEOUT_S``."""
+    if address is None or address in RAY_SPECIAL_ADDRESSES:
+        return
+    if not isinstance(address, str):
+        raise ConfigError(f"--ray-address must be a string, got {address!r}")
+    host, port = _host_port(address.strip())
+    try:
+        with socket.create_connection((host, port), timeout=RAY_CONNECT_TIMEOUT_S):
+            pass
+    except OSError as err:
+        why = err.strerror or type(err).__name__.replace("Error", " error").lower()
+        raise ConfigError(f"cannot reach a Ray cluster at {address} ({why}); start one "
+                          f"(ray start --head) or leave out --ray-address for a local "
+                          f"instance") from None
+
+
+def _init_ray(ray: Any, address: str | None) -> None:
+    """``ray.init`` on ``address``; its refusal as one line."""
+    try:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    except (ConnectionError, RuntimeError, ValueError) as err:
+        message = " ".join(str(err).split()) or type(err).__name__
+        raise ConfigError(f"cannot start Ray on {address or 'this machine'}: "
+                          f"{message}") from None
 
 
 def _init_worker() -> None:
@@ -35,8 +89,9 @@ def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 
     if executor == "ray":
         import ray
 
+        check_ray_address(ray_address)  # even with Ray running: a bad address is not ignored
         if not ray.is_initialized():
-            ray.init(address=ray_address, include_dashboard=False, log_to_driver=False)
+            _init_ray(ray, ray_address)
         remote = ray.remote(fn)
         pending = [remote.remote(*job) for job in jobs]
         try:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
 import types
 import typing
 from typing import Any
@@ -45,10 +46,13 @@ def field_number(value: Any, name: str, positive: bool = False) -> float:
     """A finite float (``> 0`` when ``positive``), else ValueError naming the field."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ConfigError(f"field '{name}' must be a number, got {value!r}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond float's range
+        x = math.inf
     if not np.isfinite(x) or (positive and x <= 0):
         raise ConfigError(f"field '{name}' must be a finite{' positive' if positive else ''} "
-                          f"number, got {value!r}")
+                          f"number, got {reprlib.repr(value)}")
     return x
 
 
@@ -56,9 +60,9 @@ def field_vector(value: Any, name: str, length: int) -> np.ndarray:
     """A finite float[length] (read-only), else ValueError naming the field."""
     try:
         v = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ConfigError(f"field '{name}' must be a list of {length} numbers, "
-                          f"got {value!r}") from None
+                          f"got {reprlib.repr(value)}") from None
     if v.shape != (length,) or not np.all(np.isfinite(v)):
         raise ConfigError(f"field '{name}' must be a list of {length} finite numbers, "
                           f"got {value!r}")
@@ -150,7 +154,7 @@ def _coerce(value: Any, hint: Any) -> Any:
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float, np.number, str)):
             raise TypeError(value)
-        x = float(value)
+        x = float(value)  # an int beyond float's range raises OverflowError: refused
         if not math.isfinite(x):
             raise ValueError(value)
         return x
@@ -180,9 +184,9 @@ def coerce_options(options_type: type, options: dict[str, Any], what: str) -> di
     for key, value in options.items():
         try:
             coerced[key] = _coerce(value, hints[key])
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ConfigError(f"{what} option {key!r} wants {_describe(hints[key])}, got "
-                              f"{value!r}") from None
+                              f"{reprlib.repr(value)}") from None
     return coerced
 
 

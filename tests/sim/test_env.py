@@ -41,6 +41,7 @@ def tilted_quadrotor(seed: int = 4) -> tuple[PilotEnv, dict]:
 @pytest.mark.parametrize("env_id", ["pilot/Quadrotor-v0", "pilot/FixedWing-v0"])
 def test_registered_envs_pass_the_checker(env_id):
     env = gym.make(f"pilot.sim.env:{env_id}", config=SMALL)
+    check_env(env)  # through gymnasium's wrappers (OrderEnforcing has no physics_hz)
     check_env(env.unwrapped)
 
 
@@ -209,3 +210,84 @@ def test_step_before_reset_and_bad_actions_are_refused():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="finite"):
         env.step(np.full(env.action_space.shape, np.nan, np.float32))
+
+
+# --- the action boundary: non-finite refused, out of range clipped (env.py's docstring) ---
+def fresh(platform="quadrotor"):
+    env = PilotEnv(platform, "sparse", SMALL)
+    env.reset(seed=1)
+    return env
+
+
+def test_gym_make_wrappers_reach_the_env_for_every_check():
+    from pilot.sim.checks import check_action, check_frames
+
+    env = gym.make("pilot.sim.env:pilot/Quadrotor-v0", config=SMALL)
+    obs, _ = env.reset(seed=2)
+    check_frames(env, obs)
+    ahead = straight_ahead(env, 1.0)
+    assert ahead.shape == env.unwrapped.basis.shape
+    nxt, _, _, _, info = env.step(ahead)
+    check_action(env, obs, ahead, info)
+    check_frames(env, nxt)
+
+
+def test_check_env_names_an_env_that_is_not_a_pilot_env():
+    env = gym.make("CartPole-v1")
+    with pytest.raises(AssertionError, match="CartPoleEnv is not a pilot environment"):
+        check_env(env)
+
+
+@pytest.mark.parametrize("platform", ["quadrotor", "fixedwing"])
+@pytest.mark.parametrize("value", [1e30, -1e30, 1e6, np.finfo(np.float32).max])
+def test_a_finite_action_outside_the_space_is_clipped(platform, value):
+    env = fresh(platform)
+    space = env.action_space
+    obs_before = env._last
+    _, reward, _, _, info = env.step(np.full(space.shape, value, np.float32))
+    assert info["action_clipped"] is True and np.isfinite(reward)
+    limit = np.full(space.shape, space.high if value > 0 else space.low, float)
+    np.testing.assert_allclose(info["control_points_w"], action_to_world(limit, obs_before))
+
+
+def test_an_action_inside_the_space_is_not_clipped():
+    env = fresh()
+    _, _, _, _, info = env.step(straight_ahead(env, 1.0))
+    assert info["action_clipped"] is False
+    edge = np.full(env.action_space.shape, env.action_space.high, np.float32)
+    _, _, _, _, info = fresh().step(edge)  # the boundary itself is inside
+    assert info["action_clipped"] is False
+
+
+@pytest.mark.parametrize(("bad", "match"), [
+    (lambda shape: np.full(shape, np.nan), "finite"),
+    (lambda shape: np.full(shape, np.inf), "finite"),
+    (lambda shape: np.where(np.arange(np.prod(shape)).reshape(shape) == 7, -np.inf, 0.0),
+     "finite"),
+    (lambda shape: np.float64(1e300) * np.ones(shape, np.float32) * 1e300, "finite"),
+    (lambda shape: np.zeros((2, *shape)), r"must have shape \[3, 6, 3\]"),
+    (lambda shape: np.zeros(5), r"must have shape \[3, 6, 3\] \(or 54 numbers\), got \[5\]"),
+    (lambda shape: [["a"] * 3] * 18, "must be 54 numbers"),
+    (lambda shape: None, "must"),
+    (lambda shape: {"x": 1}, "must be 54 numbers"),
+])
+def test_a_bad_action_is_one_line_and_leaves_the_episode_as_it_was(bad, match):
+    from pilot.errors import ConfigError
+
+    env = fresh()
+    t_before = env.episode.vehicle.state.position_w.copy()
+    with np.errstate(over="ignore"):
+        action = bad(env.action_space.shape)
+    with pytest.raises(ConfigError, match=match) as info:
+        env.step(action)
+    assert "\n" not in str(info.value)
+    np.testing.assert_array_equal(env.episode.vehicle.state.position_w, t_before)
+    _, _, _, _, ok = env.step(straight_ahead(env, 1.0))  # the episode goes on
+    assert ok["outcome"] is None
+
+
+def test_a_flattened_action_is_accepted():
+    env = fresh()
+    flat = straight_ahead(env, 1.0).ravel()
+    _, _, _, _, info = env.step(flat.tolist())
+    assert info["action_clipped"] is False and info["control_points_w"].shape == (3, 6, 3)

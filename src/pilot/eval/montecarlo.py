@@ -13,10 +13,21 @@ results are the same for any number of workers or executor. Output directory::
     profiles.png         speed and acceleration over time of one trial, with the limits
 
 An interrupted run keeps every finished trial; ``resume=True`` runs only the missing ones.
+
+``config.json`` records the settings that change the results, with every path resolved
+(``out``, a scene file, a checkpoint) and a scene or checkpoint file's content hash
+(``arena_sha256``, ``checkpoint_sha256``) beside its path. ``--resume`` compares content,
+not spelling: the same directory spelled ``./d/`` or absolute resumes, and so does a moved
+but unchanged scene file; an edited scene or checkpoint is refused with one line, as is any
+other changed setting (the line names each one, old → new); ``out`` itself is not compared.
+On resume a trial whose ``trials/<seed>.npz`` cannot be read back (truncated, corrupt, for
+another seed) is flown again, the unreadable file kept beside it as
+``<seed>.npz.corrupt``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -27,7 +38,7 @@ from typing import Any
 
 from pilot.errors import ConfigError
 from pilot.eval.metrics import summarize
-from pilot.parallel import EXECUTORS, map_unordered
+from pilot.parallel import EXECUTORS, check_ray_address, map_unordered
 from pilot.planners import make as make_planner
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
 from pilot.sim.log import EpisodeLog
@@ -39,6 +50,11 @@ RESULT_FILES = ("config.json", "trials.jsonl", "trials", "summary.json", "table.
                 "trajectories.png", "profiles.png")
 # settings that do not change the results, so a resumed run may differ in them
 RUN_ONLY = ("workers", "executor", "ray_address", "overwrite", "resume", "progress")
+#: recorded in config.json (resolved) but not compared on --resume: where the run lives
+NOT_COMPARED = ("out",)
+#: a path compared by the content hash recorded beside it, when both runs recorded one
+HASHED_PATHS = {"arena": "arena_sha256", "checkpoint": "checkpoint_sha256"}
+MAX_TRIALS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -64,17 +80,23 @@ class EvaluateConfig:
     def __post_init__(self) -> None:
         check_choice(self.platform, PLATFORMS, "platform")
         check_choice(self.executor, EXECUTORS, "executor")
-        if not (isinstance(self.trials, int) and self.trials >= 1):
-            raise ConfigError(f"trials must be a positive integer, got {self.trials!r}")
-        if not (isinstance(self.workers, int) and self.workers >= 1):
-            raise ConfigError(f"workers must be a positive integer, got {self.workers!r}")
+        for name, top in (("trials", MAX_TRIALS), ("workers", 1024)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= top:
+                raise ConfigError(f"{name} must be a positive integer ≤ {top}, got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
         if self.overwrite and self.resume:
             raise ConfigError("choose one of overwrite and resume")
+        if self.ray_address is not None and self.executor != "ray":
+            raise ConfigError(f"--ray-address {self.ray_address} needs --executor ray")
+        if not isinstance(self.out, str) or not self.out.strip():
+            raise ConfigError(f"out must be a directory path, got {self.out!r}")
         typed_options(self)
 
     @property
     def arena_is_file(self) -> bool:
-        return self.arena.endswith(".json")
+        return self.arena.lower().endswith(".json")
 
     def options(self) -> dict[str, Any]:
         options = dict(self.planner_options)
@@ -85,9 +107,71 @@ class EvaluateConfig:
     def arena_for(self, seed: int, saved: Arena | None = None) -> Arena:
         return saved if saved is not None else make_arena(self.platform, self.arena, seed)
 
-    def fingerprint(self) -> dict[str, Any]:
-        """What the output records and a resumed run must match."""
-        return fingerprint(self, RUN_ONLY)
+    def fingerprint(self, arena_sha256: str | None = None) -> dict[str, Any]:
+        """What the output records and a resumed run must match: the settings, paths
+        resolved, a scene file's sha256 (``arena_sha256`` when the caller has it from the
+        bytes it loaded, else read here) and a checkpoint file's."""
+        d = fingerprint(self, RUN_ONLY)
+        d["out"] = str(Path(self.out).resolve())
+        if self.arena_is_file:
+            d["arena"] = str(Path(self.arena).resolve())
+            d["arena_sha256"] = arena_sha256 or file_sha256(self.arena, "arena file")
+        checkpoint = self.options().get("checkpoint")
+        if isinstance(checkpoint, str):
+            if d.get("checkpoint") is not None:
+                d["checkpoint"] = str(Path(d["checkpoint"]).resolve())
+            if isinstance(d["planner_options"].get("checkpoint"), str):
+                d["planner_options"]["checkpoint"] = str(
+                    Path(d["planner_options"]["checkpoint"]).resolve())
+            if Path(checkpoint).is_file():
+                d["checkpoint_sha256"] = file_sha256(checkpoint, "checkpoint")
+        return d
+
+
+def file_sha256(path: str | Path, what: str) -> str:
+    """The sha256 (hex) of a file's content, or one ConfigError naming it."""
+    digest = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                digest.update(block)
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read the {what} ({err.strerror or err})") from None
+    return digest.hexdigest()
+
+
+def _short(value: Any) -> str:
+    text = json.dumps(value, default=str)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def settings_changed(previous: Any, current: dict[str, Any]) -> str | None:
+    """Why a run recorded as ``previous`` (its config.json) cannot be resumed with
+    ``current``, in words, or None when it can: every compared key equal, a hashed path
+    compared by its hash, ``out`` not compared; a config.json of an older pilot (no hash)
+    has its paths compared resolved."""
+    if not isinstance(previous, dict):
+        return "its config.json is not a settings object"
+    prev, cur = dict(previous), dict(current)
+    for key in NOT_COMPARED:
+        prev.pop(key, None), cur.pop(key, None)
+    for path_key, hash_key in HASHED_PATHS.items():
+        if hash_key in prev and hash_key in cur:
+            prev.pop(path_key, None), cur.pop(path_key, None)
+            if prev[hash_key] != cur[hash_key]:
+                what = "scene file" if path_key == "arena" else "checkpoint"
+                return (f"the {what} {current.get(path_key)} changed since (sha256 "
+                        f"{str(prev[hash_key])[:12]}… then, {str(cur[hash_key])[:12]}… now)")
+            continue
+        prev.pop(hash_key, None), cur.pop(hash_key, None)  # a file then or now, not both:
+        if isinstance(prev.get(path_key), str) and isinstance(cur.get(path_key), str) and \
+                Path(prev[path_key]).resolve() == Path(cur[path_key]).resolve():
+            prev[path_key] = cur[path_key]  # the path itself decides (an older config.json)
+    changed = sorted(k for k in prev.keys() | cur.keys() if prev.get(k) != cur.get(k))
+    if not changed:
+        return None
+    return "other settings (" + "; ".join(
+        f"{k}: {_short(prev.get(k))} then, {_short(cur.get(k))} now" for k in changed) + ")"
 
 
 @dataclass
@@ -121,7 +205,8 @@ def _holds_trials(out: Path) -> bool:
             or any((out / "trials").glob("*.npz")))
 
 
-def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
+def _prepare_out(config: EvaluateConfig, arena_sha256: str | None = None
+                 ) -> tuple[Path, set[int]]:
     """Create or check the output directory; returns it and the seeds already done."""
     out = Path(config.out)
     existing = [name for name in RESULT_FILES if (out / name).exists()]
@@ -130,29 +215,45 @@ def _prepare_out(config: EvaluateConfig) -> tuple[Path, set[int]]:
     if existing and not (config.overwrite or config.resume):
         raise ConfigError(f"{out} already holds results ({', '.join(existing)}); pass "
                           f"--overwrite to replace them or --resume to complete them")
+    config_path = out / "config.json"
+    fingerprint = config.fingerprint(arena_sha256)
+    if config.resume and config_path.exists():
+        try:
+            previous = json.loads(config_path.read_text())
+        except (OSError, ValueError) as err:
+            raise ConfigError(f"{config_path}: not a readable evaluation config ({err}); use "
+                              f"another --out or --overwrite") from None
+        why = settings_changed(previous, fingerprint)
+        if why is not None:
+            raise ConfigError(f"{out} was evaluated with {why}; use another --out or "
+                              f"--overwrite")
     if config.overwrite:
         for name in existing:
             path = out / name
             shutil.rmtree(path) if path.is_dir() else path.unlink()
     (out / "trials").mkdir(parents=True, exist_ok=True)
-    config_path = out / "config.json"
-    fingerprint = config.fingerprint()
-    if config.resume and config_path.exists():
-        previous = json.loads(config_path.read_text())
-        if previous != fingerprint:
-            changed = sorted(k for k in previous if previous.get(k) != fingerprint.get(k))
-            raise ConfigError(f"{out} was evaluated with other settings ({', '.join(changed)}); "
-                              f"use another --out or --overwrite")
-    config_path.write_text(json.dumps(fingerprint, indent=1) + "\n")
+    tmp = out / "config.json.tmp"
+    tmp.write_text(json.dumps(fingerprint, indent=1) + "\n")
+    os.replace(tmp, config_path)
     done = set()
     jsonl = out / "trials.jsonl"
     if config.resume and jsonl.exists():
-        for line in jsonl.read_text().splitlines():
+        for line in jsonl.read_text(errors="replace").splitlines():
             try:
                 seed = json.loads(line)["seed"]
-                EpisodeLog.load_npz(out / "trials" / f"{seed}.npz")
             except (ValueError, KeyError, TypeError):
-                continue  # a torn last line or a missing log: that trial runs again
+                continue  # a torn last line: that trial runs again
+            if isinstance(seed, bool) or not isinstance(seed, int) or seed in done:
+                continue
+            npz = out / "trials" / f"{seed}.npz"
+            if not npz.exists():
+                continue  # a line without its log: that trial runs again
+            try:
+                if EpisodeLog.load_npz(npz).seed != seed:
+                    raise ValueError(f"{npz} holds another trial")
+            except Exception:  # truncated, corrupt (any zip or npy error), another seed
+                os.replace(npz, npz.with_name(npz.name + ".corrupt"))  # kept, not lost
+                continue
             done.add(seed)
     return out, done
 
@@ -183,16 +284,25 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
     """Run (or complete, with ``resume``) a Monte Carlo evaluation and write its outputs."""
     from pilot.eval.report import plot_profiles, plot_trajectories, write_table
 
-    saved = Arena.load(config.arena) if config.arena_is_file else None
+    out = Path(config.out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{out}: the output directory is a file")
+    above = next((p for p in out.absolute().parents if p.exists()), None)
+    if above is not None and not above.is_dir():
+        raise ConfigError(f"{out}: cannot create the output directory, {above} is a file")
+    if config.executor == "ray":
+        check_ray_address(config.ray_address)  # an unreachable cluster: one line, now
+    saved, arena_sha256 = (Arena.load_with_digest(config.arena) if config.arena_is_file
+                           else (None, None))
     if saved is not None and saved.platform != config.platform:
-        raise ConfigError(f"{config.arena} is a {saved.platform} arena, not "
-                          f"{config.platform}")
+        raise ConfigError(f"{config.arena}: a {saved.platform} arena, not {config.platform} "
+                          f"(pass --platform {saved.platform})")
     # everything is checked before a file is touched: the planner, its options and its
     # checkpoint, the arena, the vehicle and the episode settings (a first trial's start)
     start = Episode(config.arena_for(config.seed, saved), config.seed, config.platform,
                     config.episode)
     planner_for(config).reset(start.context())
-    out, done = _prepare_out(config)
+    out, done = _prepare_out(config, arena_sha256)
     seeds = [config.seed + i for i in range(config.trials)]
     _execute(config, [s for s in seeds if s not in done], saved, out)
 

@@ -28,13 +28,18 @@ student planner would.
   of the student planner), a piecewise Bézier of M segments of T_s s (its t = 0 is now); so
   zeros hold the vehicle where it is, and ``action[..., 0] = v·t`` flies straight ahead
   along the heading at v m/s, level whatever the tilt. Bounds: ±2 · max speed · M·T_s m
-  per coordinate.
+  per coordinate. A finite action outside these bounds is **clipped** to them (as
+  Gymnasium's ``ClipAction`` would; an RL agent's Gaussian sample may stray past them) and
+  ``info["action_clipped"]`` is True; the plan flown is the clipped one. An action that is
+  not M·(m+1)·n numbers, or holds a NaN or an infinity, is refused with one
+  :class:`~pilot.errors.ConfigError` (a ``ValueError``) and the episode is left as it was.
 - Reward (our choice; the paper trains by imitation): metres of progress toward the goal
   per step, +10 on success, −10 on a collision or leaving the bounds.
 - ``terminated`` on success, collision or out-of-bounds; ``truncated`` on the time limit.
 - ``reset(seed=s)`` flies ``make_arena(platform, arena, s)`` with sensor seed ``s``; its
   ``info`` holds ``seed``. ``step``'s ``info``: ``outcome`` (None while flying) and
-  ``control_points_w`` float64[M, m+1, n], the world-frame plan the action was flown as (m).
+  ``control_points_w`` float64[M, m+1, n], the world-frame plan the action was flown as (m),
+  and ``action_clipped`` (whether the action was clipped to ``action_space``).
 """
 
 from __future__ import annotations
@@ -105,12 +110,29 @@ class PilotEnv(gym.Env):
         self._last = self.episode.reset()
         return self._obs(self._last), {"seed": trial_seed}
 
+    def check_action(self, action: Any) -> tuple[np.ndarray, bool]:
+        """The action as float64[M, m+1, n] control points clipped to ``action_space``, and
+        whether it was clipped; one ConfigError for a wrong size, non-numbers or a NaN/inf."""
+        shape = self.basis.shape
+        try:
+            points = np.asarray(action, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"action must be {int(np.prod(shape))} numbers (control points "
+                              f"{list(shape)}), got {type(action).__name__}") from None
+        if points.size != int(np.prod(shape)):
+            raise ConfigError(f"action must have shape {list(shape)} (or "
+                              f"{int(np.prod(shape))} numbers), got {list(points.shape)}")
+        points = points.reshape(shape)
+        if not np.all(np.isfinite(points)):
+            raise ConfigError("action control points must be finite (found NaN or inf)")
+        low, high = self.action_space.low, self.action_space.high
+        clipped = bool(np.any((points < low) | (points > high)))
+        return (np.clip(points, low, high) if clipped else points), clipped
+
     def step(self, action):
         if self.episode is None or self.episode.done:
             raise RuntimeError("call reset() before step()")
-        points_h = np.asarray(action, dtype=float).reshape(self.basis.shape)
-        if not np.all(np.isfinite(points_h)):
-            raise ConfigError("action control points must be finite")
+        points_h, clipped = self.check_action(action)
         obs = self._last
         points_w = action_to_world(points_h, obs)
         plan = Plan(trajectory=PiecewiseBezier(points_w, self.basis.segment_duration))
@@ -122,7 +144,7 @@ class PilotEnv(gym.Env):
         reward += TERMINAL_REWARD.get(outcome, 0.0)
         terminated = outcome in ("success", "collision", "out_of_bounds")
         truncated = outcome == "timeout"
-        info = {"outcome": outcome, "control_points_w": points_w}
+        info = {"outcome": outcome, "control_points_w": points_w, "action_clipped": clipped}
         return self._obs(self._last), reward, terminated, truncated, info
 
 

@@ -127,10 +127,12 @@ class EpisodeLog:
             with np.load(path) as data:
                 meta = json.loads(str(data["meta"]))
                 arrays = {k: data[k] for k in ARRAYS}
-        except (OSError, ValueError, KeyError) as err:
-            raise ConfigError(f"{path}: not a readable episode log ({err})") from None
-        return cls(meta["seed"], meta["platform"], meta["arena"], np.array(meta["start"]),
-                   np.array(meta["goal"]), outcome=meta["outcome"], planner=meta["planner"],
-                   fallbacks=meta["fallbacks"],
-                   nonfinite_pixels=meta.get("nonfinite_pixels", 0), _n=len(arrays["t"]),
-                   **arrays)
+            return cls(meta["seed"], meta["platform"], meta["arena"], np.array(meta["start"]),
+                       np.array(meta["goal"]), outcome=meta["outcome"],
+                       planner=meta["planner"], fallbacks=meta["fallbacks"],
+                       nonfinite_pixels=meta.get("nonfinite_pixels", 0), _n=len(arrays["t"]),
+                       **arrays)
+        except Exception as err:  # zip, zlib, EOF, JSON and key errors of a damaged file
+            why = " ".join(str(err).split())[:120]
+            raise ConfigError(f"{path}: not a readable episode log "
+                              f"({type(err).__name__}: {why})") from None

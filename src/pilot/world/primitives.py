@@ -4,6 +4,13 @@ Each primitive gives an exact signed distance (negative inside), an exact ray in
 and a surface point cloud at a chosen spacing (the expert's privileged map). World frame,
 metres. The numerics live in :mod:`pilot.world.kernels`; :class:`pilot.world.Arena` packs
 many primitives into one call.
+
+Sane sizes (checked on creation, so a loaded file and a generated arena obey the same rule):
+every size — a cylinder's radius and height, a box's edges — lies in
+[``MIN_SIZE_M``, ``MAX_SIZE_M``] = [1 mm, 1 km], every centre coordinate within
+±``MAX_COORDINATE_M`` = 10 km of the origin, a cylinder's axis a finite non-zero vector
+(normalised) and a box's yaw within ±``MAX_YAW_RAD`` = 1000 rad; anything else is one
+:class:`~pilot.errors.ConfigError` naming the field.
 """
 
 from __future__ import annotations
@@ -18,6 +25,55 @@ import numpy as np
 from pilot.errors import ConfigError
 from pilot.validation import check_points, check_rays, field_number, field_vector
 from pilot.world import kernels
+
+MIN_SIZE_M = 1e-3
+MAX_SIZE_M = 1000.0
+MAX_COORDINATE_M = 10_000.0
+MAX_YAW_RAD = 1000.0  # beyond this cos/sin lose precision for nothing
+
+
+def _size(value: Any, name: str) -> float:
+    """A size (m) in [MIN_SIZE_M, MAX_SIZE_M], else ConfigError naming the field."""
+    x = field_number(value, name, positive=True)
+    if not MIN_SIZE_M <= x <= MAX_SIZE_M:
+        raise ConfigError(f"field '{name}' must be between {MIN_SIZE_M:g} m and "
+                          f"{MAX_SIZE_M:g} m, got {value!r}")
+    return x
+
+
+def _sizes(value: Any, name: str) -> np.ndarray:
+    """float[3] sizes (m), each in [MIN_SIZE_M, MAX_SIZE_M] (read-only)."""
+    v = field_vector(value, name, 3)
+    if not np.all((v >= MIN_SIZE_M) & (v <= MAX_SIZE_M)):
+        raise ConfigError(f"field '{name}' must hold sizes between {MIN_SIZE_M:g} m and "
+                          f"{MAX_SIZE_M:g} m, got {v.tolist()}")
+    return v
+
+
+def _position(value: Any, name: str) -> np.ndarray:
+    """float[3] world point (m) within ±MAX_COORDINATE_M of the origin (read-only)."""
+    v = field_vector(value, name, 3)
+    if not np.all(np.abs(v) <= MAX_COORDINATE_M):
+        raise ConfigError(f"field '{name}' must lie within ±{MAX_COORDINATE_M:g} m of the "
+                          f"origin, got {v.tolist()}")
+    return v
+
+
+def _direction(value: Any, name: str) -> np.ndarray:
+    """A unit float[3] from a finite non-zero vector (scaled first, so neither a huge nor a
+    tiny vector overflows or vanishes)."""
+    v = field_vector(value, name, 3)
+    scale = np.max(np.abs(v))
+    if not scale > 0:
+        raise ConfigError(f"field '{name}' must be a non-zero vector, got {v.tolist()}")
+    with np.errstate(over="ignore", under="ignore"):
+        norm = np.linalg.norm(v)
+    if not (np.isfinite(norm) and norm > 1e-150):  # rescaled only when the norm would
+        v = v / scale  # overflow or underflow, so a saved unit axis reloads bit for bit
+        norm = np.linalg.norm(v)
+    v = v / norm
+    v.setflags(write=False)
+    return v
 
 
 def _orthonormal_pair(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -99,15 +155,10 @@ class Cylinder(Primitive):
     type_name: ClassVar[str] = "cylinder"
 
     def __post_init__(self) -> None:
-        center = field_vector(self.center, "center", 3)
-        axis = field_vector(self.axis, "axis", 3)
-        norm = np.linalg.norm(axis)
-        if not norm > 0:
-            raise ConfigError("field 'axis' must be a non-zero vector")
-        object.__setattr__(self, "center", center)
-        object.__setattr__(self, "axis", axis / norm)
-        object.__setattr__(self, "radius", field_number(self.radius, "radius", positive=True))
-        object.__setattr__(self, "height", field_number(self.height, "height", positive=True))
+        object.__setattr__(self, "center", _position(self.center, "center"))
+        object.__setattr__(self, "axis", _direction(self.axis, "axis"))
+        object.__setattr__(self, "radius", _size(self.radius, "radius"))
+        object.__setattr__(self, "height", _size(self.height, "height"))
 
     def packed(self) -> np.ndarray:
         return np.array([*self.center, *self.axis, self.radius, self.height / 2])
@@ -157,12 +208,15 @@ class Box(Primitive):
     type_name: ClassVar[str] = "box"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", field_vector(self.center, "center", 3))
+        object.__setattr__(self, "center", _position(self.center, "center"))
         size = field_vector(self.size, "size", 3)
         if not np.all(size > 0):
             raise ConfigError(f"field 'size' must be positive, got {size.tolist()}")
-        object.__setattr__(self, "size", size)
-        object.__setattr__(self, "yaw", field_number(self.yaw, "yaw"))
+        object.__setattr__(self, "size", _sizes(size, "size"))
+        yaw = field_number(self.yaw, "yaw")
+        if not abs(yaw) <= MAX_YAW_RAD:
+            raise ConfigError(f"field 'yaw' must be within ±{MAX_YAW_RAD:g} rad, got {yaw!r}")
+        object.__setattr__(self, "yaw", yaw)
 
     @property
     def rotation(self) -> np.ndarray:
@@ -216,4 +270,7 @@ def primitive_from_dict(d: dict[str, Any]) -> Primitive:
                                                                                   "size"}
     if required - given:
         raise ConfigError(f"missing field(s) {sorted(required - given)} for a {kind}")
-    return cls(**{k: d[k] for k in given})
+    try:
+        return cls(**{k: d[k] for k in given})
+    except OverflowError:  # an integer too large for a float (e.g. 1e400 written out)
+        raise ConfigError(f"a number of this {kind} is too large") from None
