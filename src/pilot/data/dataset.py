@@ -22,8 +22,11 @@ key                               shape             meaning
 ================================  ================  ==============================================
 
 The polytope right-hand sides and the minimum speed are the same for every step:
-:attr:`DemoDataset.bounds`. The arrays are read into memory once (chunk by chunk; a
-corrupt chunk raises :class:`~pilot.data.store.DatasetError` naming it).
+:attr:`DemoDataset.bounds`. The arrays are read into memory once, chunk by chunk, after the
+cheap part of :meth:`~pilot.data.store.DemoStore.check` (attributes, array presence, dtypes
+and shapes, ``meta/`` consistency): a store that fails it, a corrupt or missing chunk, or a
+non-finite value raises one :class:`~pilot.errors.DatasetError` line naming the store and
+the array, never a ``KeyError`` or garbage in a batch.
 """
 
 from __future__ import annotations
@@ -58,12 +61,16 @@ class DemoDataset(torch.utils.data.Dataset):
         if not isinstance(history, int) or history < 1:
             raise ConfigError(f"history must be a positive integer, got {history!r}")
         self.store = store = DemoStore(path)
+        store.verify(full=False)
         self.history = history
         self.ends = ends = store.episode_ends()  # int[E] exclusive end step per episode
         self.starts = starts = np.concatenate([[0], ends[:-1]])
         chosen = np.arange(len(ends)) if episodes is None else np.asarray(episodes, dtype=int)
+        if chosen.ndim != 1:
+            raise ConfigError(f"episodes must be a list of episode indices, got {episodes!r}")
         if len(chosen) and (chosen.min() < 0 or chosen.max() >= len(ends)):
-            raise ConfigError(f"{store.path} has {len(ends)} episodes; asked for {chosen.max()}")
+            bad = chosen.min() if chosen.min() < 0 else chosen.max()
+            raise ConfigError(f"{store.path} has {len(ends)} episodes; asked for {bad}")
         if success_only:
             outcomes = store.read("episode_outcome")
             chosen = chosen[outcomes[chosen] == OUTCOMES.index("success")]
@@ -80,7 +87,7 @@ class DemoDataset(torch.utils.data.Dataset):
             steps.append(np.arange(starts[e], ends[e]))
         index = np.concatenate(steps) if steps else np.zeros(0, dtype=np.int64)
         self.index = index[~fallback[index]] if skip_fallbacks else index
-        bounds = store.attrs["bounds"]
+        bounds = store.bounds
         #: velocity and acceleration facet bounds (float[F]) and the minimum speed (m/s)
         self.bounds = {"velocity": np.asarray(bounds["velocity"], dtype=np.float32),
                        "acceleration": np.asarray(bounds["acceleration"], dtype=np.float32),

@@ -48,6 +48,29 @@ STEP_ARRAYS: dict[str, tuple[str, str]] = {
     "fallback": ("bool", "[T] the expert fell back (no QP solution) at this step"),
 }
 
+#: name → the shape of one row (the axes after the step axis): a number is a fixed size, a
+#: name a size that every array naming it shares within a store (what the descriptions of
+#: :data:`STEP_ARRAYS` write after ``[T, …``). The expert's half-space sample count (``H``)
+#: and the acceleration command count (``Ha``) are equal by default but set apart (the
+#: expert's ``horizon_samples`` and the planning rate), so they are not tied together.
+STEP_ROWS: dict[str, tuple[str | int, ...]] = {
+    "depth_mm": ("h", "w"),
+    "time_s": (),
+    "velocity_h": (3,),
+    "acceleration_h": (3,),
+    "goal_h": (3,),
+    "position_w": (3,),
+    "rotation_wb": (3, 3),
+    "control_points_h": ("M", "m+1", "n"),
+    "accel_cmd_h": ("Ha", "n"),
+    "halfspace_normals_h": ("H", "K", "n"),
+    "halfspace_offsets_h": ("H", "K"),
+    "velocity_normals_h": ("F", "n"),
+    "acceleration_normals_h": ("F", "n"),
+    "headings_h": ("J", "n"),
+    "fallback": (),
+}
+
 
 @dataclass
 class Demonstration:

@@ -7,6 +7,22 @@ depend on them. Re-running the same command on an existing store resumes after i
 committed episode; a larger ``--episodes`` extends it; any other change of settings is
 refused. Episodes that end in a collision are kept and marked (``meta/episode_outcome``).
 
+Settings are compared by content, not spelling: the output path is not part of them (``d.zarr``,
+``./d.zarr``, ``d.zarr/``, its absolute path or a symlink to it are one store, whose log is
+next to the resolved directory), and planner and vehicle options are compared with their
+defaults filled in (``--planner-option obstacle_points=nearest``, the default, is the run
+without it), as is the default goal tolerance.
+
+Before an existing store is extended (or reported as complete) it is checked
+(:meth:`~pilot.data.store.DemoStore.resume`): in full when it holds at most
+:data:`~pilot.data.store.RESUME_FULL_CHECK_BYTES` of committed data (a second or so), else
+the cheap part — attributes, meta arrays, shapes, the chunk files' presence and the last
+chunk of each array; ``pilot dataset check`` reads the rest. A store that fails is refused
+with one line and left as it is. An episode whose arrays hold a NaN or an infinity is never
+committed: the run stops with one line naming its seed, the array and the step, keeping what
+was committed. The expert does not produce one (its unused half-space slots are stored as
+zeros), so such a value is a bug to report, not data to keep or patch.
+
 Beside the store, ``<out>.log`` gets one line per committed episode (with timings, which
 are not part of the store).
 """
@@ -16,18 +32,20 @@ from __future__ import annotations
 import json
 import time
 from contextlib import closing
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 from pilot.data.schema import Demonstration
 from pilot.data.store import DemoStore
-from pilot.errors import ConfigError
+from pilot.errors import ConfigError, PilotError
 from pilot.parallel import EXECUTORS, map_unordered
 from pilot.planners import make as make_planner
+from pilot.planners import planner_class
 from pilot.rollout.record import record_demonstration
-from pilot.sim.episode import EpisodeConfig, typed_options
-from pilot.validation import check_choice, fingerprint
+from pilot.sim.episode import GOAL_TOLERANCE_M, EpisodeConfig, typed_options
+from pilot.validation import check_choice, coerce_options, fingerprint
+from pilot.vehicles import VEHICLES
 from pilot.world import PLATFORMS, make_arena
 
 # settings that do not change the store's contents
@@ -85,6 +103,49 @@ class CollectConfig:
         return fingerprint(self, RUN_ONLY)
 
 
+def _filled(options_type: type, options: Any, what: str) -> Any:
+    """``options`` with every field of ``options_type`` (the defaults filled in), as JSON
+    data; ``options`` as they are when they do not build one."""
+    try:
+        built = options_type(**coerce_options(options_type, options, what))
+    except (PilotError, TypeError, ValueError):
+        return options
+    return json.loads(json.dumps(asdict(built), default=str))
+
+
+def settings_content(settings: dict[str, Any]) -> dict[str, Any]:
+    """What a :meth:`CollectConfig.fingerprint` means, for comparing two runs: planner and
+    vehicle options with their defaults filled in, the platform's default goal tolerance
+    written out. Unknown names are left as they are (and so compare by spelling)."""
+    out = json.loads(json.dumps(settings, default=str))
+    if not isinstance(out.get("planner_options"), dict):
+        return out
+    try:
+        options_type = planner_class(out["planner"]).options_type
+    except (PilotError, KeyError, TypeError):
+        pass
+    else:
+        out["planner_options"] = _filled(options_type, out["planner_options"],
+                                         f"planner {out['planner']!r}")
+    episode, platform = out.get("episode"), out.get("platform")
+    if isinstance(episode, dict) and platform in VEHICLES:
+        if isinstance(episode.get("vehicle"), dict):
+            episode["vehicle"] = _filled(VEHICLES[platform][1], episode["vehicle"],
+                                         f"{platform} vehicle")
+        if not episode.get("goal_tolerance_m"):  # None or 0: the platform's default
+            episode["goal_tolerance_m"] = GOAL_TOLERANCE_M[platform]
+    return out
+
+
+def log_path(out: str | Path) -> Path:
+    """``<out>.log``, beside the resolved store directory (the same file whatever the
+    spelling of ``out``)."""
+    resolved = Path(out).resolve()
+    if not resolved.name:
+        raise ConfigError(f"--out {out} names no store directory")
+    return resolved.with_suffix(".log")
+
+
 @dataclass
 class CollectResult:
     store: DemoStore
@@ -127,19 +188,19 @@ def collect(config: CollectConfig) -> CollectResult:
     make_arena(config.platform, config.arena, config.seed)
     out = Path(config.out)
     fingerprint = config.fingerprint()
-    store = DemoStore.resume(out, fingerprint)
+    store = DemoStore.resume(out, fingerprint, config.episodes, settings_content)
     done = store.committed.episodes if store else 0
     todo = list(range(done, config.episodes))
     result = CollectResult(store, 0, 0.0, 0.0, 0.0, 0)
     if not todo:
         return result
-    out.parent.mkdir(parents=True, exist_ok=True)
-    log_path = out.with_suffix(".log")
+    log_file = log_path(out)
+    log_file.parent.mkdir(parents=True, exist_ok=True)
     waiting: dict[int, Demonstration] = {}
     next_index = todo[0]
     results = map_unordered(collect_episode, [(config, i) for i in todo], config.workers,
                             config.executor, config.ray_address)
-    with closing(results), open(log_path, "a") as log, \
+    with closing(results), open(log_file, "a") as log, \
             tqdm(total=config.episodes, initial=done, desc=f"collect {config.arena}",
                  unit="episode", disable=not config.progress) as bar:
         for demo in results:

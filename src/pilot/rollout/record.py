@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from pilot.data.schema import STEP_ARRAYS, Demonstration
-from pilot.errors import ConfigError
+from pilot.errors import ConfigError, NonFiniteError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.planners.base import Plan, Planner
 from pilot.sim.episode import Episode, EpisodeConfig
@@ -55,6 +55,11 @@ def record_demonstration(planner: Planner, arena: Arena, seed: int,
     stream, while the expert's unperturbed plan is recorded — so the data holds the
     expert's corrections from states a little off its own path, the states an imitating
     student drifts into.
+
+    Raises:
+        NonFiniteError: a depth frame with a NaN or an infinity (stored as uint16 it would
+            read as an invalid pixel); the other arrays are checked when the store takes the
+            episode (:meth:`pilot.data.store.DemoStore.append`).
     """
     episode = Episode(arena, seed, config=config)
     observation = episode.reset()
@@ -81,7 +86,12 @@ def record_demonstration(planner: Planner, arena: Arena, seed: int,
         r_hw = observation.rotation_wh.T[:n, :n]  # world → heading frame, plan dimensions
         p0 = observation.position_w[:n]
         trajectory = plan.trajectory
-        rows["depth_mm"].append(np.clip(np.round(observation.depth_m[-1] * 1000.0), 0, 65535))
+        depth = observation.depth_m[-1]
+        if not np.all(np.isfinite(depth)):  # the uint16 cast would hide it as 0 (invalid)
+            raise NonFiniteError(f"episode seed {seed}: depth_m is not finite at step "
+                                 f"{len(rows['time_s'])} ({int(np.sum(~np.isfinite(depth)))} "
+                                 f"pixels); the camera gives finite depth, 0 where invalid")
+        rows["depth_mm"].append(np.clip(np.round(depth * 1000.0), 0, 65535))
         rows["time_s"].append(observation.time_s)
         rows["velocity_h"].append(observation.velocity_h)
         rows["acceleration_h"].append(observation.acceleration_h)
