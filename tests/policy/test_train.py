@@ -216,3 +216,20 @@ def test_non_finite_config_values_are_refused(field, value):
     given = {"obstacle": value} if field == "loss" else value
     with pytest.raises(ConfigError, match=field):
         TrainConfig(policy=TINY, **{field: given})
+
+
+def test_a_run_killed_in_its_first_epoch_does_not_block_a_plain_rerun(small_store, tmp_path,
+                                                                       monkeypatch):
+    import pilot.policy.train as train_module
+
+    def dies(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(train_module, "_step_loss", dies)
+    run = config(small_store, tmp_path / "stub", 1)
+    with pytest.raises(KeyboardInterrupt):
+        train(run, progress=False)
+    monkeypatch.undo()
+    assert (tmp_path / "stub" / "config.json").exists()  # a stub without a training state
+    assert train(run, progress=False).epochs == 1  # no --resume needed, none refused
+    assert train(run, resume=True, progress=False).epochs == 1  # nothing left to do
