@@ -3,15 +3,20 @@
 The error boundary: every bad input — a mistyped argument, an unknown name, a malformed
 option or config, a missing or corrupt file, a command that needs an extra that is not
 installed — is one line ``pilot: error: …`` on stderr and exit status 2 (a usage block only
-with ``--help``). An interrupt keeps what was written and exits 130.
+with ``--help``). An interrupt — Ctrl-C (SIGINT) or SIGTERM, to this process or its process
+group — stops the command at once: one line ``pilot: interrupted; …`` on stderr saying what
+is kept, and exit status 130 (:func:`stop_signals`).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -75,9 +80,72 @@ def parse_options(pairs: Sequence[str], flag: str) -> dict[str, str]:
     return options
 
 
+#: the stop signals this process received while a command ran (see stop_signals)
+_received: list[int] = []
+#: the multiprocessing children this process had before the command, which it leaves alone
+_spared: set[int | None] = set()
+
+
+def _stop_workers() -> None:
+    """Terminate the multiprocessing children the command started (the pool's workers).
+    They write nothing, and a signal sent to this process alone would otherwise let each of
+    them finish its trial or episode first."""
+    import multiprocessing
+
+    for child in multiprocessing.active_children():
+        if child.pid not in _spared:
+            child.terminate()
+
+
+def _on_stop_signal(signum: int, frame) -> None:
+    first = not _received
+    _received.append(signum)
+    if first:  # a later one finds the command already stopping
+        _stop_workers()
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+@contextmanager
+def stop_signals() -> Iterator[None]:
+    """While a command runs, SIGTERM stops it as Ctrl-C does: both raise KeyboardInterrupt
+    in this process (whatever it computes: Python checks for signals between bytecodes, and
+    the expert's QP re-raises the Ctrl-C that OSQP catches during a solve) and terminate
+    the worker processes; a second signal while the command stops is ignored. A signal
+    that is ignored when ``main`` starts stays ignored; the previous handlers come back
+    after the command."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers can only be set in the main thread
+        return
+    defaults = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL}
+    previous = {sig: signal.getsignal(sig) for sig in defaults}
+    import multiprocessing
+
+    _received.clear()
+    _spared.clear()
+    _spared.update(child.pid for child in multiprocessing.active_children())
+    for sig, default in defaults.items():
+        if previous[sig] is default:
+            signal.signal(sig, _on_stop_signal)
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            if handler is not None:
+                signal.signal(sig, handler)
+
+
 def _interrupted(err: BaseException, what_is_kept: str) -> int:
-    """One line for a Ctrl-C or a dead worker; exit status 130."""
-    why = "interrupted" if isinstance(err, KeyboardInterrupt) else "a worker died"
+    """One line for a stop signal or a dead worker; exit status 130.
+
+    An interrupt that lands in a zarr write leaves that write's task on zarr's I/O loop,
+    which asyncio reports at exit ("Task was destroyed but it is pending!"); the store's
+    commit protocol makes that harmless, so asyncio's errors are not shown from here on.
+    """
+    import logging
+
+    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
+    signalled = isinstance(err, KeyboardInterrupt) or bool(_received)
+    why = "interrupted" if signalled else "a worker died"
     print(f"pilot: {why}; {what_is_kept}", file=sys.stderr)
     return 130
 
@@ -150,10 +218,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
                               epochs=args.epochs)
     try:
         result = train(config, resume=args.resume, progress=not args.no_progress)
-    except KeyboardInterrupt:
-        print(f"pilot: interrupted; finished epochs are kept in {config.out}; re-run with "
-              f"--resume to continue", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:
+        return _interrupted(err, f"finished epochs are kept in {config.out}; re-run with "
+                                 f"--resume to continue")
     last = result.history[-1] if result.history else {}
     scores = ", ".join(f"{k} {v:.4f}" for k, v in last.items() if k.startswith("val_"))
     print(f"trained {result.epochs} epochs in {result.wall_s:.0f} s; {scores}; wrote "
@@ -164,9 +231,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from pilot.demo import run_demo
 
-    summary = run_demo(args.out, trials=args.trials, seed=args.seed, arena=args.arena,
-                       checkpoint=args.checkpoint, workers=args.workers,
-                       progress=not args.no_progress)
+    try:
+        summary = run_demo(args.out, trials=args.trials, seed=args.seed, arena=args.arena,
+                           checkpoint=args.checkpoint, workers=args.workers,
+                           progress=not args.no_progress)
+    except (KeyboardInterrupt, BrokenProcessPool) as err:
+        return _interrupted(err, f"nothing is kept (pilot demo has no resume; running it "
+                                 f"again replaces {args.out})")
     print(summary["table"], end="")
     print(f"wrote {Path(args.out) / 'demo.png'} and {Path(args.out) / 'summary.json'}")
     return 0
@@ -288,14 +359,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one command; bad input is one line on stderr and exit status 2."""
-    try:
-        args = build_parser().parse_args(argv)
-        return args.func(args)
-    except (PilotError, OSError) as err:
-        message = " ".join(str(err).split())  # one line, whatever the message held
-        print(f"pilot: error: {message}", file=sys.stderr)
-        return 2
+    """Run one command; bad input is one line on stderr and exit status 2, an interrupt
+    one line and exit status 130."""
+    command = "the command"
+    with stop_signals():
+        try:
+            args = build_parser().parse_args(argv)
+            command = f"pilot {args.command}"
+            return args.func(args)
+        except (PilotError, OSError) as err:
+            message = " ".join(str(err).split())  # one line, whatever the message held
+            print(f"pilot: error: {message}", file=sys.stderr)
+            return 2
+        except (KeyboardInterrupt, BrokenProcessPool) as err:  # outside a command's own
+            return _interrupted(err, f"{command} did not finish; run it again")
 
 
 if __name__ == "__main__":

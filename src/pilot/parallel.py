@@ -69,11 +69,26 @@ def _init_ray(ray: Any, address: str | None) -> None:
 
 def _init_worker() -> None:
     import os
+    import signal
 
     import numba
 
+    # the parent stops the pool (a Ctrl-C to the process group would otherwise print a
+    # traceback from every idle worker); OSQP still catches one inside a solve, which then
+    # fails that job only
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
     numba.set_num_threads(1)  # one process per core already
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # read by torch when a planner imports it
+
+
+def _terminate_workers(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool's worker processes now (``terminate_workers`` from Python 3.14 on)."""
+    if hasattr(pool, "terminate_workers"):
+        pool.terminate_workers()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
 
 
 def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 1,
@@ -83,7 +98,8 @@ def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 
     ``executor="process"`` with ``workers == 1`` runs in this process; with more, a spawn
     pool of ``workers`` processes. ``"ray"`` submits every job to Ray (a local instance, or
     the cluster at ``ray_address``), which schedules them on its own cores. Close the
-    iterator (``contextlib.closing``) to cancel what has not started.
+    iterator (``contextlib.closing``) to cancel what has not started; a pool's running jobs
+    are then stopped too (its workers terminated), as on an interrupt or an error.
     """
     check_choice(executor, EXECUTORS, "executor")
     if executor == "ray":
@@ -114,6 +130,7 @@ def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in finished:
                     yield future.result()
-        finally:
-            for future in pending:
-                future.cancel()
+        except BaseException:  # an interrupt, an error, or the caller closing early
+            # the pool marks what has not run as failed (cancelling first would race that)
+            _terminate_workers(pool)  # running jobs are not waited for
+            raise
