@@ -277,3 +277,26 @@ def test_an_unreachable_address_is_refused_even_with_ray_running(local_ray):
 
     with pytest.raises(ConfigError, match=r"cannot reach a Ray cluster at 127\.0\.0\.1:1 "):
         list(map_unordered(abs, [(-1,)], executor="ray", ray_address="127.0.0.1:1"))
+
+
+def test_starting_ray_keeps_the_callers_sigterm_handler():
+    """Ray's driver installs a SIGTERM handler that exits at once; pilot's (stop as on
+    Ctrl-C, one line, exit 130) must survive it."""
+    import signal
+    import sys
+
+    from pilot.parallel import _init_ray
+
+    class RayThatTakesSigterm:
+        def init(self, **kwargs):
+            signal.signal(signal.SIGTERM, lambda *args: sys.exit(15))
+
+    def ours(*args):
+        return None
+
+    saved = signal.signal(signal.SIGTERM, ours)
+    try:
+        _init_ray(RayThatTakesSigterm(), None)
+        assert signal.getsignal(signal.SIGTERM) is ours
+    finally:
+        signal.signal(signal.SIGTERM, saved)

@@ -231,7 +231,20 @@ def test_a_stop_signal_mid_run_exits_130_and_resumes_to_the_uninterrupted_result
     assert set(stdout.splitlines()) <= {"Solver interrupted"}, stdout
 
 
-def test_sigterm_raises_keyboard_interrupt_once_and_the_handlers_come_back():
+@pytest.fixture
+def default_handlers():
+    """SIGINT and SIGTERM as a fresh ``pilot`` process has them (a Ray instance that an
+    earlier test started in this process installs its own SIGTERM handler, which
+    ``stop_signals`` rightly leaves alone), restored afterwards."""
+    saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    yield
+    for sig, handler in saved.items():
+        signal.signal(sig, handler)
+
+
+def test_sigterm_raises_keyboard_interrupt_once_and_the_handlers_come_back(default_handlers):
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     with pytest.raises(KeyboardInterrupt), stop_signals():
         os.kill(os.getpid(), signal.SIGTERM)

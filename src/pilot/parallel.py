@@ -58,13 +58,23 @@ def check_ray_address(address: str | None) -> None:
 
 
 def _init_ray(ray: Any, address: str | None) -> None:
-    """``ray.init`` on ``address``; its refusal as one line."""
+    """``ray.init`` on ``address``; its refusal as one line. Ray installs a SIGTERM handler
+    of its own (``sys.exit``); the caller's is put back, so that ``pilot`` stops on SIGTERM
+    as on Ctrl-C with Ray too."""
+    import signal
+    import threading
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    sigterm = signal.getsignal(signal.SIGTERM) if main_thread else None
     try:
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
     except (ConnectionError, RuntimeError, ValueError) as err:
         message = " ".join(str(err).split()) or type(err).__name__
         raise ConfigError(f"cannot start Ray on {address or 'this machine'}: "
                           f"{message}") from None
+    finally:
+        if sigterm is not None:
+            signal.signal(signal.SIGTERM, sigterm)
 
 
 def _init_worker() -> None:
