@@ -159,18 +159,18 @@ def references(tmp_path_factory):
             "collect_bytes": store_bytes(root / "q.zarr")}
 
 
-@pytest.mark.parametrize(("name", "workers", "signame", "index"), CASES,
-                         ids=[f"{n}-w{w}-{s}-{i}" for n, w, s, i in CASES])
-def test_a_stop_signal_mid_run_exits_130_and_resumes_to_the_uninterrupted_result(
-        tmp_path, references, name, workers, signame, index):
-    out = tmp_path / ("evaluate" if name == "evaluate" else "q.zarr")
-    args = command(name, out, workers)
-    (tmp_path / "site").mkdir()
-    (tmp_path / "site" / "sitecustomize.py").write_text(SITECUSTOMIZE)
-    flags_path = tmp_path / "solve-flags"
+def interrupt(run_dir: Path, args: list[str], name: str, signame: str, extra_solves: int):
+    """Start ``pilot`` on ``args``, send ``signame`` to its process group ``extra_solves``
+    solves after its first trial or episode (SIGINT: inside a solve), and wait for it.
+    Returns (process, stdout, stderr, wall s, whether OSQP caught it in a solve), or None
+    when the run finished before the signal could reach it (nothing was tested)."""
+    out = Path(args[args.index("--out") + 1])
+    (run_dir / "site").mkdir()
+    (run_dir / "site" / "sitecustomize.py").write_text(SITECUSTOMIZE)
+    flags_path = run_dir / "solve-flags"
     flags_path.write_bytes(bytes(FLAGS_SIZE))
     env = {**os.environ, "PILOT_TEST_SOLVE_FLAGS": str(flags_path),
-           "PYTHONPATH": os.pathsep.join([str(tmp_path / "site"),
+           "PYTHONPATH": os.pathsep.join([str(run_dir / "site"),
                                           *filter(None, [os.environ.get("PYTHONPATH")])])}
     with open(flags_path, "r+b") as file:
         flags = mmap.mmap(file.fileno(), 0)
@@ -188,23 +188,45 @@ def test_a_stop_signal_mid_run_exits_130_and_resumes_to_the_uninterrupted_result
                and time.monotonic() < deadline):
             time.sleep(0.01)
         # a few solves into what follows the first trial or episode (at least 82 solves) ...
-        target = solves() + random.Random(index).randrange(16)
+        target = solves() + extra_solves
         while solves() < target and process.poll() is None and time.monotonic() < deadline:
             time.sleep(0.001)
         if signame == "SIGINT":  # ... in the middle of a solve (3 ms on average)
             while (flags.find(b"\x01", 0, SLOTS) < 0 and process.poll() is None
                    and time.monotonic() < deadline):
                 pass
-        assert process.poll() is None, "the run ended before it could be interrupted"
+        if process.poll() is not None:
+            process.communicate()
+            return None
         os.killpg(process.pid, getattr(signal, signame))
         stdout, stderr = process.communicate(timeout=60)
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
             process.wait()
-    stopped_s = time.monotonic() - started
     in_solve = flags.find(b"\x01", SLOTS, 2 * SLOTS) >= 0
     flags.close()
+    if process.returncode == 0 and finished(name, out) == (
+            TRIALS if name == "evaluate" else EPISODES):
+        return None  # it exited between the last check and the signal
+    return process, stdout, stderr, time.monotonic() - started, in_solve
+
+
+@pytest.mark.parametrize(("name", "workers", "signame", "index"), CASES,
+                         ids=[f"{n}-w{w}-{s}-{i}" for n, w, s, i in CASES])
+def test_a_stop_signal_mid_run_exits_130_and_resumes_to_the_uninterrupted_result(
+        tmp_path, references, name, workers, signame, index):
+    # a run that finishes before the signal tests nothing: it is tried again, sooner
+    for attempt, extra in enumerate((random.Random(index).randrange(16), 0, 0)):
+        run_dir = tmp_path / f"attempt{attempt}"
+        run_dir.mkdir()
+        out = run_dir / ("evaluate" if name == "evaluate" else "q.zarr")
+        args = command(name, out, workers)
+        interrupted = interrupt(run_dir, args, name, signame, extra)
+        if interrupted is not None:
+            break
+    assert interrupted is not None, "three runs each ended before they could be interrupted"
+    process, stdout, stderr, stopped_s, in_solve = interrupted
     assert process.returncode == 130, stderr
     line = f"pilot: interrupted; {KEPT[name].format(out=out)}"
     print(f"{name} --workers {workers} {signame}: exit 130 after {stopped_s:.1f} s"
@@ -213,9 +235,9 @@ def test_a_stop_signal_mid_run_exits_130_and_resumes_to_the_uninterrupted_result
 
     kept = finished(name, out)
     total = TRIALS if name == "evaluate" else EPISODES
-    assert 1 <= kept < total, "interrupted after the last trial or episode"
+    assert 1 <= kept <= total  # (all kept: the signal came while the last one was written)
     if name == "evaluate":  # every recorded trial is intact and nothing else was left
-        assert not (out / "summary.json").exists()
+        assert kept == total or not (out / "summary.json").exists()
         for row in (out / "trials.jsonl").read_text().splitlines():
             EpisodeLog.load_npz(out / "trials" / f"{json.loads(row)['seed']}.npz")
         assert not list((out / "trials").glob("*.tmp"))
