@@ -110,7 +110,14 @@ def onnx_runtime(checkpoint: str | Path, variant: str, threads: int,
     path = Path(checkpoint)
     if path.suffix != ".onnx":
         require_torch(f"backend=onnx with the .safetensors checkpoint {path} (an ONNX export)")
+        import json
+
         from pilot.deploy.export import export_onnx
+        from pilot.policy.checkpoint import read_metadata
+
+        found = json.loads(read_metadata(path).get("policy_config", "{}")).get("variant")
+        if found != variant:  # before the export, which takes a few seconds
+            raise CheckpointError(f"{checkpoint}: a {found!r} model, not {variant!r}")
 
         tmp = tempfile.TemporaryDirectory(prefix="pilot-onnx-")
         keep.append(tmp)
