@@ -82,26 +82,12 @@ def parse_options(pairs: Sequence[str], flag: str) -> dict[str, str]:
 
 #: the stop signals this process received while a command ran (see stop_signals)
 _received: list[int] = []
-#: the multiprocessing children this process had before the command, which it leaves alone
-_spared: set[int | None] = set()
-
-
-def _stop_workers() -> None:
-    """Terminate the multiprocessing children the command started (the pool's workers).
-    They write nothing, and a signal sent to this process alone would otherwise let each of
-    them finish its trial or episode first."""
-    import multiprocessing
-
-    for child in multiprocessing.active_children():
-        if child.pid not in _spared:
-            child.terminate()
 
 
 def _on_stop_signal(signum: int, frame) -> None:
     first = not _received
     _received.append(signum)
     if first:  # a later one finds the command already stopping
-        _stop_workers()
         raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
@@ -109,20 +95,16 @@ def _on_stop_signal(signum: int, frame) -> None:
 def stop_signals() -> Iterator[None]:
     """While a command runs, SIGTERM stops it as Ctrl-C does: both raise KeyboardInterrupt
     in this process (whatever it computes: Python checks for signals between bytecodes, and
-    the expert's QP re-raises the Ctrl-C that OSQP catches during a solve) and terminate
-    the worker processes; a second signal while the command stops is ignored. A signal
-    that is ignored when ``main`` starts stays ignored; the previous handlers come back
-    after the command."""
+    the expert's QP re-raises the Ctrl-C that OSQP catches during a solve), and the pool
+    that ``pilot.parallel.map_unordered`` unwinds terminates its workers; a second signal
+    while the command stops is ignored. A signal that is ignored when ``main`` starts stays
+    ignored; the previous handlers come back after the command."""
     if threading.current_thread() is not threading.main_thread():
         yield  # signal handlers can only be set in the main thread
         return
     defaults = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL}
     previous = {sig: signal.getsignal(sig) for sig in defaults}
-    import multiprocessing
-
     _received.clear()
-    _spared.clear()
-    _spared.update(child.pid for child in multiprocessing.active_children())
     for sig, default in defaults.items():
         if previous[sig] is default:
             signal.signal(sig, _on_stop_signal)

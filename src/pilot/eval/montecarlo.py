@@ -118,11 +118,9 @@ class EvaluateConfig:
             d["arena_sha256"] = arena_sha256 or file_sha256(self.arena, "arena file")
         checkpoint = self.options().get("checkpoint")
         if isinstance(checkpoint, str):
-            if d.get("checkpoint") is not None:
-                d["checkpoint"] = str(Path(d["checkpoint"]).resolve())
-            if isinstance(d["planner_options"].get("checkpoint"), str):
-                d["planner_options"]["checkpoint"] = str(
-                    Path(d["planner_options"]["checkpoint"]).resolve())
+            for holder in (d, d["planner_options"]):  # --checkpoint or a planner option
+                if isinstance(holder.get("checkpoint"), str):
+                    holder["checkpoint"] = str(Path(holder["checkpoint"]).resolve())
             if Path(checkpoint).is_file():
                 d["checkpoint_sha256"] = file_sha256(checkpoint, "checkpoint")
         return d

@@ -22,6 +22,7 @@ counted: ``plan.info["nonfinite_pixels"]`` per step, summed per trial by the epi
 
 from __future__ import annotations
 
+import json
 import tempfile
 from collections import deque
 from dataclasses import dataclass
@@ -102,30 +103,29 @@ class TorchStep:
             return check_output(self.model.head(window, torch.from_numpy(goal))[0].numpy())
 
 
+def _check_variant(checkpoint: str | Path, found: Any, variant: str) -> None:
+    if found != variant:
+        raise CheckpointError(f"{checkpoint}: a {found!r} model, not {variant!r}")
+
+
 def onnx_runtime(checkpoint: str | Path, variant: str, threads: int,
                  keep: list) -> Runtime:
     """A :class:`Runtime` of ``checkpoint``: an ``.onnx`` file as it is; a ``.safetensors``
     checkpoint exported first into a temporary directory (appended to ``keep``, which must
-    outlive the runtime)."""
+    outlive the runtime), its variant checked before the export (which takes seconds)."""
     path = Path(checkpoint)
     if path.suffix != ".onnx":
         require_torch(f"backend=onnx with the .safetensors checkpoint {path} (an ONNX export)")
-        import json
-
         from pilot.deploy.export import export_onnx
         from pilot.policy.checkpoint import read_metadata
 
-        found = json.loads(read_metadata(path).get("policy_config", "{}")).get("variant")
-        if found != variant:  # before the export, which takes a few seconds
-            raise CheckpointError(f"{checkpoint}: a {found!r} model, not {variant!r}")
-
+        config = json.loads(read_metadata(path).get("policy_config", "{}"))
+        _check_variant(checkpoint, config.get("variant"), variant)
         tmp = tempfile.TemporaryDirectory(prefix="pilot-onnx-")
         keep.append(tmp)
         path = export_onnx(path, Path(tmp.name) / "model.onnx")
     runtime = Runtime(path, threads=threads)
-    if runtime.config.get("variant") != variant:
-        raise CheckpointError(f"{checkpoint}: a {runtime.config.get('variant')!r} model, not "
-                              f"{variant!r}")
+    _check_variant(checkpoint, runtime.config.get("variant"), variant)
     return runtime
 
 
@@ -138,7 +138,7 @@ class StudentPlanner(Planner):
 
     def __init__(self, checkpoint: str | None = None, threads: int = 1,
                  backend: str = "onnx") -> None:
-        options = StudentOptions(checkpoint, threads, backend)
+        StudentOptions(checkpoint, threads, backend)  # the options' own checks
         if checkpoint is None:
             if self.variant != "pilot":
                 raise CheckpointError(f"planner {self.name!r} needs a checkpoint (only the "
@@ -149,7 +149,7 @@ class StudentPlanner(Planner):
         if backend == "torch":
             self.network: Runtime | TorchStep = TorchStep(checkpoint, self.variant, threads)
         else:
-            self.network = onnx_runtime(checkpoint, self.variant, options.threads, self._keep)
+            self.network = onnx_runtime(checkpoint, self.variant, threads, self._keep)
         self.config: dict[str, Any] = self.network.config
 
     def reset(self, context: EpisodeContext) -> None:
