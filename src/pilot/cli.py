@@ -210,6 +210,25 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_dagger(args: argparse.Namespace) -> int:
+    require_torch("pilot dagger")
+    from pilot.rollout.dagger import DaggerConfig, dagger
+
+    config = DaggerConfig.load(args.config, out=args.out, rounds=args.rounds,
+                               workers=args.workers, executor=args.executor,
+                               ray_address=args.ray_address,
+                               progress=False if args.no_progress else None)
+    try:
+        result = dagger(config)
+    except (KeyboardInterrupt, BrokenProcessPool) as err:
+        return _interrupted(err, f"finished rounds, committed episodes and finished epochs "
+                                 f"are kept in {config.out}; re-run the same command to "
+                                 f"resume")
+    print(f"{len(result.rounds)} rounds done; the last round's student is "
+          f"{result.out / f'round-{len(result.rounds)}' / 'model.safetensors'}")
+    return 0
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from pilot.demo import run_demo
 
@@ -320,6 +339,19 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--resume", action="store_true", help="continue an interrupted run")
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=_cmd_train)
+
+    da = sub.add_parser("dagger", help="DAgger: fly the student in training scenes, label "
+                        "every state with the expert, retrain on the aggregate")
+    da.add_argument("--config", required=True, help="DAgger config (YAML), e.g. "
+                    "configs/dagger-varied-cpu.yaml")
+    da.add_argument("--out", help="override the config's run directory")
+    da.add_argument("--rounds", type=int, help="override the config's rounds (more extends "
+                    "a finished run)")
+    da.add_argument("--workers", type=int, help="processes (the store does not change)")
+    da.add_argument("--executor", choices=["process", "ray"])
+    da.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
+    da.add_argument("--no-progress", action="store_true", help="no progress bars")
+    da.set_defaults(func=_cmd_dagger)
 
     de = sub.add_parser("demo", help="the shipped student beside the expert, with a figure")
     de.add_argument("--out", default="pilot-demo", help="output directory")

@@ -9,7 +9,7 @@ from pilot.expert.guide import (
     grid_path,
     pursuit_flight,
 )
-from pilot.expert.polytope import inner_polytope
+from pilot.geometry.polytope import inner_polytope
 from pilot.world import Arena, Cylinder, make_arena
 from pilot.world.arenas import LAYOUTS
 

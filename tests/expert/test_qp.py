@@ -4,9 +4,9 @@ the paper's formulas, evaluated with the Bézier curve itself rather than the QP
 import numpy as np
 from scipy.optimize import minimize
 
-from pilot.expert.polytope import inner_polytope
 from pilot.expert.qp import ExpertQP
 from pilot.geometry.bezier import BezierBasis, PiecewiseBezier, difference_matrix
+from pilot.geometry.polytope import inner_polytope
 
 BASIS = BezierBasis(degree=3, num_segments=2, segment_duration=0.5, dim=2)
 TIMES = np.array([0.25, 0.5, 0.75, 1.0])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,7 +22,8 @@ from pilot.sim import Episode
 from pilot.validation import coerce_options
 from pilot.world import make_arena
 
-STUDENTS = ("pilot", "pilot-s", "pilot-a", "pilot-h5", "pilot-h15")
+STUDENTS = ("pilot", "pilot-paper", "pilot-s", "pilot-a", "pilot-h5", "pilot-h15")
+SHIPPED_STUDENTS = ("pilot", "pilot-paper")
 
 
 def one_line_config_error(excinfo, *fragments: str) -> str:
@@ -51,7 +53,8 @@ def test_every_name_resolves_to_a_planner_with_a_dataclass_of_options(name):
         assert (f.default is not dataclasses.MISSING
                 or f.default_factory is not dataclasses.MISSING), f.name
     if name in STUDENTS:
-        assert issubclass(cls, StudentPlanner) and cls.variant == name
+        assert issubclass(cls, StudentPlanner)
+        assert cls.variant == ("pilot" if name == "pilot-paper" else name)
 
 
 def test_an_unknown_planner_name_lists_the_known_ones():
@@ -113,13 +116,26 @@ def test_the_planners_own_checks_run_after_coercion():
     one_line_config_error(excinfo, "'tensorrt'", "onnx, torch")
 
 
-@pytest.mark.parametrize("name", [s for s in STUDENTS if s != "pilot"])
-def test_students_other_than_pilot_need_a_checkpoint(name):
+@pytest.mark.parametrize("name", [s for s in STUDENTS if s not in SHIPPED_STUDENTS])
+def test_students_without_a_shipped_model_need_a_checkpoint(name):
     for backend in ("onnx", "torch"):
         with pytest.raises(CheckpointError) as excinfo:
             make(name, backend=backend)
         assert name in str(excinfo.value) and "checkpoint" in str(excinfo.value)
         assert "\n" not in str(excinfo.value)
+
+
+@pytest.mark.parametrize("name", SHIPPED_STUDENTS)
+def test_each_shipped_student_flies_its_own_files_with_their_provenance(name):
+    from pilot.models import shipped_files
+
+    files = shipped_files(name)
+    planner = make(name)
+    assert planner.checkpoint == str(files["onnx"])
+    provenance = json.loads(files["json"].read_text())
+    assert provenance["model"] == files["safetensors"].name
+    assert provenance["onnx"] == files["onnx"].name
+    assert {"commands", "dataset", "training"} <= set(provenance)
 
 
 def test_pilot_without_options_flies_the_shipped_model_on_either_backend():

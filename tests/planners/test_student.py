@@ -252,7 +252,7 @@ def first_output(checkpoint: str, observation) -> np.ndarray:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_pilot_a_plans_the_networks_accelerations_rotated_to_the_world(tmp_path, backend):
     checkpoint = pilot_a_checkpoint(tmp_path / "a.safetensors", SEGMENT_PROFILE)
-    planner = make("pilot-a", checkpoint=checkpoint, backend=backend)
+    planner = make("pilot-a", checkpoint=checkpoint, backend=backend, limits=False)
     assert isinstance(planner, PilotA) and planner.config["target"] == "acceleration"
     episode = Episode(make_arena("quadrotor", "sparse", 2), 2)
     observation = tilted_observation(episode)
@@ -292,7 +292,7 @@ def test_pilot_a_backends_agree_and_fit_any_output_within_the_fit_error(tmp_path
                                  accelerations_w, 0.1, times)
     positions = {}
     for backend in BACKENDS:
-        planner = make("pilot-a", checkpoint=checkpoint, backend=backend)
+        planner = make("pilot-a", checkpoint=checkpoint, backend=backend, limits=False)
         planner.reset(episode.context())
         positions[backend] = planner.plan(observation).trajectory.position(times)
     np.testing.assert_allclose(positions["onnx"], positions["torch"], atol=1e-5)

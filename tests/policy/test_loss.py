@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from pilot.expert.polytope import inner_polytope
 from pilot.geometry.bezier import BezierBasis
+from pilot.geometry.polytope import inner_polytope
 from pilot.policy.config import LossWeights, PolicyConfig
 from pilot.policy.loss import PilotLoss
 from pilot.policy.model import PilotPolicy

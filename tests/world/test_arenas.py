@@ -8,6 +8,7 @@ from pilot.world import Arena, Box, Cylinder, arena_names, make_arena
 from pilot.world.arenas import ARENAS, GAP_SIDE_M, LAYOUTS
 
 ALL = [(p, n) for p in ARENAS for n in ARENAS[p]]
+FIXED_ENDS = [(p, n) for p, n in ALL if n != "varied"]
 
 
 @pytest.mark.parametrize(("platform", "name"), ALL)
@@ -17,7 +18,7 @@ def test_arena_is_a_pure_function_of_its_seed(platform, name):
     assert make_arena(platform, name, 4).to_dict() != a.to_dict()
 
 
-@pytest.mark.parametrize(("platform", "name"), ALL)
+@pytest.mark.parametrize(("platform", "name"), FIXED_ENDS)
 def test_start_goal_and_keep_out(platform, name):
     lay = LAYOUTS[platform]
     for seed in range(5):
@@ -109,6 +110,7 @@ def test_narrow_gap_walls_block_all_but_the_opening(seed):
 
 def test_round_trip_through_json(tmp_path):
     for platform, name in [("quadrotor", "tilted"), ("quadrotor", "narrow_gap"),
+                           ("quadrotor", "varied"),
                            ("quadrotor", "cube"), ("fixedwing", "dense")]:
         arena = make_arena(platform, name, 7)
         path = arena.save(tmp_path / f"{name}.json")
@@ -166,7 +168,7 @@ def test_unknown_names_list_the_choices():
     with pytest.raises(ValueError, match="seed"):
         make_arena("quadrotor", "dense", -1)
     assert arena_names("quadrotor") == ("sparse", "moderate", "dense", "tilted", "cube",
-                                        "narrow_gap", "train")
+                                        "narrow_gap", "train", "varied")
 
 
 def test_queries_check_their_inputs_and_agree_across_kernels():
@@ -189,3 +191,99 @@ def test_empty_arena():
     assert math.isinf(arena.sdf(np.zeros((1, 3)))[0])
     assert math.isinf(arena.raycast(np.zeros((1, 3)), np.array([[1.0, 0, 0]]))[0])
     assert arena.surface_points(0.1).shape == (0, 3)
+
+
+#: sha256 (first 16 hex digits) of each evaluation arena's sorted JSON at seed 1000: the
+#: training families may grow, the arenas the tables are measured in may not move
+EVALUATION_DIGESTS = {
+    "quadrotor/sparse": "c6fb8662c6d3ce67", "quadrotor/moderate": "5db97b938dc5ff35",
+    "quadrotor/dense": "6ba2cd34b24d8bca", "quadrotor/tilted": "4c79b2e3903e1969",
+    "quadrotor/cube": "9cc97cef059b353e", "quadrotor/narrow_gap": "6cbb9f380acbf3fe",
+    "fixedwing/sparse": "f9d70118d5e6f5af", "fixedwing/moderate": "4fddca6e99648247",
+    "fixedwing/dense": "aafd15ca55f6c367"}
+
+
+@pytest.mark.parametrize("key", sorted(EVALUATION_DIGESTS))
+def test_evaluation_arenas_stay_exactly_as_they_are(key):
+    import hashlib
+
+    platform, name = key.split("/")
+    text = json.dumps(make_arena(platform, name, 1000).to_dict(), sort_keys=True)
+    assert hashlib.sha256(text.encode()).hexdigest()[:16] == EVALUATION_DIGESTS[key]
+
+
+def _openings(arena, x):
+    """The free cells of the wall plane at ``x`` (y, z on a 5 cm grid) grouped by y."""
+    lay = LAYOUTS["quadrotor"]
+    ys, zs = np.arange(-7.0, 7.0, 0.05), np.arange(*lay.bounds.z, 0.05)
+    gy, gz = np.meshgrid(ys, zs)
+    plane = np.column_stack([np.full(gy.size, x), gy.ravel(), gz.ravel()])
+    free = (arena.sdf(plane) > 0).reshape(gy.shape).any(axis=0)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], free.astype(int), [0]])))
+    return [(ys[a], ys[b - 1]) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def test_varied_family_draws_every_kind_and_its_own_endpoints_and_start_state():
+    from pilot.world.arenas import VARIED
+
+    kinds, walls, openings, yaws, speeds, ends = set(), [], [], [], [], []
+    for seed in range(40):
+        arena = make_arena("quadrotor", "varied", seed)
+        arena.check_scene()
+        x_walls = set()
+        for o in arena.obstacles:
+            if isinstance(o, Box) and not np.allclose(o.size, o.size[0]):  # a wall's piece
+                x_walls.add(round(float(o.center[0]), 6))
+            elif isinstance(o, Box):
+                kinds.add("cube")
+            else:
+                kinds.add("vertical" if o.axis[2] == pytest.approx(1.0) else "tilted")
+        walls.append(len(x_walls))
+        for x in x_walls:
+            gaps = _openings(arena, x)
+            openings.append(len(gaps))
+            for lo, hi in gaps:
+                assert 1.0 - 0.06 <= hi - lo <= 2.0 + 0.06
+        heading = math.atan2(*(arena.goal - arena.start)[1::-1])
+        yaws.append(math.remainder(arena.start_yaw - heading, 2 * math.pi))
+        speeds.append(arena.start_speed)
+        ends.append(np.concatenate([arena.start[1:], arena.goal[1:]]))
+    assert kinds == {"vertical", "tilted", "cube"}
+    assert set(walls) == {0, 1, 2, 3} and set(openings) == {1, 2}
+    assert max(np.abs(yaws)) <= VARIED["yaw_offset_rad"] and np.ptp(yaws) > 1.0
+    assert 0.0 <= min(speeds) and max(speeds) <= 2.0 and np.ptp(speeds) > 1.5
+    ends = np.array(ends)
+    assert np.abs(ends[:, [0, 2]]).max() <= 2.0 and np.ptp(ends[:, [0, 2]]) > 3.0
+    assert ends[:, [1, 3]].min() >= 1.0 and ends[:, [1, 3]].max() <= 2.5
+    assert np.ptp(ends[:, [1, 3]]) > 1.0
+
+
+def test_a_varied_start_state_is_flown_and_survives_json(tmp_path):
+    from pilot.sim.episode import Episode
+
+    arena = make_arena("quadrotor", "varied", 2)
+    again = Arena.load(arena.save(tmp_path / "a.json"))
+    assert (again.start_yaw, again.start_speed) == (arena.start_yaw, arena.start_speed)
+    episode = Episode(again, 0)
+    observation = episode.reset()
+    expected = arena.start_speed * np.array([math.cos(arena.start_yaw),
+                                             math.sin(arena.start_yaw), 0.0])
+    np.testing.assert_allclose(episode.vehicle.state.velocity_w, expected)
+    assert observation.velocity_h[0] == pytest.approx(arena.start_speed)
+
+
+@pytest.mark.parametrize(("field", "value", "message"), [
+    ("start_speed", -1.0, "start_speed"), ("start_speed", 11.0, "start_speed"),
+    ("start_yaw", 7.0, "start_yaw"), ("start_yaw", "north", "start_yaw")])
+def test_bad_start_state_names_its_field(field, value, message):
+    d = make_arena("quadrotor", "dense", 0).to_dict()
+    d[field] = value
+    with pytest.raises(ValueError, match=message):
+        Arena.from_dict(d)
+
+
+def test_the_fixed_wing_refuses_a_start_speed():
+    d = make_arena("fixedwing", "dense", 0).to_dict()
+    d["start_speed"] = 1.0
+    with pytest.raises(ValueError, match="cruise speed"):
+        Arena.from_dict(d)

@@ -46,52 +46,85 @@ PER_STEP = ("control_points_h", "accel_cmd_h", "halfspace_normals_h", "halfspace
 
 
 class DemoDataset(torch.utils.data.Dataset):
-    """Steps of a store, optionally restricted to some episodes.
+    """Steps of one store or of several (their episodes concatenated in the order given),
+    optionally restricted to some episodes.
 
     Args:
-        path: the store.
+        path: the store, or a list of stores (e.g. the expert's demonstrations and a DAgger
+            run's rounds) with the same row shapes and the same polytope bounds.
         history: k, frames per sample.
-        episodes: indices of the episodes to use (e.g. a train/validation split); all if None.
-        success_only: drop episodes that did not end in success.
+        episodes: indices of the episodes to use (e.g. a train/validation split), numbered
+            across the stores in order; all if None.
+        success_only: drop episodes that did not end in success; a list: one flag per store
+            (DAgger keeps its own episodes whatever their outcome).
         skip_fallbacks: drop steps at which the expert fell back (its plan is a brake).
     """
 
-    def __init__(self, path: str | Path, history: int = 10, episodes=None,
-                 success_only: bool = False, skip_fallbacks: bool = True) -> None:
+    def __init__(self, path: str | Path | list, history: int = 10, episodes=None,
+                 success_only: bool | list[bool] = False, skip_fallbacks: bool = True) -> None:
         if not isinstance(history, int) or history < 1:
             raise ConfigError(f"history must be a positive integer, got {history!r}")
-        self.store = store = DemoStore(path)
-        store.verify(full=False)
+        paths = [path] if isinstance(path, (str, Path)) else list(path)
+        if not paths:
+            raise ConfigError("no dataset given")
+        self.stores = stores = [DemoStore(p) for p in paths]
+        for store in stores:
+            store.verify(full=False)
         self.history = history
-        self.ends = ends = store.episode_ends()  # int[E] exclusive end step per episode
+        #: int[S + 1]: the episodes of store s are [store_episodes[s], store_episodes[s + 1])
+        self.store_episodes = np.cumsum([0] + [s.committed.episodes for s in stores])
+        offsets = np.cumsum([0] + [s.committed.steps for s in stores])
+        self.ends = ends = np.concatenate([s.episode_ends() + o
+                                           for s, o in zip(stores, offsets, strict=False)])
         self.starts = starts = np.concatenate([[0], ends[:-1]])
         chosen = np.arange(len(ends)) if episodes is None else np.asarray(episodes, dtype=int)
         if chosen.ndim != 1:
             raise ConfigError(f"episodes must be a list of episode indices, got {episodes!r}")
         if len(chosen) and (chosen.min() < 0 or chosen.max() >= len(ends)):
             bad = chosen.min() if chosen.min() < 0 else chosen.max()
-            raise ConfigError(f"{store.path} has {len(ends)} episodes; asked for {bad}")
-        if success_only:
-            outcomes = store.read("episode_outcome")
-            chosen = chosen[outcomes[chosen] == OUTCOMES.index("success")]
+            where = ", ".join(str(s.path) for s in stores)
+            verb = "has" if len(stores) == 1 else "have"
+            raise ConfigError(f"{where} {verb} {len(ends)} episodes; asked for {bad}")
+        flags = success_only if isinstance(success_only, list) else [success_only] * len(stores)
+        if len(flags) != len(stores):
+            raise ConfigError(f"success_only has {len(flags)} flags for {len(stores)} stores")
+        if any(flags):
+            outcomes = self._read("episode_outcome")
+            store_of = np.searchsorted(self.store_episodes, chosen, side="right") - 1
+            keep = ~np.asarray(flags, dtype=bool)[store_of]
+            chosen = chosen[keep | (outcomes[chosen] == OUTCOMES.index("success"))]
         self.episodes = chosen
-        self.depth_mm = store.read("depth_mm")
-        self.velocity_h = store.read("velocity_h")
-        self.goal_h = store.read("goal_h")
-        self.per_step = {name: store.read(name) for name in PER_STEP}
-        self.fallback = fallback = store.read("fallback")
-        self._episode_start = np.zeros(store.committed.steps, dtype=np.int64)
+        self.depth_mm = self._read("depth_mm")
+        self.velocity_h = self._read("velocity_h")
+        self.goal_h = self._read("goal_h")
+        self.per_step = {name: self._read(name) for name in PER_STEP}
+        self.fallback = fallback = self._read("fallback")
+        self._episode_start = np.zeros(int(offsets[-1]), dtype=np.int64)
         steps = []
         for e in chosen:
             self._episode_start[starts[e]:ends[e]] = starts[e]
             steps.append(np.arange(starts[e], ends[e]))
         index = np.concatenate(steps) if steps else np.zeros(0, dtype=np.int64)
         self.index = index[~fallback[index]] if skip_fallbacks else index
-        bounds = store.bounds
+        bounds = stores[0].bounds
+        for store in stores[1:]:
+            if not all(np.array_equal(store.bounds[k], bounds[k]) for k in bounds):
+                raise ConfigError(f"{store.path} has other polytope bounds than "
+                                  f"{stores[0].path}; they cannot be trained on together")
         #: velocity and acceleration facet bounds (float[F]) and the minimum speed (m/s)
         self.bounds = {"velocity": np.asarray(bounds["velocity"], dtype=np.float32),
                        "acceleration": np.asarray(bounds["acceleration"], dtype=np.float32),
                        "min_speed": float(bounds["min_speed"])}
+
+    def _read(self, name: str) -> np.ndarray:
+        """One array of every store, concatenated (rows of another shape: ConfigError)."""
+        parts = [store.read(name) for store in self.stores]
+        shapes = {part.shape[1:] for part in parts}
+        if len(shapes) > 1:
+            raise ConfigError(f"{name} has rows of shapes {sorted(shapes)} in "
+                              f"{', '.join(str(s.path) for s in self.stores)}; they cannot "
+                              f"be trained on together")
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     def __len__(self) -> int:
         return len(self.index)
@@ -127,8 +160,8 @@ class WindowDataset(DemoDataset):
     (episodes shorter than ``window`` are left out).
     """
 
-    def __init__(self, path: str | Path, history: int = 10, window: int = 8, episodes=None,
-                 success_only: bool = False) -> None:
+    def __init__(self, path: str | Path | list, history: int = 10, window: int = 8,
+                 episodes=None, success_only: bool | list[bool] = False) -> None:
         super().__init__(path, history, episodes, success_only, skip_fallbacks=False)
         if not isinstance(window, int) or window < 1:
             raise ConfigError(f"window must be a positive integer, got {window!r}")

@@ -13,6 +13,10 @@ With N_t trials and N_s successes (D2NO, TL, CT, THS and TCS use the successes o
   μ = mean_k (Σ_t r_t / (T_k − 1)), σ² = mean_k (Σ_t (r_t − μ)² / (T_k − 1)). The ratio is
   signed, as printed; samples with v_x below ``min_forward_speed`` (the start from rest)
   are left out, since the ratio is undefined there.
+- Over-limit shares (ours; the paper states that PILOT's profiles respect the limits):
+  ``over_speed_pct`` and ``over_accel_pct``, the mean over **all** trials (a crash's flight
+  too) of the share of flight time (physics-rate samples) at which the flown ‖v‖ or ‖a‖
+  exceeds the vehicle's ``max_speed`` or ``max_acceleration`` (%).
 - TCS: with u_i the commanded acceleration at planning step i (the plan's acceleration),
   μ = mean_k (Σ_i ‖u_{i+1} − u_i‖ / (T_k − 1)), σ² likewise with (‖Δu‖ − μ)².
 
@@ -94,12 +98,20 @@ def tcs(logs: Sequence[EpisodeLog]) -> tuple[float | None, float | None]:
     return _paper_mean_var([control_changes(log) for log in _successes(logs)], ddof=0)
 
 
+def over_limit_pct(logs: Sequence[EpisodeLog], share) -> float | None:
+    """100 × the mean over all trials of ``share(log)`` (None where a log has no limits)."""
+    values = [share(log) for log in logs]
+    return None if not values or None in values else 100.0 * float(np.mean(values))
+
+
 def summarize(logs: Sequence[EpisodeLog]) -> dict:
     """All metrics: ``sr`` (%), ``d2no``, ``tl`` (m), ``ct_ms``, THS and TCS mean and
-    variance, and the count of each outcome."""
+    variance, the over-limit shares (%) and the count of each outcome."""
     ths_mean, ths_var = ths(logs)
     tcs_mean, tcs_var = tcs(logs)
     return {"sr": success_rate(logs), "d2no": d2no(logs), "tl": trajectory_length(logs),
             "ct_ms": computation_time_ms(logs), "ths_mean": ths_mean, "ths_var": ths_var,
             "tcs_mean": tcs_mean, "tcs_var": tcs_var,
+            "over_speed_pct": over_limit_pct(logs, lambda log: log.over_speed_share),
+            "over_accel_pct": over_limit_pct(logs, lambda log: log.over_acceleration_share),
             "outcomes": {o: sum(log.outcome == o for log in logs) for o in OUTCOMES}}

@@ -329,14 +329,25 @@ def table_arenas(root: Path = ROOT) -> str:
                                "azimuth",
             A.cube: f"cubes, side U[{A.CUBE_SIDE_M[0]:g}, {A.CUBE_SIDE_M[1]:g}] m, random yaw, "
                     "centres over the flight band",
-            None: f"2–3 walls across the whole flight region, each with one "
-                  f"{A.GAP_SIDE_M:g} m square opening",
+            "walls": f"2–3 walls across the whole flight region, each with one "
+                     f"{A.GAP_SIDE_M:g} m square opening",
+            "varied": "every seed its own mix: vertical and tilted cylinders and cubes "
+                      "(each in the mix with p = 0.6), 0–3 walls with 1–2 openings of "
+                      f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m × "
+                      f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m; start and "
+                      "goal varied in y and z, a start heading and speed (below)",
         }
         for name, spec in specs.items():
+            drawn = isinstance(spec.draw, str)
+            if spec.draw == "varied":
+                lo, hi = A.VARIED["density"]
+                rows.append([platform, f"`{name}`", what["varied"], density(lo, hi) +
+                             " (½ with walls)", "-"])
+                continue
             lo, hi = (round(d * lay.region_area) for d in spec.density)
-            count = "-" if spec.draw is None else (str(lo) if lo == hi else f"{lo}–{hi}")
+            count = "-" if drawn else (str(lo) if lo == hi else f"{lo}–{hi}")
             rows.append([platform, f"`{name}`", what[spec.draw],
-                         "-" if spec.draw is None else density(*spec.density), count])
+                         "-" if drawn else density(*spec.density), count])
     return _table(("platform", "name", "obstacles", "density (per m²)", "count"), rows)
 
 

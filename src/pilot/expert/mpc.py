@@ -35,11 +35,14 @@ from scipy.spatial import cKDTree
 from pilot.errors import ConfigError
 from pilot.expert.config import MPCExpertConfig, check_overrides
 from pilot.expert.guide import ClearanceMap, GuideFollower, curvature_bounded_path, grid_path
-from pilot.expert.polytope import inner_polytope
 from pilot.expert.qp import ExpertQP
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
+from pilot.geometry.polytope import inner_polytope, largest_step, project_into
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 from pilot.world import Arena
+
+#: :meth:`MPCExpert.label` searches the guide again beyond this distance from it (m)
+GUIDE_RESEARCH_M = 1.0
 
 
 @dataclass(frozen=True)
@@ -65,21 +68,6 @@ class ExpertConstraints:
     acceleration_bound: np.ndarray
     min_speed: float
     headings: np.ndarray | None
-
-
-def project_into(x: np.ndarray, normals: np.ndarray, bounds: np.ndarray) -> np.ndarray:
-    """Scale ``x`` toward 0 until it satisfies normals x ≤ bounds."""
-    worst = float(np.max(normals @ x / bounds))
-    return x if worst <= 1.0 else x / worst
-
-
-def largest_step(x: np.ndarray, w: np.ndarray, normals: np.ndarray,
-                 bound: np.ndarray) -> float:
-    """The largest s ∈ [0, 1] with normals (x + s w) ≤ bound, for x inside."""
-    rate = normals @ w
-    slack = bound - normals @ x
-    limits = np.where(rate > 1e-12, slack / np.where(rate > 1e-12, rate, 1.0), np.inf)
-    return float(np.clip(limits.min(initial=1.0), 0.0, 1.0))
 
 
 class MPCExpert(Planner):
@@ -110,6 +98,7 @@ class MPCExpert(Planner):
         self._qp: ExpertQP | None = None
         self._arena: Arena | None = None
         self._previous: tuple[PiecewiseBezier, float, np.ndarray] | None = None
+        self._from_observation = False
 
     # --- per-trial preparation -------------------------------------------------------
     def _prepare(self, arena: Arena, position: np.ndarray, velocity: np.ndarray) -> None:
@@ -121,6 +110,17 @@ class MPCExpert(Planner):
             cloud = cloud[np.abs(cloud[:, 2] - self.altitude) <= spacing / 2, :2]
         self.cloud = cloud
         self.tree = cKDTree(cloud) if len(cloud) else None
+        self._search_guide(arena, position, velocity)
+        margin = cfg.bounds_margin_m
+        self.bounds_lo = arena.bounds.lo[:n] + margin
+        self.bounds_hi = arena.bounds.hi[:n] - margin
+        self._arena = arena
+        if cfg.obstacle_points == "nearest":
+            self._build_qp(cfg.nearest_k)
+
+    def _search_guide(self, arena: Arena, position: np.ndarray, velocity: np.ndarray) -> None:
+        """The guide from ``position`` to the goal (:mod:`pilot.expert.guide`)."""
+        cfg, n, ctx = self.config, self.dim, self.context
         waypoints = None
         if cfg.guide == "curvature" and n == 2:
             waypoints = self._curvature_guide(arena, position, velocity)
@@ -137,12 +137,6 @@ class MPCExpert(Planner):
         self.guide = GuideFollower(waypoints, cfg.lookahead_m, clearance,
                                    cfg.guide_preferred_clearance_m,
                                    extend=self.min_speed > 0)  # the fixed-wing flies through
-        margin = cfg.bounds_margin_m
-        self.bounds_lo = arena.bounds.lo[:n] + margin
-        self.bounds_hi = arena.bounds.hi[:n] - margin
-        self._arena = arena
-        if cfg.obstacle_points == "nearest":
-            self._build_qp(cfg.nearest_k)
 
     def _curvature_guide(self, arena: Arena, position: np.ndarray,
                          velocity: np.ndarray) -> np.ndarray | None:
@@ -243,11 +237,40 @@ class MPCExpert(Planner):
             self._previous = (trajectory, observation.time_s, y)
         return Plan(trajectory=trajectory, info=plan_info)
 
+    def label(self, observation: Observation, privileged: Arena) -> Plan:
+        """The expert's plan from the observed state alone, as DAgger's labeller asks for it
+        at a state another planner flew into: the initial velocity and acceleration are the
+        observed ones (projected into the bounds), with no warm start, linearisation or
+        duals from a plan of its own that was never flown; and when the vehicle is more than
+        ``GUIDE_RESEARCH_M`` from the guide, the guide is searched again from here."""
+        if privileged is self._arena and self._off_guide(observation.position_w[:self.dim]):
+            self._search_guide(privileged, observation.position_w, observation.velocity_w)
+        self._previous = None
+        self._from_observation = True
+        try:
+            return self.plan(observation, privileged)
+        finally:
+            self._from_observation = False
+            self._previous = None
+
+    def _off_guide(self, p0: np.ndarray) -> bool:
+        """Whether ``p0`` lies more than ``GUIDE_RESEARCH_M`` from the guide polyline."""
+        a, b = self.guide.points[:-1], self.guide.points[1:]
+        if len(a) == 0:
+            return True
+        ab = b - a
+        t = np.clip(np.einsum("ij,ij->i", p0 - a, ab) / np.maximum(
+            np.einsum("ij,ij->i", ab, ab), 1e-12), 0.0, 1.0)
+        distance = np.linalg.norm(a + t[:, None] * ab - p0, axis=1).min()
+        return bool(distance > GUIDE_RESEARCH_M)
+
     def _initial_state(self, observation: Observation):
         """(v0, a0, the previous plan shifted to now — or None on the first step)."""
         n = self.dim
         if self._previous is None:
-            return observation.velocity_w[:n].copy(), np.zeros(n), None
+            a0 = (observation.acceleration_w[:n].copy() if self._from_observation
+                  else np.zeros(n))
+            return observation.velocity_w[:n].copy(), a0, None
         trajectory, made_at, _ = self._previous
         elapsed = observation.time_s - made_at
         shifted_samples = trajectory.position(self._fit_times + elapsed)

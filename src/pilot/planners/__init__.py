@@ -13,6 +13,7 @@ REGISTRY: dict[str, str] = {
     "straight": "pilot.planners.straight:StraightPlanner",
     "expert": "pilot.expert.mpc:MPCExpert",
     "pilot": "pilot.planners.student:StudentPlanner",
+    "pilot-paper": "pilot.planners.student:PilotPaper",
     "pilot-s": "pilot.planners.student:PilotS",
     "pilot-a": "pilot.planners.student:PilotA",
     "pilot-h5": "pilot.planners.student:PilotH5",

@@ -16,6 +16,15 @@ Backends (the ``backend`` option):
 - ``torch``: the eager model (``pilot-uav[train]``); the checkpoint is a ``.safetensors``
   file (``pilot``: the shipped one when omitted).
 
+With ``limits`` (the default) the plan is projected into the vehicle's speed and
+acceleration polytopes, starting in its observed state (:mod:`pilot.planners.limits`); a
+step the projection cannot solve flies the network's own plan and is counted as a
+fallback. ``limits=false`` flies the network's control points as they come.
+
+Shipped models, by planner name (:data:`pilot.models.SHIPPED`): ``pilot`` is the generalist
+(varied scenes + DAgger), ``pilot-paper`` the paper-protocol student (expert demonstrations
+in the cylinder training arenas, as the paper trains PILOT).
+
 Non-finite depth pixels (NaN, ±inf) are read as no return (the model's max range) and
 counted: ``plan.info["nonfinite_pixels"]`` per step, summed per trial by the episode log.
 """
@@ -34,8 +43,9 @@ import numpy as np
 from pilot.deploy.runtime import Runtime, check_inputs, check_output
 from pilot.errors import CheckpointError, ConfigError, require_torch
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
-from pilot.models import SHIPPED_CHECKPOINT, SHIPPED_ONNX
+from pilot.models import shipped_files
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
+from pilot.planners.limits import DynamicProjection
 from pilot.validation import check_choice
 
 if TYPE_CHECKING:
@@ -49,15 +59,17 @@ class StudentOptions:
     """Options of every student planner.
 
     Attributes:
-        checkpoint: an ``.onnx`` export or a ``.safetensors`` checkpoint; None: the shipped
-            model (``pilot`` only).
+        checkpoint: an ``.onnx`` export or a ``.safetensors`` checkpoint; None: the planner's
+            shipped model.
         threads: intra-op threads of the network (1: one per trial worker).
         backend: ``onnx`` (onnxruntime, the default) or ``torch`` (needs ``[train]``).
+        limits: project each plan into the dynamic limits (:mod:`pilot.planners.limits`).
     """
 
     checkpoint: str | None = None
     threads: int = 1
     backend: str = "onnx"
+    limits: bool = True
 
     def __post_init__(self) -> None:
         check_choice(self.backend, BACKENDS, "backend")
@@ -137,14 +149,17 @@ class StudentPlanner(Planner):
     options_type: ClassVar[type] = StudentOptions
 
     def __init__(self, checkpoint: str | None = None, threads: int = 1,
-                 backend: str = "onnx") -> None:
-        StudentOptions(checkpoint, threads, backend)  # the options' own checks
+                 backend: str = "onnx", limits: bool = True) -> None:
+        StudentOptions(checkpoint, threads, backend, limits)  # the options' own checks
         if checkpoint is None:
-            if self.variant != "pilot":
-                raise CheckpointError(f"planner {self.name!r} needs a checkpoint (only the "
-                                      f"'pilot' variant is shipped): --checkpoint FILE")
-            checkpoint = str(SHIPPED_ONNX if backend == "onnx" else SHIPPED_CHECKPOINT)
+            files = shipped_files(self.name)
+            if files is None:
+                raise CheckpointError(f"planner {self.name!r} needs a checkpoint (it has no "
+                                      f"shipped model): --checkpoint FILE")
+            checkpoint = str(files["onnx" if backend == "onnx" else "safetensors"])
         self.checkpoint, self.threads, self.backend = str(checkpoint), threads, backend
+        self.limits = bool(limits)
+        self._projection: DynamicProjection | None = None
         self._keep: list = []  # temporary export directories
         if backend == "torch":
             self.network: Runtime | TorchStep = TorchStep(checkpoint, self.variant, threads)
@@ -164,6 +179,9 @@ class StudentPlanner(Planner):
             raise CheckpointError(f"{self.checkpoint}: trained for the {c['platform']}, not "
                                   f"the {context.platform}")
         self.network.reset()
+        self._previous = None
+        if self.limits:
+            self._projection = DynamicProjection(b, context.max_speed, context.max_acceleration)
         horizon = c["segments"] * c["segment_duration_s"]
         self._dt = horizon / c["horizon_samples"]
         self._fit_times = np.linspace(0.0, horizon, 4 * b.num_points)
@@ -182,8 +200,29 @@ class StudentPlanner(Planner):
             points = fit_positions(basis, self._fit_times, samples, p0)
         else:
             points = output @ r_wh.T + p0
-        return Plan(trajectory=PiecewiseBezier(points, basis.segment_duration),
-                    info={"nonfinite_pixels": self.network.last_nonfinite_pixels})
+        info: dict[str, Any] = {"nonfinite_pixels": self.network.last_nonfinite_pixels}
+        if self.limits:
+            points = self._project(points, observation, info)
+        return Plan(trajectory=PiecewiseBezier(points, basis.segment_duration), info=info)
+
+    def _project(self, points: np.ndarray, observation: Observation,
+                 info: dict[str, Any]) -> np.ndarray:
+        """``points`` projected into the limits from the previous projected plan's state
+        (:mod:`pilot.planners.limits`); the network's own on a failed solve (flagged)."""
+        n, T_s = self.context.basis.dim, self.context.basis.segment_duration
+        if self._previous is None:
+            v0, a0 = observation.velocity_w[:n], np.zeros(n)
+        else:
+            trajectory, made_at = self._previous
+            elapsed = observation.time_s - made_at
+            v0, a0 = trajectory.velocity(elapsed), trajectory.acceleration(elapsed)
+        projected = self._projection.project(points, observation.position_w[:n], v0, a0)
+        if projected is None:
+            info["fallback"] = True  # counted by the episode log
+            self._previous = None
+            return points
+        self._previous = (PiecewiseBezier(projected, T_s), observation.time_s)
+        return projected
 
 
 def integrate_accelerations(p0: np.ndarray, v0: np.ndarray, a: np.ndarray, dt: float,
@@ -198,6 +237,12 @@ def integrate_accelerations(p0: np.ndarray, v0: np.ndarray, a: np.ndarray, dt: f
                                    np.cumsum(v_start[:-1] * dt + 0.5 * a[:-1] * dt**2, 0)])
     tau = (times - index * dt)[:, None]
     return p_start[index] + v_start[index] * tau + 0.5 * a[index] * tau**2
+
+
+class PilotPaper(StudentPlanner):
+    """The paper-protocol student (its own shipped model)."""
+
+    name, variant = "pilot-paper", "pilot"
 
 
 class PilotS(StudentPlanner):

@@ -161,22 +161,27 @@ class TrainConfig:
     """One training run (``pilot train --config FILE.yaml``).
 
     Attributes:
-        dataset: the demonstration store.
+        dataset: the demonstration store, or a list of stores trained on together (their
+            episodes concatenated; each holds out its own last ``validation_fraction``).
+        init: a checkpoint (``.safetensors``) to start from — weights and target
+            statistics — instead of a fresh initialisation (a warm start, as DAgger's
+            rounds do); None: from scratch.
         out: the run directory (checkpoints, TensorBoard events, config).
         preset: ``cpu`` or ``paper`` (the encoder); ``policy`` entries override it.
         policy: :class:`PolicyConfig` fields.
         epochs, batch_size (samples), window (consecutive steps per sequence: frames they
         share are encoded once), learning_rate: Adam (paper Table II: 1e-4, 64).
-        validation_fraction: share of the episodes held out (the last ones).
-        success_only: train on successful episodes only.
+        validation_fraction: share of each store's episodes held out (its last ones).
+        success_only: train on successful episodes only; a list: one flag per store.
         seed: initialisation, shuffling.
         loss: :class:`LossWeights` fields.
         threads: torch intra-op threads (0: torch's default).
         bf16: bfloat16 autocast for the encoder (faster on CPUs with AMX/AVX-512 BF16).
     """
 
-    dataset: str = "data/quadrotor.zarr"
+    dataset: str | list[str] = "data/quadrotor.zarr"
     out: str = "runs/pilot"
+    init: str | None = None
     preset: str = "cpu"
     policy: dict[str, Any] = field(default_factory=lambda: {"variant": "pilot"})
     epochs: int = 10
@@ -185,13 +190,25 @@ class TrainConfig:
     learning_rate: float = 1e-4
     lr_schedule: str = "constant"
     validation_fraction: float = 0.1
-    success_only: bool = True
+    success_only: bool | list[bool] = True
     seed: int = 0
     loss: dict[str, float] = field(default_factory=dict)
     threads: int = 0
     bf16: bool = False
 
     def __post_init__(self) -> None:
+        datasets = [self.dataset] if isinstance(self.dataset, str) else self.dataset
+        if not (isinstance(datasets, list) and datasets
+                and all(isinstance(d, str) and d for d in datasets)):
+            raise ConfigError(f"dataset must be a store path or a list of them, got "
+                              f"{self.dataset!r}")
+        flags = self.success_only if isinstance(self.success_only, list) else [self.success_only]
+        if not all(isinstance(f, bool) for f in flags) or (
+                isinstance(self.success_only, list) and len(flags) != len(datasets)):
+            raise ConfigError(f"success_only must be true/false or one flag per dataset, got "
+                              f"{self.success_only!r}")
+        if self.init is not None and not (isinstance(self.init, str) and self.init):
+            raise ConfigError(f"init must be a checkpoint path, got {self.init!r}")
         check_choice(self.preset, PRESETS, "preset")
         check_choice(self.lr_schedule, ("constant", "cosine"), "lr_schedule")
         for name in ("epochs", "batch_size", "window"):

@@ -39,7 +39,7 @@ import torch
 
 from pilot.data.dataset import WindowDataset
 from pilot.errors import CheckpointError, ConfigError, NonFiniteError
-from pilot.policy.checkpoint import save_checkpoint
+from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
 from pilot.policy.config import TrainConfig
 from pilot.policy.loss import TERMS, PilotLoss
 from pilot.policy.model import PilotPolicy
@@ -120,8 +120,10 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
 
     every = WindowDataset(config.dataset, policy_config.history, config.window,
                           success_only=config.success_only)
-    train_ep, val_ep = split_episodes(every.store.committed.episodes,
-                                      config.validation_fraction)
+    splits = [[part + a for part in split_episodes(int(b - a), config.validation_fraction)]
+              for a, b in zip(every.store_episodes[:-1], every.store_episodes[1:], strict=True)]
+    train_ep = np.concatenate([t for t, _ in splits])
+    val_ep = np.concatenate([v for _, v in splits])
     train_set = every.subset(train_ep)
     val_set = every.subset(val_ep) if len(val_ep) else None
     if len(train_set) == 0:
@@ -138,6 +140,10 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
         torch.set_rng_state(state["torch_rng"])
         first_epoch, history = state["epoch"], state["history"]
         _publish(model, checkpoint, state["training"], out, history)
+    elif config.init:
+        model = _warm_start(config.init, policy_config)
+        first_epoch, history = 0, []
+        out.mkdir(parents=True, exist_ok=True)
     else:
         model = PilotPolicy(policy_config)
         target = "accel_cmd_h" if policy_config.target == "acceleration" else "control_points_h"
@@ -203,6 +209,18 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
     if writer:
         writer.close()
     return TrainResult(out, checkpoint, config.epochs, history, time.perf_counter() - started)
+
+
+def _warm_start(path: str, policy_config) -> PilotPolicy:
+    """The model of checkpoint ``path`` (weights and target statistics), which must have
+    this run's policy config."""
+    model, _ = load_checkpoint(path)
+    model.train()
+    if model.config != policy_config:
+        raise CheckpointError(f"{path}: init checkpoint is a {model.config.variant} of another "
+                              f"layout than this run's {policy_config.variant}; train from "
+                              f"scratch or give a checkpoint of this config")
+    return model
 
 
 def _commit_state(path: Path, state: dict[str, Any]) -> None:

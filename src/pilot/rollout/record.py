@@ -43,6 +43,86 @@ def perturbed(trajectory: PiecewiseBezier, velocity: np.ndarray) -> PiecewiseBez
                            b.segment_duration)
 
 
+class StepRecorder:
+    """The dataset's rows of one episode, one planning step at a time: the observation the
+    vehicle saw and the expert's plan and constraints from it (frames and shapes:
+    :mod:`pilot.data.schema`)."""
+
+    def __init__(self, episode: Episode, seed: int, slots: int) -> None:
+        self.episode, self.seed, self.slots = episode, int(seed), slots
+        basis = episode.basis
+        dt = 1.0 / episode.config.planning_hz
+        self._accel_times = np.arange(round(basis.num_segments * basis.segment_duration / dt)) * dt
+        self.rows: dict[str, list] = {name: [] for name in STEP_ARRAYS}
+        self.constraints = None
+
+    def add(self, observation, plan: Plan, expert_name: str) -> None:
+        """Record one step: ``plan`` is the expert's, with ``info["constraints"]``.
+
+        Raises:
+            ConfigError: a plan without a trajectory or constraints (not the expert's).
+            NonFiniteError: a depth frame with a NaN or an infinity (stored as uint16 it
+                would read as an invalid pixel).
+        """
+        rows, basis = self.rows, self.episode.basis
+        n = basis.dim
+        constraints = plan.info.get("constraints")
+        if plan.trajectory is None or constraints is None:
+            raise ConfigError(f"planner {expert_name!r} gives no trajectory with constraints; "
+                              f"only the expert can be recorded")
+        self.constraints = constraints
+        r_hw = observation.rotation_wh.T[:n, :n]  # world → heading frame, plan dimensions
+        p0 = observation.position_w[:n]
+        trajectory = plan.trajectory
+        depth = observation.depth_m[-1]
+        if not np.all(np.isfinite(depth)):  # the uint16 cast would hide it as 0 (invalid)
+            raise NonFiniteError(f"episode seed {self.seed}: depth_m is not finite at step "
+                                 f"{len(rows['time_s'])} ({int(np.sum(~np.isfinite(depth)))} "
+                                 f"pixels); the camera gives finite depth, 0 where invalid")
+        rows["depth_mm"].append(np.clip(np.round(depth * 1000.0), 0, 65535))
+        rows["time_s"].append(observation.time_s)
+        rows["velocity_h"].append(observation.velocity_h)
+        rows["acceleration_h"].append(observation.acceleration_h)
+        rows["goal_h"].append(observation.goal_h)
+        rows["position_w"].append(observation.position_w)
+        rows["rotation_wb"].append(observation.rotation_wb)
+        rows["control_points_h"].append((trajectory.control_points - p0) @ r_hw.T)
+        rows["accel_cmd_h"].append(trajectory.acceleration(self._accel_times) @ r_hw.T)
+        p_bar = trajectory.position(constraints.sample_times)
+        normals, offsets = _keep_most_active(constraints.normals, constraints.offsets, p_bar,
+                                             self.slots)
+        # nᵀ p_w ≥ o  ⇔  (R n)ᵀ p_h ≥ o − nᵀ p0
+        rows["halfspace_normals_h"].append(normals @ r_hw.T)
+        rows["halfspace_offsets_h"].append(offsets - normals @ p0)
+        rows["velocity_normals_h"].append(constraints.velocity_normals @ r_hw.T)
+        rows["acceleration_normals_h"].append(constraints.acceleration_normals @ r_hw.T)
+        J = basis.num_segments * basis.degree - 2
+        headings = (np.zeros((J, n)) if constraints.headings is None
+                    else constraints.headings @ r_hw.T)
+        rows["headings_h"].append(headings)
+        rows["fallback"].append(bool(plan.info.get("fallback", False)))
+
+    def demonstration(self, arena: Arena, expert_s: float) -> Demonstration:
+        """The recorded episode (after the episode has ended)."""
+        steps = {name: np.asarray(self.rows[name]).astype(dtype)
+                 for name, (dtype, _) in STEP_ARRAYS.items()}
+        c, episode = self.constraints, self.episode
+        return Demonstration(
+            seed=self.seed, arena=arena.name, outcome=episode.outcome, steps=steps,
+            velocity_bound=np.asarray(c.velocity_bound, dtype=float),
+            acceleration_bound=np.asarray(c.acceleration_bound, dtype=float),
+            min_speed=float(c.min_speed), expert_s=expert_s, render_s=episode.render_s,
+            physics_s=episode.physics_s)
+
+
+def timed_plan(planner: Planner, observation, arena: Arena) -> Plan:
+    """``planner``'s plan, its ``compute_s`` measured."""
+    started = time.perf_counter()
+    plan = planner.plan(observation, arena if planner.needs_privileged else None)
+    plan.compute_s = time.perf_counter() - started
+    return plan
+
+
 def record_demonstration(planner: Planner, arena: Arena, seed: int,
                          config: EpisodeConfig, slots: int,
                          perturb_mps: float = 0.0) -> Demonstration:
@@ -57,72 +137,22 @@ def record_demonstration(planner: Planner, arena: Arena, seed: int,
     student drifts into.
 
     Raises:
-        NonFiniteError: a depth frame with a NaN or an infinity (stored as uint16 it would
-            read as an invalid pixel); the other arrays are checked when the store takes the
-            episode (:meth:`pilot.data.store.DemoStore.append`).
+        ConfigError, NonFiniteError: see :meth:`StepRecorder.add`; the other arrays are
+            checked when the store takes the episode (:meth:`pilot.data.store.DemoStore.append`).
     """
     episode = Episode(arena, seed, config=config)
     observation = episode.reset()
     planner.reset(episode.context())
-    basis = episode.basis
-    n = basis.dim
-    dt = 1.0 / config.planning_hz
-    horizon = basis.num_segments * basis.segment_duration
-    H = round(horizon / dt)
-    accel_times = np.arange(H) * dt
-    rows: dict[str, list] = {name: [] for name in STEP_ARRAYS}
+    recorder = StepRecorder(episode, seed, slots)
     drift_rng = np.random.default_rng(np.random.SeedSequence(int(seed)).spawn(3)[2])
     expert_s = 0.0
-    constraints = None
     while observation is not None:
-        started = time.perf_counter()
-        plan = planner.plan(observation, arena if planner.needs_privileged else None)
-        plan.compute_s = time.perf_counter() - started
+        plan = timed_plan(planner, observation, arena)
         expert_s += plan.compute_s
-        constraints = plan.info.get("constraints")
-        if plan.trajectory is None or constraints is None:
-            raise ConfigError(f"planner {planner.name!r} gives no trajectory with constraints; "
-                              f"only the expert can be recorded")
-        r_hw = observation.rotation_wh.T[:n, :n]  # world → heading frame, plan dimensions
-        p0 = observation.position_w[:n]
-        trajectory = plan.trajectory
-        depth = observation.depth_m[-1]
-        if not np.all(np.isfinite(depth)):  # the uint16 cast would hide it as 0 (invalid)
-            raise NonFiniteError(f"episode seed {seed}: depth_m is not finite at step "
-                                 f"{len(rows['time_s'])} ({int(np.sum(~np.isfinite(depth)))} "
-                                 f"pixels); the camera gives finite depth, 0 where invalid")
-        rows["depth_mm"].append(np.clip(np.round(depth * 1000.0), 0, 65535))
-        rows["time_s"].append(observation.time_s)
-        rows["velocity_h"].append(observation.velocity_h)
-        rows["acceleration_h"].append(observation.acceleration_h)
-        rows["goal_h"].append(observation.goal_h)
-        rows["position_w"].append(observation.position_w)
-        rows["rotation_wb"].append(observation.rotation_wb)
-        rows["control_points_h"].append((trajectory.control_points - p0) @ r_hw.T)
-        rows["accel_cmd_h"].append(trajectory.acceleration(accel_times) @ r_hw.T)
-        p_bar = trajectory.position(constraints.sample_times)
-        normals, offsets = _keep_most_active(constraints.normals, constraints.offsets, p_bar,
-                                             slots)
-        # nᵀ p_w ≥ o  ⇔  (R n)ᵀ p_h ≥ o − nᵀ p0
-        rows["halfspace_normals_h"].append(normals @ r_hw.T)
-        rows["halfspace_offsets_h"].append(offsets - normals @ p0)
-        rows["velocity_normals_h"].append(constraints.velocity_normals @ r_hw.T)
-        rows["acceleration_normals_h"].append(constraints.acceleration_normals @ r_hw.T)
-        J = basis.num_segments * basis.degree - 2
-        headings = (np.zeros((J, n)) if constraints.headings is None
-                    else constraints.headings @ r_hw.T)
-        rows["headings_h"].append(headings)
-        rows["fallback"].append(bool(plan.info.get("fallback", False)))
+        recorder.add(observation, plan, planner.name)
         if perturb_mps > 0:
-            drift = np.zeros(n)
+            drift = np.zeros(episode.basis.dim)
             drift[:2] = drift_rng.normal(0.0, perturb_mps, 2)
-            plan = Plan(trajectory=perturbed(trajectory, drift), info=plan.info)
+            plan = Plan(trajectory=perturbed(plan.trajectory, drift), info=plan.info)
         observation = episode.advance(plan)
-    steps = {name: np.asarray(rows[name]).astype(dtype)
-             for name, (dtype, _) in STEP_ARRAYS.items()}
-    return Demonstration(
-        seed=int(seed), arena=arena.name, outcome=episode.outcome, steps=steps,
-        velocity_bound=np.asarray(constraints.velocity_bound, dtype=float),
-        acceleration_bound=np.asarray(constraints.acceleration_bound, dtype=float),
-        min_speed=float(constraints.min_speed), expert_s=expert_s,
-        render_s=episode.render_s, physics_s=episode.physics_s)
+    return recorder.demonstration(arena, expert_s)

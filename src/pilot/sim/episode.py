@@ -127,14 +127,16 @@ class Episode:
             rng=self.planner_rng)
 
     def reset(self) -> Observation:
-        """Place the vehicle at the start, facing the goal; return the first observation."""
+        """Place the vehicle at the start (facing the goal unless the arena sets a start yaw,
+        at rest unless it sets a start speed); return the first observation."""
         arena = self.arena
-        to_goal = arena.goal - arena.start
-        self._yaw_ref = math.atan2(to_goal[1], to_goal[0])
-        state = self.vehicle.reset(arena.start, self._yaw_ref)
+        self._yaw_ref = arena.start_heading
+        state = self.vehicle.reset(arena.start, self._yaw_ref, arena.start_speed)
         capacity = math.ceil(self.time_limit_s * self.vehicle.rate_hz) + 2
         self.log = EpisodeLog.allocate(capacity, seed=self.seed, platform=self.platform,
-                                       arena=arena.name, start=arena.start, goal=arena.goal)
+                                       arena=arena.name, start=arena.start, goal=arena.goal,
+                                       max_speed=self.vehicle.max_speed,
+                                       max_acceleration=self.vehicle.max_acceleration)
         self.log.record(0.0, state, np.zeros(3), self._clearance(state.position_w))
         self.outcome: str | None = None
         self._step = 0

@@ -44,15 +44,19 @@ class EpisodeLog:
     planner: str = ""
     fallbacks: int = 0
     nonfinite_pixels: int = 0  # depth pixels a planner read as max range (NaN/inf)
+    max_speed: float | None = None  # the vehicle's limits (m/s, m/s²; None: not recorded)
+    max_acceleration: float | None = None
     _n: int = 0
     _plans: list[tuple[int, float]] = field(default_factory=list)
 
     @classmethod
     def allocate(cls, capacity: int, *, seed: int, platform: str, arena: str,
-                 start: np.ndarray, goal: np.ndarray) -> EpisodeLog:
+                 start: np.ndarray, goal: np.ndarray, max_speed: float | None = None,
+                 max_acceleration: float | None = None) -> EpisodeLog:
         vec = lambda: np.zeros((capacity, 3))  # noqa: E731
         return cls(seed, platform, arena, np.array(start), np.array(goal), np.zeros(capacity),
-                   vec(), vec(), vec(), vec(), np.zeros(capacity), np.zeros(capacity))
+                   vec(), vec(), vec(), vec(), np.zeros(capacity), np.zeros(capacity),
+                   max_speed=max_speed, max_acceleration=max_acceleration)
 
     def record(self, t: float, state: Any, acceleration_cmd: np.ndarray,
                clearance: float) -> None:
@@ -90,6 +94,23 @@ class EpisodeLog:
         """Closest approach of the vehicle centre to an obstacle surface (m)."""
         return float(self.clearance.min()) if len(self.clearance) else float("inf")
 
+    def share_above(self, values: np.ndarray, limit: float | None) -> float | None:
+        """The share of flight time (physics samples, evenly spaced) at which ‖values‖ (a
+        logged float[N, 3]) exceeds ``limit``; None without a limit or a sample."""
+        if limit is None or not len(values):
+            return None
+        return float(np.mean(np.linalg.norm(values, axis=1) > limit))
+
+    @property
+    def over_speed_share(self) -> float | None:
+        """Share of flight time with the flown speed above the vehicle's limit."""
+        return self.share_above(self.velocity, self.max_speed)
+
+    @property
+    def over_acceleration_share(self) -> float | None:
+        """Share of flight time with the flown acceleration above the vehicle's limit."""
+        return self.share_above(self.acceleration, self.max_acceleration)
+
     @property
     def mean_compute_s(self) -> float:
         return float(self.plan_compute_s.mean()) if len(self.plan_compute_s) else 0.0
@@ -101,7 +122,9 @@ class EpisodeLog:
                 "min_clearance_m": clearance if np.isfinite(clearance) else None,
                 "length_m": self.path_length_m, "duration_s": float(self.t[-1]),
                 "mean_compute_ms": 1e3 * self.mean_compute_s, "plans": len(self.plan_index),
-                "fallbacks": self.fallbacks, "nonfinite_pixels": self.nonfinite_pixels}
+                "fallbacks": self.fallbacks, "nonfinite_pixels": self.nonfinite_pixels,
+                "over_speed_share": self.over_speed_share,
+                "over_acceleration_share": self.over_acceleration_share}
 
     def save_npz(self, path: str | Path) -> Path:
         """Write the arrays and metadata atomically (a temporary file, then a rename)."""
@@ -109,7 +132,8 @@ class EpisodeLog:
         meta = {"seed": self.seed, "platform": self.platform, "arena": self.arena,
                 "planner": self.planner, "outcome": self.outcome, "fallbacks": self.fallbacks,
                 "nonfinite_pixels": self.nonfinite_pixels,
-                "start": self.start.tolist(), "goal": self.goal.tolist()}
+                "start": self.start.tolist(), "goal": self.goal.tolist(),
+                "max_speed": self.max_speed, "max_acceleration": self.max_acceleration}
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as f:
@@ -131,6 +155,8 @@ class EpisodeLog:
                        np.array(meta["goal"]), outcome=meta["outcome"],
                        planner=meta["planner"], fallbacks=meta["fallbacks"],
                        nonfinite_pixels=meta.get("nonfinite_pixels", 0), _n=len(arrays["t"]),
+                       max_speed=meta.get("max_speed"),
+                       max_acceleration=meta.get("max_acceleration"),
                        **arrays)
         except Exception as err:  # zip, zlib, EOF, JSON and key errors of a damaged file
             why = " ".join(str(err).split())[:120]

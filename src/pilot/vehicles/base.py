@@ -61,8 +61,9 @@ class Vehicle(ABC):
     plan_dim: int
 
     @abstractmethod
-    def reset(self, position_w: np.ndarray, yaw: float) -> VehicleState:
-        """Place the vehicle at rest (quadrotor) or at cruise speed along ``yaw``."""
+    def reset(self, position_w: np.ndarray, yaw: float, speed: float = 0.0) -> VehicleState:
+        """Place the vehicle heading along ``yaw``: the quadrotor level, moving at ``speed``
+        (m/s) along it; the fixed-wing at cruise speed (``speed`` must be 0)."""
 
     @abstractmethod
     def step(self, reference: Reference) -> VehicleState:

@@ -66,7 +66,9 @@ class FixedWing(Vehicle):
         self.max_acceleration = c.max_lateral_acceleration
         self.reset(np.array([0.0, 0.0, c.altitude_m]), 0.0)
 
-    def reset(self, position_w: np.ndarray, yaw: float) -> VehicleState:
+    def reset(self, position_w: np.ndarray, yaw: float, speed: float = 0.0) -> VehicleState:
+        if speed:
+            raise ConfigError("the fixed-wing starts at its cruise speed; speed must be 0")
         self._xy = np.array(position_w[:2], dtype=float)
         self._heading, self._speed = float(yaw), self.config.cruise_speed
         self._acc = np.zeros(2)

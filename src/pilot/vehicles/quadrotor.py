@@ -102,9 +102,9 @@ class Quadrotor(Vehicle):
         self._max_thrust = c.thrust_to_weight * c.mass_kg * c.gravity
         self.reset(np.zeros(3), 0.0)
 
-    def reset(self, position_w: np.ndarray, yaw: float) -> VehicleState:
+    def reset(self, position_w: np.ndarray, yaw: float, speed: float = 0.0) -> VehicleState:
         self._p = np.array(position_w, dtype=float)
-        self._v = np.zeros(3)
+        self._v = speed * np.array([math.cos(yaw), math.sin(yaw), 0.0])
         self._a = np.zeros(3)
         self._rot = rotation_z(yaw)
         self._rate = np.zeros(3)

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from pilot.errors import ConfigError
-from pilot.validation import check_choice, check_points, check_rays, field_vector
+from pilot.validation import check_choice, check_points, check_rays, field_number, field_vector
 from pilot.world import kernels
 from pilot.world.primitives import MAX_COORDINATE_M, Primitive, primitive_from_dict
 
@@ -59,6 +59,7 @@ CLEARANCE_MARGIN_M = 0.1
 MAX_OBSTACLES = 10_000
 MAX_FILE_BYTES = 16 * 2**20
 MAX_SEED = 2**63 - 1
+MAX_START_SPEED_MPS = 10.0
 
 
 @dataclass(frozen=True)
@@ -108,6 +109,11 @@ class Arena:
         start, goal: float[3] world positions (m).
         bounds: the region the vehicle must stay in.
         obstacles: the primitives.
+        start_yaw: the vehicle's heading at the start (rad, world frame); None: facing the
+            goal. Written to JSON only when set.
+        start_speed: the quadrotor's speed along ``start_yaw`` at the start (m/s, in
+            [0, ``MAX_START_SPEED_MPS``]); 0: at rest. The fixed-wing always starts at its
+            cruise speed and refuses any other. Written to JSON only when not 0.
 
     The constructor checks each field; the scene as a whole (start and goal in bounds and
     clear, :meth:`check_scene`) is checked by ``from_dict`` and ``load``, so a test may
@@ -115,11 +121,21 @@ class Arena:
     """
 
     def __init__(self, platform: str, name: str, seed: int, start: np.ndarray,
-                 goal: np.ndarray, bounds: Bounds, obstacles: list[Primitive]) -> None:
+                 goal: np.ndarray, bounds: Bounds, obstacles: list[Primitive],
+                 start_yaw: float | None = None, start_speed: float = 0.0) -> None:
         check_choice(platform, PLATFORMS, "platform")
         self.platform, self.name, self.seed = platform, str(name), int(seed)
         self.start = field_vector(start, "start", 3)
         self.goal = field_vector(goal, "goal", 3)
+        self.start_yaw = None if start_yaw is None else field_number(start_yaw, "start_yaw")
+        if self.start_yaw is not None and abs(self.start_yaw) > 2 * math.pi:
+            raise ConfigError(f"field 'start_yaw' must lie within ±2π rad, got {start_yaw!r}")
+        self.start_speed = field_number(start_speed, "start_speed")
+        if not 0.0 <= self.start_speed <= MAX_START_SPEED_MPS:
+            raise ConfigError(f"field 'start_speed' must lie in [0, {MAX_START_SPEED_MPS:g}] "
+                              f"m/s, got {start_speed!r}")
+        if self.start_speed and platform == "fixedwing":
+            raise ConfigError("field 'start_speed': the fixed-wing starts at its cruise speed")
         self.bounds = bounds
         self.obstacles = tuple(obstacles)
         n = len(self.obstacles)
@@ -162,7 +178,17 @@ class Arena:
         return {"schema_version": SCHEMA_VERSION, "platform": self.platform,
                 "name": self.name, "seed": self.seed, "start": self.start.tolist(),
                 "goal": self.goal.tolist(), "bounds": self.bounds.to_dict(),
-                "obstacles": [o.to_dict() for o in self.obstacles]}
+                "obstacles": [o.to_dict() for o in self.obstacles],
+                **({} if self.start_yaw is None else {"start_yaw": self.start_yaw}),
+                **({"start_speed": self.start_speed} if self.start_speed else {})}
+
+    @property
+    def start_heading(self) -> float:
+        """The heading the vehicle starts with (rad): ``start_yaw``, else toward the goal."""
+        if self.start_yaw is not None:
+            return self.start_yaw
+        to_goal = self.goal - self.start
+        return math.atan2(to_goal[1], to_goal[0])
 
     def check_scene(self) -> None:
         """Refuse a scene that cannot be flown fairly (one ConfigError naming the field):
@@ -207,11 +233,11 @@ class Arena:
         if version != SCHEMA_VERSION or isinstance(version, bool):
             raise ConfigError(f"field 'schema_version' is {version!r}; this pilot reads "
                               f"{SCHEMA_VERSION}")
-        known = {"schema_version", "platform", "name", "seed", "start", "goal", "bounds",
-                 "obstacles"}
-        if set(d) - known:
-            raise ConfigError(f"unknown field(s) {sorted(set(d) - known)} in arena")
-        missing = sorted(known - {"schema_version"} - set(d))
+        required = {"platform", "name", "seed", "start", "goal", "bounds", "obstacles"}
+        unknown = set(d) - required - {"schema_version", "start_yaw", "start_speed"}
+        if unknown:
+            raise ConfigError(f"unknown field(s) {sorted(unknown)} in arena")
+        missing = sorted(required - set(d))
         if missing:
             raise ConfigError(f"missing field(s) {missing} in arena")
         if not isinstance(d["platform"], str):
@@ -233,7 +259,7 @@ class Arena:
             except ValueError as err:
                 raise ConfigError(f"obstacles[{i}]: {err}") from None
         arena = cls(d["platform"], d["name"], seed, d["start"], d["goal"], Bounds(**bounds),
-                    obstacles)
+                    obstacles, d.get("start_yaw"), d.get("start_speed", 0.0))
         arena.check_scene()
         return arena
 

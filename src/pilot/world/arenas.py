@@ -61,7 +61,19 @@ GAP_SIDE_M = 1.3
 WALL_THICKNESS_M = 0.2
 MAX_TILT_RAD = math.radians(30.0)
 CUBE_SIDE_M = (0.6, 1.2)
+OPENING_SIDE_M = (1.0, 2.0)
 MAX_PLACEMENT_TRIES = 1000
+#: The quadrotor's varied training family (arena ``varied``): every seed draws its own
+#: composition. Each of vertical cylinders, tilted cylinders and cubes is in the mix with
+#: ``kind_probability`` (vertical cylinders alone when none is drawn); 0–3 walls with
+#: probabilities ``walls_p``, each with 1–2 openings of U[1, 2] m × U[1, 2] m; the scattered
+#: obstacles' density U[``density``] per m², times ``density_with_walls`` when there are
+#: walls; start and goal y ~ U[±``endpoint_y``] m and z ~ U[``endpoint_z``] m; start heading
+#: the goal's direction ± U[0, ``yaw_offset_rad``]; start speed U[``start_speed_mps``].
+VARIED = {"kind_probability": 0.6, "walls_p": (0.45, 0.2, 0.2, 0.15),
+          "density": (1 / 12, 1 / 5), "density_with_walls": 0.5, "endpoint_y": 2.0,
+          "endpoint_z": (1.0, 2.5), "yaw_offset_rad": math.radians(45.0),
+          "start_speed_mps": (0.0, 2.0)}
 
 Draw = Callable[[np.random.Generator, Layout], Primitive]
 
@@ -112,6 +124,31 @@ def _scatter(rng: np.random.Generator, lay: Layout, start: np.ndarray, goal: np.
     return out
 
 
+def _wall(x: float, openings: list[tuple[float, float, float, float]], lay: Layout
+          ) -> list[Primitive]:
+    """A wall across the whole flight region at ``x``, 0.2 m thick, from the ground to the
+    obstacle top, with rectangular ``openings`` (centre y, centre z, width, height; m; not
+    overlapping in y), stored as boxes: the full-height pieces beside the openings (from
+    low y to high y), then one piece below and one above each opening."""
+    top = lay.obstacle_top
+    openings = sorted(openings)
+    edges = [lay.bounds.y[0] - 0.5]
+    for gy, _, width, _ in openings:
+        edges += [gy - width / 2, gy + width / 2]
+    edges.append(lay.bounds.y[1] + 0.5)
+    pieces = [((ya, yb), (0.0, top)) for ya, yb in zip(edges[::2], edges[1::2], strict=True)]
+    for gy, gz, width, height in openings:
+        pieces += [((gy - width / 2, gy + width / 2), (0.0, gz - height / 2)),
+                   ((gy - width / 2, gy + width / 2), (gz + height / 2, top))]
+    return [Box((x, (ya + yb) / 2, (za + zb) / 2), (WALL_THICKNESS_M, yb - ya, zb - za), 0.0)
+            for (ya, yb), (za, zb) in pieces]
+
+
+def _opening_z(rng: np.random.Generator, lay: Layout, height: float) -> float:
+    """An opening's centre height: within the flight band with 0.15 m to spare."""
+    return rng.uniform(lay.bounds.z[0] + height / 2 + 0.15, lay.bounds.z[1] - height / 2 - 0.15)
+
+
 def _walls(rng: np.random.Generator, lay: Layout) -> list[Primitive]:
     """2–3 walls across the whole flight region, each with one square 1.3 m opening.
 
@@ -121,30 +158,51 @@ def _walls(rng: np.random.Generator, lay: Layout) -> list[Primitive]:
     """
     n_walls = int(rng.integers(2, 4))
     x0, x1 = lay.region_x
-    y_lo, y_hi = lay.bounds.y[0] - 0.5, lay.bounds.y[1] + 0.5
-    half, top = GAP_SIDE_M / 2, lay.obstacle_top
     boxes: list[Primitive] = []
     for k in range(n_walls):
         x = x0 + (k + 0.5) * (x1 - x0) / n_walls + rng.uniform(-1.0, 1.0)
         gy = rng.uniform(-5.0, 5.0)
-        gz = rng.uniform(lay.bounds.z[0] + half + 0.15, lay.bounds.z[1] - half - 0.15)
-        pieces = [  # (y range, z range) of each box around the opening
-            ((y_lo, gy - half), (0.0, top)),
-            ((gy + half, y_hi), (0.0, top)),
-            ((gy - half, gy + half), (0.0, gz - half)),
-            ((gy - half, gy + half), (gz + half, top)),
-        ]
-        for (ya, yb), (za, zb) in pieces:
-            boxes.append(Box((x, (ya + yb) / 2, (za + zb) / 2),
-                             (WALL_THICKNESS_M, yb - ya, zb - za), 0.0))
+        gz = _opening_z(rng, lay, GAP_SIDE_M)
+        boxes += _wall(x, [(gy, gz, GAP_SIDE_M, GAP_SIDE_M)], lay)
     return boxes
+
+
+def _varied_walls(rng: np.random.Generator, lay: Layout, count: int) -> list[Primitive]:
+    """``count`` walls at evenly spaced x stations (±1 m), each with 1–2 openings of width
+    and height U[1.0, 2.0] m at y ~ U[-5, 5] m (two openings at least 0.5 m apart)."""
+    x0, x1 = lay.region_x
+    boxes: list[Primitive] = []
+    for k in range(count):
+        x = x0 + (k + 0.5) * (x1 - x0) / count + rng.uniform(-1.0, 1.0)
+        openings: list[tuple[float, float, float, float]] = []
+        for _ in range(int(rng.integers(1, 3))):
+            width, height = rng.uniform(*OPENING_SIDE_M, size=2)
+            for _ in range(MAX_PLACEMENT_TRIES):
+                gy = rng.uniform(-5.0, 5.0)
+                if all(abs(gy - oy) >= (width + ow) / 2 + 0.5 for oy, _, ow, _ in openings):
+                    openings.append((gy, _opening_z(rng, lay, height), width, height))
+                    break
+        boxes += _wall(x, openings, lay)
+    return boxes
+
+
+def _varied(rng: np.random.Generator, lay: Layout, start: np.ndarray, goal: np.ndarray
+            ) -> list[Primitive]:
+    """One composition of the varied training family (see ``VARIED``)."""
+    kinds = [draw for draw in (vertical_cylinder, tilted_cylinder, cube)
+             if rng.random() < VARIED["kind_probability"]] or [vertical_cylinder]
+    n_walls = int(rng.choice(len(VARIED["walls_p"]), p=VARIED["walls_p"]))
+    density = rng.uniform(*VARIED["density"]) * (VARIED["density_with_walls"] if n_walls else 1)
+    count = round(density * lay.region_area)
+    mixed: Draw = lambda r, lay_: kinds[int(r.integers(len(kinds)))](r, lay_)  # noqa: E731
+    return _varied_walls(rng, lay, n_walls) + _scatter(rng, lay, start, goal, count, mixed)
 
 
 @dataclass(frozen=True)
 class ArenaSpec:
     """How one named arena fills its obstacle region."""
 
-    draw: Draw | None  # None: the Narrow Gap walls
+    draw: Draw | str  # "walls": the Narrow Gap; "varied": the varied training family
     density: tuple[float, float]  # obstacles per m², drawn uniformly when lo < hi
 
 
@@ -155,8 +213,9 @@ ARENAS: dict[str, dict[str, ArenaSpec]] = {
         "dense": ArenaSpec(vertical_cylinder, (1 / 5, 1 / 5)),
         "tilted": ArenaSpec(tilted_cylinder, (1 / 7, 1 / 7)),
         "cube": ArenaSpec(cube, (1 / 7, 1 / 7)),
-        "narrow_gap": ArenaSpec(None, (0.0, 0.0)),
+        "narrow_gap": ArenaSpec("walls", (0.0, 0.0)),
         "train": ArenaSpec(vertical_cylinder, (1 / 7, 1 / 5)),
+        "varied": ArenaSpec("varied", (0.0, 0.0)),
     },
     "fixedwing": {
         "sparse": ArenaSpec(vertical_cylinder, (1 / 250, 1 / 250)),
@@ -196,9 +255,18 @@ def make_arena(platform: str, name: str, seed: int) -> Arena:
         raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
     spec, lay = ARENAS[platform][name], LAYOUTS[platform]
     rng = arena_rng(platform, name, int(seed))
+    if spec.draw == "varied":
+        y, z = VARIED["endpoint_y"], VARIED["endpoint_z"]
+        start = np.array([lay.start_x, rng.uniform(-y, y), rng.uniform(*z)])
+        goal = np.array([lay.goal_x, rng.uniform(-y, y), rng.uniform(*z)])
+        obstacles = _varied(rng, lay, start, goal)
+        heading = math.atan2(goal[1] - start[1], goal[0] - start[0])
+        yaw = heading + rng.uniform(-VARIED["yaw_offset_rad"], VARIED["yaw_offset_rad"])
+        return Arena(platform, name, int(seed), start, goal, lay.bounds, obstacles,
+                     start_yaw=yaw, start_speed=rng.uniform(*VARIED["start_speed_mps"]))
     start = np.array([lay.start_x, rng.uniform(-lay.endpoint_y, lay.endpoint_y), lay.altitude])
     goal = np.array([lay.goal_x, rng.uniform(-lay.endpoint_y, lay.endpoint_y), lay.altitude])
-    if spec.draw is None:
+    if spec.draw == "walls":
         obstacles = _walls(rng, lay)
     else:
         density = rng.uniform(*spec.density)

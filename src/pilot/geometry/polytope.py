@@ -13,8 +13,6 @@ import math
 
 import numpy as np
 
-from pilot.errors import ConfigError
-
 
 def inner_polytope(dim: int, directions: int,
                    vertical_fraction: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
@@ -31,11 +29,26 @@ def inner_polytope(dim: int, directions: int,
     if dim == 2:
         return ring, np.full(directions, side)
     if dim != 3:
-        raise ConfigError(f"polytopes are built in 2 or 3 dimensions, not {dim}")
+        raise ValueError(f"polytopes are built in 2 or 3 dimensions, not {dim}")
     if not 0 < vertical_fraction < 1:
-        raise ConfigError(f"vertical_fraction must be in (0, 1), got {vertical_fraction}")
+        raise ValueError(f"vertical_fraction must be in (0, 1), got {vertical_fraction}")
     normals = np.vstack([np.column_stack([ring, np.zeros(directions)]),
                          [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
     bounds = np.concatenate([np.full(directions, side * math.sqrt(1 - vertical_fraction**2)),
                              [vertical_fraction, vertical_fraction]])
     return normals, bounds
+
+
+def project_into(x: np.ndarray, normals: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """Scale ``x`` toward 0 until it satisfies normals x ≤ bounds."""
+    worst = float(np.max(normals @ x / bounds))
+    return x if worst <= 1.0 else x / worst
+
+
+def largest_step(x: np.ndarray, w: np.ndarray, normals: np.ndarray,
+                 bound: np.ndarray) -> float:
+    """The largest s ∈ [0, 1] with normals (x + s w) ≤ bound, for x inside."""
+    rate = normals @ w
+    slack = bound - normals @ x
+    limits = np.where(rate > 1e-12, slack / np.where(rate > 1e-12, rate, 1.0), np.inf)
+    return float(np.clip(limits.min(initial=1.0), 0.0, 1.0))

@@ -1,0 +1,112 @@
+"""The student's plan projected into the vehicle's dynamic limits, at inference time.
+
+The network's control points P_s (float[M, m+1, n], world frame) promise nothing about the
+speed and acceleration they imply, nor that consecutive plans join: the tracking controller
+turns a jump between the plan it was flying and the next one into a feedback acceleration,
+which is how the paper-protocol student's flown acceleration exceeded the 4 m/s² limit for
+5.5 % of its Dense flight time while its commands stayed almost within it.
+:class:`DynamicProjection` solves
+
+    min ‖U − U_s‖²  s.t.  A_c U = c(0, v0, a0)      (the start state, C² joints)
+                          D_1 U ∈ velocity polytope, D_2 U ∈ acceleration polytope
+
+over the stacked control points U relative to the vehicle's position, with the expert's
+inner polytopes (:func:`pilot.geometry.polytope.inner_polytope`, N = 8, ζ = 0.35) and the
+expert's start state: v0 and a0 are those of the previous projected plan at the time
+elapsed since it was made (on the first step, or after a step that kept the network's own
+plan, the observed velocity and zero acceleration), projected into their polytopes, a0
+shortened so that the second velocity control point stays inside; the control points the
+start state fixes are not constrained again. By the convex-hull property the projected
+plan's velocity and acceleration stay inside the polytopes over the whole horizon.
+
+The equality-constrained least-squares solution is exact and closed-form (one matrix
+product); when it already meets the polytopes it is the projection. Otherwise OSQP solves
+the QP (its pattern set up once per episode, warm-started from that solution). A step OSQP
+does not solve keeps the network's plan and is flagged (``info["fallback"]``), so the episode
+log counts it. README / docs/student.md give what it costs and buys (SR, CT, the share of
+flight time above the limits).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import osqp
+from scipy import sparse
+
+from pilot.geometry.bezier import BezierBasis
+from pilot.geometry.polytope import inner_polytope, largest_step, project_into
+
+ACCEPTED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+POLYTOPE_DIRECTIONS = 8  # as the expert's (MPCExpertConfig)
+VERTICAL_FRACTION = 0.35
+EPS = 1e-3  # OSQP's tolerances (m, m/s, m/s² scale)
+SLACK = 1e-9  # a closed-form solution this far outside a facet counts as inside
+
+
+class DynamicProjection:
+    """The projection QP of one plan shape and one vehicle's limits."""
+
+    def __init__(self, basis: BezierBasis, max_speed: float, max_acceleration: float) -> None:
+        n, nu = basis.dim, basis.num_variables
+        self.basis = basis
+        self.normals, bounds = inner_polytope(n, POLYTOPE_DIRECTIONS, VERTICAL_FRACTION)
+        self.velocity_bound = max_speed * bounds
+        self.acceleration_bound = max_acceleration * bounds
+        a_c, _ = basis.continuity_map(np.zeros(n), np.zeros(n), np.zeros(n))
+        # the control points the start state fixes (v_0, v_1, a_0) are left out
+        vel = basis.derivative_map(1)[2 * n:].reshape(-1, n, nu)
+        acc = basis.derivative_map(2)[n:].reshape(-1, n, nu)
+        self.G = np.vstack([np.einsum("fn,gnu->gfu", self.normals, vel).reshape(-1, nu),
+                            np.einsum("fn,gnu->gfu", self.normals, acc).reshape(-1, nu)])
+        self.h = np.concatenate([np.tile(self.velocity_bound, len(vel)),
+                                 np.tile(self.acceleration_bound, len(acc))])
+        self.A = a_c
+        # U = t − K (A t − c): the closest point to t on {A U = c}
+        self.K = a_c.T @ np.linalg.inv(a_c @ a_c.T)
+        self._eq = len(a_c)
+        self.l = np.concatenate([np.zeros(self._eq), np.full(len(self.h), -np.inf)])
+        self.u = np.concatenate([np.zeros(self._eq), self.h])
+        self.solver = osqp.OSQP()
+        self.solver.setup(sparse.identity(nu, format="csc"), np.zeros(nu),
+                          sparse.csc_matrix(np.vstack([a_c, self.G])), self.l, self.u,
+                          eps_abs=EPS, eps_rel=EPS, max_iter=4000, polishing=False,
+                          verbose=False, warm_starting=True)
+        #: steps solved in closed form / by OSQP since construction
+        self.closed_form = self.solved = 0
+
+    def start_state(self, velocity: np.ndarray, acceleration: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """(v0, a0) inside the polytopes, a0 shortened so v_1 stays inside (the expert's
+        rule)."""
+        v0 = project_into(velocity, self.normals, self.velocity_bound)
+        a0 = project_into(acceleration, self.normals, self.acceleration_bound)
+        b = self.basis
+        a0 = a0 * largest_step(v0, a0 * b.segment_duration / (b.degree - 1), self.normals,
+                               self.velocity_bound)
+        return v0, a0
+
+    def project(self, points: np.ndarray, position: np.ndarray, velocity: np.ndarray,
+                acceleration: np.ndarray) -> np.ndarray | None:
+        """The projection of ``points`` (float[M, m+1, n], world) for a plan that starts at
+        ``position`` with ``velocity`` and ``acceleration`` (float[n], world; the latter two
+        are projected first, :meth:`start_state`); None when OSQP does not solve it."""
+        v0, a0 = self.start_state(velocity, acceleration)
+        n = self.basis.dim
+        c = np.zeros(self._eq)
+        c[n:2 * n], c[2 * n:3 * n] = v0, a0
+        target = (points - position).reshape(-1)
+        x = target - self.K @ (self.A @ target - c)
+        if np.all(self.G @ x <= self.h + SLACK):
+            self.closed_form += 1
+            return x.reshape(points.shape) + position
+        self.l[:self._eq] = self.u[:self._eq] = c
+        self.solver.update(q=-target, l=self.l, u=self.u)
+        self.solver.warm_start(x=x)
+        result = self.solver.solve(raise_error=False)
+        if result.info.status_val == osqp.SolverStatus.OSQP_SIGINT:
+            raise KeyboardInterrupt("OSQP solve interrupted")  # the run's, not the solver's
+        if result.info.status_val not in ACCEPTED or result.x is None \
+                or not np.all(np.isfinite(result.x)):
+            return None
+        self.solved += 1
+        return result.x.reshape(points.shape) + position

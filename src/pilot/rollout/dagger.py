@@ -1,0 +1,392 @@
+"""``pilot dagger``: DAgger (Ross, Gordon and Bagnell, 2011) with the privileged expert as
+the labeller.
+
+Round r = 1 … R flies ``episodes`` training scenes with the policy of round r − 1 (round 0:
+``init``, the student trained on the expert's demonstrations ``data``), mixed with the
+expert at every planning step: with probability β_r = ``beta`` ** r the vehicle flies the
+expert's plan, else the student's (Ross et al.'s π_r = β_r π* + (1 − β_r) π̂_r; β = 0 flies
+the student alone). At every state the vehicle visits the expert plans from that state
+(:meth:`pilot.expert.mpc.MPCExpert.label`: the observed velocity and acceleration, no warm
+start from a plan it never flew, its guide searched again when the vehicle has left it),
+and that plan and its constraints are the step's label. The round's episodes are appended
+to ``<out>/dagger.zarr``; then round r's student is trained on the aggregate — ``data``
+plus every DAgger episode so far — warm-started from round r − 1's, for ``epochs`` epochs.
+
+Episode i of the run (round ``i // episodes + 1``: the round of an episode is its index in
+the store divided by ``episodes``, which the store's config records) flies
+``make_arena(platform, arena, seed + i)`` with sensor-noise seed ``seed + i``; the
+expert/student coin of each step is drawn from that episode's own stream. Episodes are
+committed in order, so one config gives one byte-identical store whatever the worker count.
+All DAgger episodes are kept for training whatever their outcome (a crash's states are the
+ones the student most needs labels for); the expert's fallback steps are left out of the
+loss as in every store.
+
+``<out>`` holds ``config.json`` (what a resumed run must match), ``dagger.zarr`` and its
+``dagger.log``, ``round-<r>/`` (a training run: ``model.safetensors``, ``history.jsonl``,
+TensorBoard; and ``model.onnx``, what round r + 1 flies), ``rounds.jsonl`` (one line per
+finished round: its SR, held-out SR and wall times) and ``tb/`` (curves across rounds).
+Running the same command again resumes: a finished round (a line in ``rounds.jsonl``) is
+never redone or rewritten; a round killed while flying continues after its last committed
+episode, one killed while training from its last finished epoch. A larger ``rounds``
+extends a finished run.
+
+After each round its student flies ``eval_episodes`` held-out scenes of the same family
+(seeds ``eval_seed + j``, never flown for data) alone: the round's held-out SR.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from contextlib import closing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pilot.data.schema import Demonstration
+from pilot.data.store import DemoStore
+from pilot.errors import ConfigError
+from pilot.parallel import EXECUTORS, map_unordered
+from pilot.planners import make as make_planner
+from pilot.rollout.collect import settings_content
+from pilot.rollout.record import StepRecorder, timed_plan
+from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
+from pilot.validation import check_choice
+from pilot.world import PLATFORMS, make_arena
+
+# settings that do not change the store or the rounds' students
+RUN_ONLY = ("rounds", "workers", "executor", "ray_address", "progress", "out")
+
+
+@dataclass(frozen=True)
+class DaggerConfig:
+    """One DAgger run (``pilot dagger --config FILE.yaml``).
+
+    Attributes:
+        data: the expert's demonstration stores (``pilot collect``), round 0 of the aggregate.
+        init: round 0's student, a ``.safetensors`` checkpoint trained on ``data``.
+        train: the training config (YAML) whose hyper-parameters every round uses; its
+            ``dataset``, ``out`` and ``init`` are set per round, its ``epochs`` by ``epochs``.
+        out: the run directory.
+        platform, arena: the training scenes flown (``varied``: the varied family).
+        rounds: R, rounds to run (a larger value extends a finished run).
+        episodes: episodes flown per round.
+        epochs: training epochs per round (warm start), on a cosine schedule of their own.
+        learning_rate: per-round learning rate; None: the training config's.
+        beta: β_r = beta ** r, the share of steps flown by the expert in round r.
+        seed: episode i flies the scene and sensor noise of seed ``seed + i``.
+        eval_episodes, eval_seed: the held-out scenes flown by each round's student alone.
+        planner, planner_options: the labeller (the expert) and its options.
+        slots: K, obstacle half-spaces kept per sample time.
+        workers, executor, ray_address, progress: as ``pilot collect``.
+        episode: how episodes are flown (sensor noise on by default).
+    """
+
+    data: list[str]
+    init: str
+    train: str
+    out: str = "runs/dagger"
+    platform: str = "quadrotor"
+    arena: str = "varied"
+    rounds: int = 3
+    episodes: int = 100
+    epochs: int = 3
+    learning_rate: float | None = None
+    beta: float = 0.5
+    seed: int = 100_000
+    eval_episodes: int = 20
+    eval_seed: int = 900_000
+    planner: str = "expert"
+    planner_options: dict[str, Any] = field(default_factory=dict)
+    slots: int = 10
+    workers: int = 1
+    executor: str = "process"
+    ray_address: str | None = None
+    progress: bool = True
+    episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+
+    def __post_init__(self) -> None:
+        check_choice(self.platform, PLATFORMS, "platform")
+        check_choice(self.executor, EXECUTORS, "executor")
+        if self.planner != "expert":
+            raise ConfigError(f"planner: DAgger's labeller is the privileged expert, got "
+                              f"{self.planner!r}")
+        if not (isinstance(self.data, list) and self.data
+                and all(isinstance(d, str) and d for d in self.data)):
+            raise ConfigError(f"data must be a list of store paths, got {self.data!r}")
+        for name in ("init", "train"):
+            value = getattr(self, name)
+            if not (isinstance(value, str) and value):
+                raise ConfigError(f"{name} must be a path, got {value!r}")
+        for name in ("rounds", "episodes", "epochs", "slots", "workers"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+        for name in ("seed", "eval_seed", "eval_episodes"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ConfigError(f"{name} must be a non-negative integer, got {value!r}")
+        if isinstance(self.beta, bool) or not (isinstance(self.beta, (int, float))
+                                               and 0.0 <= self.beta <= 1.0):
+            raise ConfigError(f"beta must be in [0, 1], got {self.beta!r}")
+        if self.learning_rate is not None and not (
+                isinstance(self.learning_rate, (int, float)) and self.learning_rate > 0):
+            raise ConfigError(f"learning_rate must be > 0, got {self.learning_rate!r}")
+        typed_options(self)
+        make_arena(self.platform, self.arena, self.seed)
+
+    def beta_of(self, round_: int) -> float:
+        """β_r, the expert's share of the steps flown in round ``round_`` (1-based)."""
+        return float(self.beta) ** round_
+
+    def fingerprint(self) -> dict[str, Any]:
+        """What the store records and a resumed run must match: the settings, the training
+        config's content and the init checkpoint's sha256."""
+        from pilot.validation import fingerprint
+
+        out = fingerprint(self, RUN_ONLY)
+        out["train_config"] = _train_config(self).to_dict()
+        out["init_sha256"] = _sha256(Path(self.init))
+        return out
+
+    @classmethod
+    def load(cls, path: str | Path, **overrides) -> DaggerConfig:
+        """Read a YAML DAgger config; ``overrides`` (not None) replace its fields."""
+        import yaml
+
+        path = Path(path)
+        try:
+            data = yaml.safe_load(path.read_text()) or {}
+        except (OSError, yaml.YAMLError) as err:
+            raise ConfigError(f"{path}: cannot read the DAgger config "
+                              f"({' '.join(str(err).split())})") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path}: a DAgger config is a mapping of fields")
+        data.update({k: v for k, v in overrides.items() if v is not None})
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"{path}: unknown field(s) {unknown}; known: {sorted(known)}")
+        if isinstance(data.get("episode"), dict):
+            data["episode"] = EpisodeConfig(**data["episode"])
+        try:
+            return cls(**data)
+        except TypeError as err:
+            raise ConfigError(f"{path}: {err}") from None
+
+
+def _sha256(path: Path) -> str:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read ({err.strerror or err})") from None
+
+
+def _train_config(config: DaggerConfig, round_: int | None = None):
+    """The training config of round ``round_`` (None: the shared hyper-parameters)."""
+    from pilot.policy.config import TrainConfig
+
+    out = Path(config.out)
+    stores = [*config.data, str(out / "dagger.zarr")]
+    previous = config.init if round_ in (None, 1) else str(
+        out / f"round-{round_ - 1}" / "model.safetensors")
+    base = TrainConfig.load(config.train)
+    return TrainConfig.load(
+        config.train, epochs=config.epochs, learning_rate=config.learning_rate,
+        dataset=stores, out=str(out / f"round-{round_ or 0}"), init=previous,
+        success_only=[base.success_only] * len(config.data) + [False])
+
+
+_PLANNERS: dict[str, Any] = {}
+
+
+def _planner(name: str, **options) -> Any:
+    """One planner per (name, options) per process (a worker keeps its students)."""
+    key = json.dumps([name, options], sort_keys=True)
+    if key not in _PLANNERS:
+        _PLANNERS[key] = make_planner(name, **options)
+    return _PLANNERS[key]
+
+
+def dagger_episode(config: DaggerConfig, index: int, student: str) -> Demonstration:
+    """Fly episode ``index`` with the ONNX student ``student`` mixed with the expert, each
+    step labelled by the expert (in this process or a worker)."""
+    seed = config.seed + index
+    beta = config.beta_of(index // config.episodes + 1)
+    arena = make_arena(config.platform, config.arena, seed)
+    expert = _planner(config.planner, **config.planner_options)
+    pupil = _planner("pilot", checkpoint=student)
+    episode = Episode(arena, seed, config=config.episode)
+    observation = episode.reset()
+    expert.reset(episode.context())
+    pupil.reset(episode.context())
+    recorder = StepRecorder(episode, seed, config.slots)
+    coin = np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
+    expert_s = 0.0
+    while observation is not None:
+        started = time.perf_counter()
+        label = expert.label(observation, arena)
+        expert_s += time.perf_counter() - started
+        recorder.add(observation, label, config.planner)
+        own = timed_plan(pupil, observation, arena)
+        observation = episode.advance(label if coin.random() < beta else own)
+    return recorder.demonstration(arena, expert_s)
+
+
+def held_out_episode(config: DaggerConfig, index: int, student: str) -> str:
+    """The outcome of the ONNX student alone in held-out scene ``index``."""
+    seed = config.eval_seed + index
+    arena = make_arena(config.platform, config.arena, seed)
+    return run_episode(_planner("pilot", checkpoint=student), arena, seed,
+                       config=config.episode).outcome
+
+
+@dataclass
+class DaggerResult:
+    out: Path
+    rounds: list[dict[str, Any]]  # one row per finished round (rounds.jsonl)
+
+
+def _rounds(out: Path) -> list[dict[str, Any]]:
+    path = out / "rounds.jsonl"
+    if not path.exists():
+        return []
+    try:
+        return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    except json.JSONDecodeError as err:
+        raise ConfigError(f"{path}: not a rounds log ({err}); use another --out") from None
+
+
+def _check_run(out: Path, fingerprint: dict[str, Any]) -> None:
+    """Refuse a run directory made with other settings."""
+    path = out / "config.json"
+    if path.exists():
+        theirs = json.loads(path.read_text())
+        if settings_content(theirs) != settings_content(fingerprint):
+            changed = sorted(k for k in set(theirs) | set(fingerprint)
+                             if theirs.get(k) != fingerprint.get(k))
+            raise ConfigError(f"{out} holds a DAgger run with other settings "
+                              f"({', '.join(changed)}); use another --out")
+        return
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError(f"{out} exists and is not a DAgger run; use another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(fingerprint, indent=1) + "\n")
+
+
+def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: str
+               ) -> dict[str, Any]:
+    """Fly (or finish flying) round ``round_`` into the store; its totals."""
+    from tqdm import tqdm
+
+    out = Path(config.out)
+    first, last = (round_ - 1) * config.episodes, round_ * config.episodes
+    store = DemoStore.resume(out / "dagger.zarr", fingerprint, last, settings_content)
+    done = store.committed.episodes if store else 0
+    if done < first:
+        raise ConfigError(f"{out / 'dagger.zarr'} holds {done} episodes, fewer than the "
+                          f"{first} of the rounds before {round_}; use another --out")
+    totals = {"episodes": 0, "steps": 0, "successes": 0, "expert_s": 0.0}
+    waiting: dict[int, Demonstration] = {}
+    next_index = done
+    jobs = [(config, i, student) for i in range(done, last)]
+    results = map_unordered(dagger_episode, jobs, config.workers, config.executor,
+                            config.ray_address)
+    with closing(results), open(out / "dagger.log", "a") as log, \
+            tqdm(total=config.episodes, initial=done - first, unit="episode",
+                 desc=f"dagger round {round_}", disable=not config.progress) as bar:
+        for demo in results:
+            waiting[demo.seed - config.seed] = demo
+            while next_index in waiting:  # commit in episode order
+                demo = waiting.pop(next_index)
+                if store is None:
+                    store = DemoStore.create(out / "dagger.zarr", fingerprint, demo)
+                store.append(demo)
+                log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} round {round_} episode "
+                          f"{next_index} seed {demo.seed} steps {demo.length} outcome "
+                          f"{demo.outcome} expert {1e3 * demo.expert_s / demo.length:.2f} "
+                          f"ms/step\n")
+                log.flush()
+                next_index += 1
+                bar.update()
+    outcomes = DemoStore(out / "dagger.zarr").read("episode_outcome")[first:last]
+    totals.update(episodes=config.episodes, successes=int(np.sum(outcomes == 0)))
+    return totals
+
+
+def _held_out_sr(config: DaggerConfig, student: str) -> float | None:
+    if config.eval_episodes == 0:
+        return None
+    jobs = [(config, j, student) for j in range(config.eval_episodes)]
+    with closing(map_unordered(held_out_episode, jobs, config.workers, config.executor,
+                               config.ray_address)) as results:
+        outcomes = list(results)
+    return 100.0 * outcomes.count("success") / len(outcomes)
+
+
+def dagger(config: DaggerConfig) -> DaggerResult:
+    """Run (or resume, or extend) a DAgger run; one row per finished round."""
+    from pilot.deploy.export import export_onnx
+    from pilot.policy.train import _writer, train
+
+    out = Path(config.out)
+    for store in config.data:
+        DemoStore(store).verify(full=False)
+    fingerprint = config.fingerprint()
+    _check_run(out, fingerprint)
+    rows = _rounds(out)
+    for row in rows:
+        print(_round_line(row))
+    writer = _writer(out) if len(rows) < config.rounds else None
+    for round_ in range(len(rows) + 1, config.rounds + 1):
+        previous = out / f"round-{round_ - 1}" / "model.onnx"
+        if round_ == 1:
+            previous = out / "round-0.onnx"
+            if not previous.exists():
+                export_onnx(config.init, previous.with_suffix(".partial.onnx")).replace(
+                    previous)
+        started = time.perf_counter()
+        flown = _fly_round(config, fingerprint, round_, str(previous))
+        fly_s = time.perf_counter() - started
+        started = time.perf_counter()
+        result = train(_train_config(config, round_), resume=True, progress=config.progress)
+        train_s = time.perf_counter() - started
+        onnx = out / f"round-{round_}" / "model.onnx"
+        export_onnx(result.checkpoint, onnx.with_suffix(".partial.onnx")).replace(onnx)
+        started = time.perf_counter()
+        held_out = _held_out_sr(config, str(onnx))
+        last = result.history[-1] if result.history else {}
+        row = {"round": round_, "beta": config.beta_of(round_),
+               "episodes": flown["episodes"],
+               "sr_flown": 100.0 * flown["successes"] / flown["episodes"],
+               "sr_held_out": held_out, "fly_s": round(fly_s, 1),
+               "train_s": round(train_s, 1),
+               "eval_s": round(time.perf_counter() - started, 1),
+               "steps_total": int(DemoStore(out / "dagger.zarr").committed.steps),
+               "val_imitation": last.get("val_imitation")}
+        with open(out / "rounds.jsonl", "a") as f:  # the round's commit point
+            f.write(json.dumps(row) + "\n")
+        rows.append(row)
+        print(_round_line(row))
+        if writer:
+            for key in ("sr_flown", "sr_held_out", "fly_s", "train_s", "val_imitation",
+                        "steps_total"):
+                if row[key] is not None:
+                    writer.add_scalar(f"dagger/{key}", row[key], round_)
+            writer.flush()
+    if writer:
+        writer.close()
+    return DaggerResult(out, rows)
+
+
+def _round_line(row: dict[str, Any]) -> str:
+    held = "—" if row["sr_held_out"] is None else f"{row['sr_held_out']:.0f} %"
+    val = row.get("val_imitation")
+    return (f"round {row['round']}: β {row['beta']:.3g}, SR {row['sr_flown']:.0f} % flown "
+            f"({row['episodes']} episodes), {held} held out; fly {row['fly_s']:.0f} s, train "
+            f"{row['train_s']:.0f} s, eval {row['eval_s']:.0f} s"
+            + ("" if val is None or not math.isfinite(val) else f"; val imitation {val:.4f}"))
