@@ -70,3 +70,32 @@ def test_windows_hold_their_history_and_equal_the_per_step_samples(store_path):
         sample = steps[first + j]
         assert torch.equal(item["depth_m"][j:j + 4], sample["depth_m"])
         assert torch.equal(item["control_points_h"][j], sample["control_points_h"])
+
+
+def test_several_stores_concatenate_their_episodes(store_path):
+    one = DemoDataset(store_path, skip_fallbacks=False)
+    two = DemoDataset([store_path, store_path], skip_fallbacks=False)
+    steps = DemoStore(store_path).committed.steps
+    assert len(two) == 2 * len(one) and list(two.store_episodes) == [0, 2, 4]
+    np.testing.assert_array_equal(two.ends, np.concatenate([one.ends, one.ends + steps]))
+    for i in (0, len(one) - 1):  # the second copy's samples are the first's
+        a, b = two[i], two[len(one) + i]
+        for key in a:
+            assert torch.equal(a[key], b[key]), key
+    # the history never reaches back into the other store's last episode
+    assert two.history_steps(steps)[0] == steps
+    with pytest.raises(ValueError, match="have 4 episodes"):
+        DemoDataset([store_path, store_path], episodes=[4])
+
+
+def test_success_only_per_store(store_path, tmp_path):
+    import shutil
+
+    failed = tmp_path / "failed.zarr"
+    shutil.copytree(store_path, failed)
+    DemoStore(failed, mode="r+").array("episode_outcome")[:] = 1  # both: collisions
+    assert len(DemoDataset([store_path, failed], success_only=True).episodes) == 2
+    kept = DemoDataset([store_path, failed], success_only=[True, False]).episodes
+    np.testing.assert_array_equal(kept, [0, 1, 2, 3])
+    with pytest.raises(ValueError, match="2 flags for 1 stores"):
+        DemoDataset(store_path, success_only=[True, False])

@@ -233,3 +233,26 @@ def test_a_run_killed_in_its_first_epoch_does_not_block_a_plain_rerun(small_stor
     assert (tmp_path / "stub" / "config.json").exists()  # a stub without a training state
     assert train(run, progress=False).epochs == 1  # no --resume needed, none refused
     assert train(run, resume=True, progress=False).epochs == 1  # nothing left to do
+
+
+def test_a_warm_start_begins_at_its_init_checkpoint(small_store, tmp_path):
+    first = train(config(small_store, tmp_path / "first", 1), progress=False)
+    still = train(config(small_store, tmp_path / "warm", 1, init=str(first.checkpoint),
+                         learning_rate=1e-30), progress=False)
+    fresh = train(config(small_store, tmp_path / "fresh", 1, learning_rate=1e-30),
+                  progress=False)
+    a, b, c = (dict(load_checkpoint(r.checkpoint)[0].named_parameters())
+               for r in (first, still, fresh))
+    for name in a:  # a learning rate of 1e-30 moves nothing: b is a's weights
+        assert torch.equal(a[name], b[name]), name
+    assert not all(torch.equal(a[name], c[name]) for name in a)
+
+
+def test_a_warm_start_of_another_layout_is_one_line(small_store, tmp_path):
+    first = train(config(small_store, tmp_path / "first", 1), progress=False)
+    other = TrainConfig(dataset=str(small_store), out=str(tmp_path / "other"),
+                        policy={**TINY, "mlp_hidden": 16}, epochs=1, batch_size=16, window=4,
+                        init=str(first.checkpoint))
+    with pytest.raises(ValueError, match="init checkpoint") as excinfo:
+        train(other, progress=False)
+    assert "\n" not in str(excinfo.value)

@@ -99,14 +99,24 @@ class DynamicProjection:
         if np.all(self.G @ x <= self.h + SLACK):
             self.closed_form += 1
             return x.reshape(points.shape) + position
+        x = self.solve_qp(target, c, x)
+        if x is None:
+            return None
+        self.solved += 1
+        return x.reshape(points.shape) + position
+
+    def solve_qp(self, target: np.ndarray, c: np.ndarray, x0: np.ndarray | None = None
+                 ) -> np.ndarray | None:
+        """OSQP's solution (stacked, relative) for ``target`` and start-state values ``c``;
+        None when it does not solve."""
         self.l[:self._eq] = self.u[:self._eq] = c
         self.solver.update(q=-target, l=self.l, u=self.u)
-        self.solver.warm_start(x=x)
+        if x0 is not None:
+            self.solver.warm_start(x=x0)
         result = self.solver.solve(raise_error=False)
         if result.info.status_val == osqp.SolverStatus.OSQP_SIGINT:
             raise KeyboardInterrupt("OSQP solve interrupted")  # the run's, not the solver's
         if result.info.status_val not in ACCEPTED or result.x is None \
                 or not np.all(np.isfinite(result.x)):
             return None
-        self.solved += 1
-        return result.x.reshape(points.shape) + position
+        return result.x
