@@ -62,3 +62,18 @@ def test_summary_counts_outcomes_and_handles_no_success(logs):
     assert none["d2no"] is none["tl"] is none["ct_ms"] is none["ths_mean"] is None
     with pytest.raises(ValueError, match="no trials"):
         metrics.success_rate([])
+
+
+def test_over_limit_shares_by_hand(logs):
+    a, b, c = logs
+    for log in logs:
+        log.max_speed, log.max_acceleration = 3.0, 4.0
+    a.acceleration = np.array([[0, 0, 0], [3, 3, 0], [0, 0, 4.5]], float)  # 2 of 3 above 4
+    # speeds: a √2 < 3, b 0 and √20 > 3 (1 of 2), c 1 (none)
+    assert a.over_acceleration_share == pytest.approx(2 / 3)
+    assert b.over_speed_share == pytest.approx(1 / 2) and c.over_speed_share == 0.0
+    summary = metrics.summarize(logs)  # the mean over all trials, the collision too
+    assert summary["over_speed_pct"] == pytest.approx(100 * (0 + 0.5 + 0) / 3)
+    assert summary["over_accel_pct"] == pytest.approx(100 * (2 / 3) / 3)
+    a.max_speed = None  # a log without its limits: no share to report
+    assert metrics.summarize(logs)["over_speed_pct"] is None

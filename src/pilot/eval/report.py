@@ -26,9 +26,11 @@ def _fmt(value: float | None, digits: int = 3) -> str:
 
 
 def table_markdown(summaries: Sequence[dict[str, Any]]) -> str:
-    """The paper's Table layout (arena, algorithm, SR, D2NO, TL, CT), then THS and TCS."""
+    """The paper's Table layout (arena, algorithm, SR, D2NO, TL, CT), then THS and TCS, then
+    the shares of flight time above the speed and acceleration limits (%, all trials)."""
     head = ("| Evaluation arenas | Algorithms | SR (%) | D2NO (m) | TL (m) | CT (ms) | "
-            "THS μ | THS σ² | TCS μ | TCS σ² |\n|---|---|---|---|---|---|---|---|---|---|\n")
+            "THS μ | THS σ² | TCS μ | TCS σ² | v > limit (%) | a > limit (%) |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     rows = []
     previous = None
     for s in summaries:
@@ -38,7 +40,8 @@ def table_markdown(summaries: Sequence[dict[str, Any]]) -> str:
         rows.append(f"| {label} | {s['planner']} | {s['sr']:.0f} | {_fmt(s['d2no'])} | "
                     f"{_fmt(s['tl'])} | {_fmt(s['ct_ms'])} | {_fmt(s['ths_mean'], 4)} | "
                     f"{_fmt(s['ths_var'], 4)} | {_fmt(s['tcs_mean'], 3)} | "
-                    f"{_fmt(s['tcs_var'], 3)} |\n")
+                    f"{_fmt(s['tcs_var'], 3)} | {_fmt(s.get('over_speed_pct'), 2)} | "
+                    f"{_fmt(s.get('over_accel_pct'), 2)} |\n")
     return head + "".join(rows)
 
 

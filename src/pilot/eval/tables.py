@@ -135,9 +135,11 @@ def table_expert(root: Path = ROOT) -> str:
 
 
 def table_student(root: Path = ROOT) -> str:
-    """The shipped student (onnx backend) in the six quadrotor arenas, every metric."""
-    return table_markdown([_relabel(load_summary(STUDENT, "quadrotor", a, root),
-                                    "pilot (shipped)") for a in QUADROTOR_ARENAS])
+    """The two shipped students (onnx backend) in the six quadrotor arenas, every metric."""
+    return table_markdown([_relabel(load_summary(d, "quadrotor", a, root), label)
+                           for a in QUADROTOR_ARENAS
+                           for d, label in ((STUDENT, "pilot (shipped)"),
+                                            ("pilot-paper", "pilot-paper"))])
 
 
 def table_straight(root: Path = ROOT) -> str:
@@ -160,14 +162,19 @@ HEAD = ("Evaluation arenas", "Algorithms", "SR (%)", "D2NO (m)", "TL (m)", "CT (
 
 
 def table_headline(root: Path = ROOT) -> str:
-    """Quadrotor, six arenas: our expert and shipped student beside the paper's MPC and
-    PILOT (Table III)."""
+    """Quadrotor, six arenas, SR: our expert, the shipped generalist (with its 95 % interval
+    and CT) and the paper-protocol student beside the paper's MPC and PILOT (Table III)."""
     rows = []
     for a in QUADROTOR_ARENAS:
-        ours = [("expert", load_summary("expert", "quadrotor", a, root)),
-                ("pilot (shipped)", load_summary(STUDENT, "quadrotor", a, root))]
-        rows += _paper_rows("quadrotor", a, ours, ("MPC", "PILOT"))
-    return _table(HEAD, rows)
+        expert = load_summary("expert", "quadrotor", a, root)
+        shipped = load_summary(STUDENT, "quadrotor", a, root)
+        paper_protocol = load_summary("pilot-paper", "quadrotor", a, root)
+        rows.append([arena_label("quadrotor", a), f"{expert['sr']:.0f}", sr_interval(shipped),
+                     _f3(shipped["ct_ms"]), f"{paper_protocol['sr']:.0f}",
+                     f"{PAPER['quadrotor'][a]['MPC'][0]:.0f}",
+                     f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"])
+    return _table(("Evaluation arenas", "expert", "pilot (shipped) [95 % CI]",
+                   "pilot CT (ms)", "pilot-paper", "paper MPC", "paper PILOT"), rows)
 
 
 def table_fixedwing_paper(root: Path = ROOT) -> str:
@@ -177,6 +184,87 @@ def table_fixedwing_paper(root: Path = ROOT) -> str:
         rows += _paper_rows("fixedwing", a, [("expert", load_summary("expert", "fixedwing", a,
                                                                       root))], ("MPC",))
     return _table(HEAD, rows)
+
+
+def wilson(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a success rate, in % (Wilson 1927)."""
+    if trials <= 0:
+        raise ValueError("an interval needs at least one trial")
+    p = successes / trials
+    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials**2)) / (1 + z * z / trials)
+    return 100 * max(centre - half, 0.0), 100 * min(centre + half, 1.0)
+
+
+def sr_interval(summary: dict[str, Any]) -> str:
+    """``SR [lo, hi]``: the success rate with its 95 % Wilson interval (%)."""
+    lo, hi = wilson(summary["outcomes"]["success"], summary["trials"])
+    return f"{summary['sr']:.0f} [{lo:.0f}, {hi:.0f}]"
+
+
+#: the four students of the generalization story: (results directory, label)
+STORY = (("pilot-paper", "paper protocol"), ("pilot-paper-dagger", "paper + DAgger"),
+         ("pilot-varied", "varied scenes"), ("pilot", "varied + DAgger (shipped)"))
+
+
+def table_generalization(root: Path = ROOT) -> str:
+    """SR [95 % Wilson interval] of the four students in the six quadrotor arenas, beside
+    the paper's PILOT: what the scenes buy, and what DAgger buys."""
+    rows = []
+    for a in QUADROTOR_ARENAS:
+        cells = [sr_interval(load_summary(d, "quadrotor", a, root)) for d, _ in STORY]
+        rows.append([arena_label("quadrotor", a), *cells,
+                     f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"])
+    return _table(("Evaluation arenas", *(label for _, label in STORY), "paper PILOT"), rows)
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2f}"
+
+
+#: the runs of the limits table: (results directory, label)
+LIMITS = (("expert", "expert"), ("pilot-paper-nolimits", "paper protocol, limits=false"),
+          ("pilot-paper", "paper protocol (limits projected)"),
+          ("pilot", "pilot (shipped, limits projected)"))
+
+
+def table_limits(root: Path = ROOT) -> str:
+    """Dense: the share of flight time above the speed and acceleration limits (flown,
+    mean over all 100 trials), with SR and CT."""
+    rows = []
+    for d, label in LIMITS:
+        s = load_summary(d, "quadrotor", "dense", root)
+        rows.append([label, sr_interval(s), _f3(s["ct_ms"]), _pct(s.get("over_speed_pct")),
+                     _pct(s.get("over_accel_pct"))])
+    return _table(("Dense, 100 trials", "SR (%) [95 % CI]", "CT (ms)",
+                   "time over 3 m/s (%)", "time over 4 m/s² (%)"), rows)
+
+
+def table_dagger_rounds(root: Path = ROOT) -> str:
+    """Each DAgger round of the two committed runs (``results/dagger/<run>.jsonl``, copies
+    of the runs' ``rounds.jsonl``)."""
+    rows = []
+    for run in ("paper", "varied"):
+        path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
+        for line in path.read_text().splitlines():
+            r = json.loads(line)
+            held = "-" if r["sr_held_out"] is None else f"{r['sr_held_out']:.0f}"
+            rows.append([run, str(r["round"]), f"{r['beta']:.3g}", str(r["episodes"]),
+                         f"{r['sr_flown']:.0f}", held, str(r["steps_total"]),
+                         f"{r['fly_s']:.0f}", f"{r['train_s']:.0f}",
+                         sig(r["val_imitation"])])
+    return _table(("run", "round", "β", "episodes", "SR flown (%)", "SR held out (%)",
+                   "DAgger steps", "fly (s)", "train (s)", "val imitation"), rows)
+
+
+def table_pipeline(root: Path = ROOT) -> str:
+    """The wall time of each stage that made the shipped generalist
+    (``benchmarks/results/bench_generalist.json``)."""
+    d = load_benchmark("bench_generalist", root)
+    rows = [[stage["stage"], stage["command"], f"{stage['wall_s'] / 60:.1f}"]
+            for stage in d["stages"]]
+    rows.append(["total", "", f"{sum(s['wall_s'] for s in d['stages']) / 60:.1f}"])
+    return _table(("stage", "command", "wall (min)"), rows)
 
 
 def table_runs(root: Path = ROOT) -> str:
@@ -366,6 +454,10 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "student": table_student,
     "fixedwing_paper": table_fixedwing_paper,
     "straight": table_straight,
+    "generalization": table_generalization,
+    "limits": table_limits,
+    "dagger_rounds": table_dagger_rounds,
+    "pipeline": table_pipeline,
     "runs": table_runs,
     "bench_depth": table_bench_depth,
     "bench_episode": table_bench_episode,

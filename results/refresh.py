@@ -1,0 +1,69 @@
+"""Re-make committed result runs: ``python results/refresh.py LABEL [ARENA ...]``.
+
+Each LABEL below is one planner setting; each run is ``pilot evaluate`` with 100 trials at
+``--seed 1000`` into ``out/<label>/<platform>_<arena>``, whose ``summary.json``,
+``config.json`` and ``table.md`` are then copied to ``results/<label>/…`` and whose wall
+time, start time and load average are recorded in ``results/machine.json`` (with the
+commit the run was made from). ``python -m pilot.eval.tables`` then re-renders the docs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+QUADROTOR = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap")
+FIXEDWING = ("sparse", "moderate", "dense")
+
+#: label → (planner arguments, platform, arenas)
+RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
+    "expert": (["--planner", "expert"], "quadrotor", QUADROTOR),
+    "expert-fixedwing": (["--planner", "expert"], "fixedwing", FIXEDWING),
+    "pilot": (["--planner", "pilot"], "quadrotor", QUADROTOR),
+    "pilot-paper": (["--planner", "pilot-paper"], "quadrotor", QUADROTOR),
+    "pilot-paper-nolimits": (["--planner", "pilot-paper", "--planner-option", "limits=false"],
+                             "quadrotor", ("dense",)),
+    "pilot-paper-dagger": (["--planner", "pilot-paper", "--checkpoint",
+                            "runs/dagger-paper-cpu/round-3/model.onnx"], "quadrotor", QUADROTOR),
+    "pilot-varied": (["--planner", "pilot", "--checkpoint",
+                      "runs/dagger-varied-cpu/round-0.onnx"], "quadrotor", QUADROTOR),
+    "straight": (["--planner", "straight"], "quadrotor", ("sparse",)),
+}
+
+
+def refresh(label: str, arenas: tuple[str, ...], workers: int = 2) -> None:
+    args, platform, default = RUNS[label]
+    directory = "expert" if label == "expert-fixedwing" else label
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
+                            capture_output=True, text=True, check=True).stdout.strip()
+    for arena in arenas or default:
+        out = ROOT / "out" / directory / f"{platform}_{arena}"
+        load, started = os.getloadavg(), time.time()
+        subprocess.run(["pilot", "evaluate", *args, "--platform", platform, "--arena", arena,
+                        "--trials", "100", "--seed", "1000", "--workers", str(workers),
+                        "--no-progress", "--overwrite", "--out", str(out)], cwd=ROOT,
+                       check=True)
+        wall = time.time() - started
+        target = ROOT / "results" / directory / f"{platform}_{arena}"
+        target.mkdir(parents=True, exist_ok=True)
+        for name in ("summary.json", "config.json", "table.md"):
+            shutil.copy(out / name, target / name)
+        path = ROOT / "results" / "machine.json"
+        machine = json.loads(path.read_text())
+        machine["runs"][f"{directory}/{platform}_{arena}"] = {
+            "wall_s": round(wall, 1), "commit": commit,
+            "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
+            "load_average_at_start": [round(x, 2) for x in load]}
+        path.write_text(json.dumps(machine, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 2 or sys.argv[1] not in RUNS:
+        sys.exit(f"usage: python results/refresh.py {{{','.join(RUNS)}}} [ARENA ...]")
+    refresh(sys.argv[1], tuple(sys.argv[2:]))
