@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from pilot.data.schema import Demonstration
+from pilot.data.schema import OUTCOMES, Demonstration
 from pilot.data.store import DemoStore
 from pilot.errors import ConfigError
 from pilot.parallel import EXECUTORS, map_unordered
@@ -145,12 +145,19 @@ class DaggerConfig:
 
     def fingerprint(self) -> dict[str, Any]:
         """What the store records and a resumed run must match: the settings, the training
-        config's content and the init checkpoint's sha256."""
+        config's content (less what each round sets), the init checkpoint's sha256 and the
+        data stores' committed episode and step counts."""
+        from pilot.policy.config import TrainConfig
         from pilot.validation import fingerprint
 
         out = fingerprint(self, RUN_ONLY)
-        out["train_config"] = _train_config(self).to_dict()
+        train = TrainConfig.load(self.train).to_dict()
+        for key in ("dataset", "out", "init", "epochs", "learning_rate"):  # set per round
+            train.pop(key)
+        out["train_config"] = train
         out["init_sha256"] = _sha256(Path(self.init))
+        out["data_committed"] = [[s.committed.episodes, s.committed.steps]
+                                 for s in map(DemoStore, self.data)]
         return out
 
     @classmethod
@@ -186,19 +193,19 @@ def _sha256(path: Path) -> str:
         raise ConfigError(f"{path}: cannot read ({err.strerror or err})") from None
 
 
-def _train_config(config: DaggerConfig, round_: int | None = None):
-    """The training config of round ``round_`` (None: the shared hyper-parameters)."""
+def _train_config(config: DaggerConfig, round_: int):
+    """The training config of round ``round_``: the aggregate, warm-started from the round
+    before, the expert's stores filtered as the training config says, DAgger's not."""
     from pilot.policy.config import TrainConfig
 
     out = Path(config.out)
-    stores = [*config.data, str(out / "dagger.zarr")]
-    previous = config.init if round_ in (None, 1) else str(
+    previous = config.init if round_ == 1 else str(
         out / f"round-{round_ - 1}" / "model.safetensors")
     base = TrainConfig.load(config.train)
     return TrainConfig.load(
         config.train, epochs=config.epochs, learning_rate=config.learning_rate,
-        dataset=stores, out=str(out / f"round-{round_ or 0}"), init=previous,
-        success_only=[base.success_only] * len(config.data) + [False])
+        dataset=[*config.data, str(out / "dagger.zarr")], out=str(out / f"round-{round_}"),
+        init=previous, success_only=[base.success_only] * len(config.data) + [False])
 
 
 _PLANNERS: dict[str, Any] = {}
@@ -279,8 +286,8 @@ def _check_run(out: Path, fingerprint: dict[str, Any]) -> None:
 
 
 def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: str
-               ) -> dict[str, Any]:
-    """Fly (or finish flying) round ``round_`` into the store; its totals."""
+               ) -> dict[str, int]:
+    """Fly (or finish flying) round ``round_`` into the store; its episodes and successes."""
     from tqdm import tqdm
 
     out = Path(config.out)
@@ -290,7 +297,6 @@ def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: st
     if done < first:
         raise ConfigError(f"{out / 'dagger.zarr'} holds {done} episodes, fewer than the "
                           f"{first} of the rounds before {round_}; use another --out")
-    totals = {"episodes": 0, "steps": 0, "successes": 0, "expert_s": 0.0}
     waiting: dict[int, Demonstration] = {}
     next_index = done
     jobs = [(config, i, student) for i in range(done, last)]
@@ -314,8 +320,8 @@ def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: st
                 next_index += 1
                 bar.update()
     outcomes = DemoStore(out / "dagger.zarr").read("episode_outcome")[first:last]
-    totals.update(episodes=config.episodes, successes=int(np.sum(outcomes == 0)))
-    return totals
+    return {"episodes": config.episodes,
+            "successes": int(np.sum(outcomes == OUTCOMES.index("success")))}
 
 
 def _held_out_sr(config: DaggerConfig, student: str) -> float | None:
