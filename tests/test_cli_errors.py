@@ -99,6 +99,15 @@ CASES = [
     (["train", "--config", "{tmp}/loss_nan.yaml"], "'loss.obstacle' must be a finite number"),
     (["train", "--config", "{tmp}/epochs_str.yaml"], "epochs must be a positive integer"),
     (["train", "--config", "{tmp}/list.yaml"], "a training config is a mapping"),
+    # dagger
+    (["dagger", "--config", "{tmp}/missing.yaml"], "cannot read the DAgger config"),
+    (["dagger", "--config", "{tmp}/unknown.yaml"], "unknown field(s) ['flavour']"),
+    (["dagger", "--config", "{tmp}/list.yaml"], "a DAgger config is a mapping"),
+    (["dagger", "--config", "{tmp}/dagger_rounds.yaml"], "rounds must be a positive integer"),
+    (["dagger", "--config", "{tmp}/dagger_no_init.yaml"], "no_such.safetensors: cannot read"),
+    (["dagger", "--config", "{tmp}/dagger_arena.yaml"], "arena 'forest'"),
+    (["dagger", "--config", "{tmp}/dagger_rounds.yaml", "--rounds", "2"],
+     "data/none.zarr: not a pilot dataset"),
     # export
     (["export", "--checkpoint", "{tmp}/missing.safetensors", "--out", "{tmp}/m.onnx"],
      "missing.safetensors: no such checkpoint"),
@@ -121,6 +130,12 @@ def _bad_files(tmp):
     (tmp / "loss_nan.yaml").write_text("loss: {obstacle: .nan}\n")
     (tmp / "epochs_str.yaml").write_text("epochs: ten\n")
     (tmp / "list.yaml").write_text("- epochs\n- 3\n")
+    dagger = ("data: [data/none.zarr]\ninit: src/pilot/models/pilot-quadrotor-cpu.safetensors\n"
+              "train: configs/pilot-cpu.yaml\n")
+    (tmp / "dagger_rounds.yaml").write_text(dagger + "rounds: 0\n")
+    (tmp / "dagger_no_init.yaml").write_text(dagger.replace("src/pilot/models/pilot-quadrotor-"
+                                                            "cpu", "no_such"))
+    (tmp / "dagger_arena.yaml").write_text(dagger + "arena: forest\n")
 
 
 @pytest.fixture(scope="module")
@@ -170,6 +185,7 @@ def test_help_still_prints_usage(capsys):
 
 NEEDS_TORCH = [
     ["train", "--config", "configs/pilot-cpu.yaml"],
+    ["dagger", "--config", "configs/dagger-varied-cpu.yaml"],
     ["export", "--out", "{tmp}/m.onnx"],
     ["evaluate", "--planner", "pilot", "--backend", "torch", "--trials", "1", "--out",
      "{tmp}/e"],

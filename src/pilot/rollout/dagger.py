@@ -340,9 +340,9 @@ def dagger(config: DaggerConfig) -> DaggerResult:
     from pilot.policy.train import _writer, train
 
     out = Path(config.out)
+    fingerprint = config.fingerprint()
     for store in config.data:
         DemoStore(store).verify(full=False)
-    fingerprint = config.fingerprint()
     _check_run(out, fingerprint)
     rows = _rounds(out)
     for row in rows:
