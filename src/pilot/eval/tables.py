@@ -177,6 +177,18 @@ def table_headline(root: Path = ROOT) -> str:
                    "pilot CT (ms)", "pilot-paper", "paper MPC", "paper PILOT"), rows)
 
 
+def table_quadrotor_paper(root: Path = ROOT) -> str:
+    """Quadrotor, six arenas: our expert and both shipped students beside the paper's MPC
+    and PILOT (Table III), with D2NO, TL and CT."""
+    rows = []
+    for a in QUADROTOR_ARENAS:
+        ours = [(label, load_summary(d, "quadrotor", a, root))
+                for d, label in (("expert", "expert"), (STUDENT, "pilot (shipped)"),
+                                 ("pilot-paper", "pilot-paper"))]
+        rows += _paper_rows("quadrotor", a, ours, ("MPC", "PILOT"))
+    return _table(HEAD, rows)
+
+
 def table_fixedwing_paper(root: Path = ROOT) -> str:
     """Fixed-wing, three arenas: our expert beside the paper's MPC (Table VI)."""
     rows = []
@@ -452,6 +464,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "headline": table_headline,
     "expert": table_expert,
     "student": table_student,
+    "quadrotor_paper": table_quadrotor_paper,
     "fixedwing_paper": table_fixedwing_paper,
     "straight": table_straight,
     "generalization": table_generalization,
