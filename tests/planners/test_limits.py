@@ -83,3 +83,14 @@ def test_the_student_flies_within_the_acceleration_limit_with_the_projection():
     assert raw.over_acceleration_share > 0.05
     assert limited.over_acceleration_share < 0.01
     assert limited.fallbacks == 0
+
+
+def test_the_state_of_a_plan_at_a_time_matches_its_curve():
+    rng = np.random.default_rng(5)
+    projection = DynamicProjection(BASIS, V_MAX, A_MAX)
+    points = rng.normal(0, 1.0, BASIS.shape)
+    curve = PiecewiseBezier(points, BASIS.segment_duration)
+    for t in (0.1, 0.1, 0.73):  # cached, then another time
+        v, a = projection.state_at(points, t)
+        np.testing.assert_allclose(v, np.atleast_2d(curve.velocity(t))[0], atol=1e-9)
+        np.testing.assert_allclose(a, np.atleast_2d(curve.acceleration(t))[0], atol=1e-9)

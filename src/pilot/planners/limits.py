@@ -73,6 +73,19 @@ class DynamicProjection:
                           verbose=False, warm_starting=True)
         #: steps solved in closed form / by OSQP since construction
         self.closed_form = self.solved = 0
+        self._rows: dict[float, np.ndarray] = {}
+
+    def state_at(self, points: np.ndarray, time_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity and acceleration (float[n], world) of the plan ``points`` at ``time_s``
+        after its start (the sampling rows cached: in flight it is always one period)."""
+        key = round(float(time_s), 9)
+        if key not in self._rows:
+            t = np.array([time_s])
+            self._rows = {key: np.vstack([self.basis.scalar_sampling_matrix(t, 1),
+                                          self.basis.scalar_sampling_matrix(t, 2)])}
+        flat = points.reshape(-1, self.basis.dim)  # [M (m+1), n]
+        v, a = self._rows[key] @ flat
+        return v, a
 
     def start_state(self, velocity: np.ndarray, acceleration: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray]:

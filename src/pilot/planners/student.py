@@ -209,19 +209,18 @@ class StudentPlanner(Planner):
                  info: dict[str, Any]) -> np.ndarray:
         """``points`` projected into the limits from the previous projected plan's state
         (:mod:`pilot.planners.limits`); the network's own on a failed solve (flagged)."""
-        n, T_s = self.context.basis.dim, self.context.basis.segment_duration
+        n = self.context.basis.dim
         if self._previous is None:
             v0, a0 = observation.velocity_w[:n], np.zeros(n)
         else:
-            trajectory, made_at = self._previous
-            elapsed = observation.time_s - made_at
-            v0, a0 = trajectory.velocity(elapsed), trajectory.acceleration(elapsed)
+            previous, made_at = self._previous
+            v0, a0 = self._projection.state_at(previous, observation.time_s - made_at)
         projected = self._projection.project(points, observation.position_w[:n], v0, a0)
         if projected is None:
             info["fallback"] = True  # counted by the episode log
             self._previous = None
             return points
-        self._previous = (PiecewiseBezier(projected, T_s), observation.time_s)
+        self._previous = (projected, observation.time_s)
         return projected
 
 
