@@ -5,7 +5,9 @@ DAgger and training together within 2 hours of a 2-core machine).
 would, each under ``/usr/bin/time -v`` with its output in ``logs/<stage>.time``, and writes
 their wall times (and peak memory) to ``benchmarks/results/bench_generalist.json``.
 ``--record`` writes the JSON from the ``logs/<stage>.time`` files that such runs left, for
-stages that were run by hand with the same commands (the committed figures: see ``note``).
+stages that were run by hand with the same commands (the committed figures: see ``note``);
+a stage run in parts (resumed, or a DAgger run extended by more rounds) adds
+``logs/<stage>-2.time`` … and its wall times are summed.
 """
 
 from __future__ import annotations
@@ -58,7 +60,11 @@ def main() -> None:
             with open(logs / f"{name}.out", "w") as out:
                 subprocess.run(["/usr/bin/time", "-v", "-o", str(report), *command.split()],
                                cwd=ROOT, stdout=out, stderr=subprocess.STDOUT, check=True)
-        stages.append({"stage": name, "command": command, **parse_time(report)})
+        # a stage run in parts (interrupted and resumed, or extended): logs/<stage>-2.time …
+        parts = [parse_time(p) for p in [report, *sorted(logs.glob(f"{name}-*.time"))]]
+        stages.append({"stage": name, "command": command, "parts": len(parts),
+                       "wall_s": round(sum(p["wall_s"] for p in parts), 1),
+                       "peak_rss_mib": max(p["peak_rss_mib"] for p in parts)})
     write_result({"benchmark": "bench_generalist", "machine": machine(),
                   "written_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                   "note": args.note,
