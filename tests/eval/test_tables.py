@@ -149,3 +149,18 @@ def test_sig_figures():
     assert tables.sig(0.005085, 2) == "0.0051"
     assert tables.sig(1611.2) == "1611"
     assert tables.sig(None) == "-"
+
+
+@pytest.mark.parametrize(("k", "n"), [(0, 100), (1, 100), (50, 100), (98, 100), (100, 100),
+                                      (3, 7)])
+def test_wilson_bounds_are_the_roots_of_the_score_equation(k, n):
+    """Each bound p of the Wilson interval solves |k/n − p| = z √(p(1 − p)/n)."""
+    from pilot.eval.tables import wilson
+
+    z = 1.959964
+    lo, hi = (x / 100 for x in wilson(k, n))
+    assert 0.0 <= lo <= k / n <= hi <= 1.0
+    for p in (lo, hi):
+        if 0.0 < p < 1.0:
+            assert abs(k / n - p) == pytest.approx(z * (p * (1 - p) / n) ** 0.5, abs=1e-9)
+    assert (lo == 0.0) == (k == 0) and (hi == 1.0) == (k == n)
