@@ -7,7 +7,7 @@ train: configs/pilot-varied-cpu.yaml
 out: runs/dagger-varied-cpu
 platform: quadrotor
 arena: varied
-rounds: 5            # the held-out SR still rose at round 3 (docs/student.md)
+rounds: 5            # planned 3, extended to 5 before round 3 ended (docs/student.md)
 episodes: 100        # flown per round
 epochs: 3            # per round, warm-started from the round before
 learning_rate: 0.00025
