@@ -102,7 +102,9 @@ def test_run_files_agree(run):
     machine.json holds its wall time."""
     summary = json.loads((run / "summary.json").read_text())
     config = json.loads((run / "config.json").read_text())
-    assert run.parent.name == summary["planner"] == config["planner"]
+    # the directory is the planner's name, or a label that starts with it (pilot-paper-dagger)
+    assert summary["planner"] == config["planner"]
+    assert run.parent.name.startswith(summary["planner"])
     assert run.name == f"{summary['platform']}_{summary['arena']}"
     for key in ("platform", "arena", "trials", "seed"):
         assert config[key] == summary[key], key

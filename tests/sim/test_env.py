@@ -127,6 +127,7 @@ def test_a_students_output_is_flown_as_the_student_planner_flies_it(platform):
     output = rng.uniform(-2.0, 2.0, env.basis.shape) + straight_ahead(env, 1.0)
     student = StudentPlanner.__new__(StudentPlanner)  # the planner without its network
     student.network, student.config = FixedOutput(output), {"target": "control_points"}
+    student.limits = False  # the env flies an action as given: no limits projection
     student.context = env.episode.context()
     expected = student.plan(env.episode.observation()).trajectory.control_points
     _, _, _, _, info = env.step(output.astype(np.float32))
