@@ -215,8 +215,9 @@ def sr_interval(summary: dict[str, Any]) -> str:
 
 
 #: the four students of the generalization story: (results directory, label)
-STORY = (("pilot-paper", "paper protocol"), ("pilot-paper-dagger", "paper + DAgger"),
-         ("pilot-varied", "varied scenes"), ("pilot", "varied + DAgger (shipped)"))
+STORY = (("pilot-paper", "paper protocol"), ("pilot-paper-dagger", "paper + 3 DAgger rounds"),
+         ("pilot-varied", "varied scenes"), ("pilot", "varied + 2 rounds (shipped)"),
+         ("pilot-dagger-r5", "varied + 5 rounds"))
 
 
 def table_generalization(root: Path = ROOT) -> str:
