@@ -128,21 +128,31 @@ def test_results_tables_show_each_runs_sr():
         s = tables.load_summary("expert", platform, arena)
         assert row[0] == tables.arena_label(platform, arena)
         assert row[2] == f"{s['sr']:.0f}" and row[3] == f"{s['d2no']:.3f}"
-    student = _rows(_block(results, "student"))
-    assert len(student) == 6
-    for row, arena in zip(student, tables.QUADROTOR_ARENAS, strict=True):
-        assert row[2] == f"{tables.load_summary('pilot', 'quadrotor', arena)['sr']:.0f}"
+    student = _rows(_block(results, "student"))  # two rows per arena: pilot, pilot-paper
+    assert len(student) == 12
+    for i, arena in enumerate(tables.QUADROTOR_ARENAS):
+        for row, directory in zip(student[2 * i:2 * i + 2], ("pilot", "pilot-paper"),
+                                  strict=True):
+            s = tables.load_summary(directory, "quadrotor", arena)
+            assert row[2] == f"{s['sr']:.0f}" and row[-1] == f"{s['over_accel_pct']:.2f}"
+    story = _rows(_block(results, "generalization"))
+    for row, arena in zip(story, tables.QUADROTOR_ARENAS, strict=True):
+        for cell, (directory, _) in zip(row[1:-1], tables.STORY, strict=True):
+            s = tables.load_summary(directory, "quadrotor", arena)
+            lo, hi = tables.wilson(s["outcomes"]["success"], s["trials"])
+            assert cell == f"{s['sr']:.0f} [{lo:.0f}, {hi:.0f}]"
 
 
 def test_headline_sets_ours_beside_the_paper():
     rows = _rows(_block(tables.ROOT / "README.md", "headline"))
-    assert len(rows) == 4 * len(tables.QUADROTOR_ARENAS)
-    for i, arena in enumerate(tables.QUADROTOR_ARENAS):
-        group = rows[4 * i:4 * i + 4]
-        assert [r[1] for r in group] == ["expert", "pilot (shipped)", "paper MPC",
-                                         "paper PILOT"]
-        assert group[1][2] == f"{tables.load_summary('pilot', 'quadrotor', arena)['sr']:.0f}"
-        assert float(group[3][2]) == tables.PAPER["quadrotor"][arena]["PILOT"][0]
+    assert len(rows) == len(tables.QUADROTOR_ARENAS)
+    for row, arena in zip(rows, tables.QUADROTOR_ARENAS, strict=True):
+        assert row[0] == tables.arena_label("quadrotor", arena)
+        assert row[1] == f"{tables.load_summary('expert', 'quadrotor', arena)['sr']:.0f}"
+        assert row[2].split()[0] == f"{tables.load_summary('pilot', 'quadrotor', arena)['sr']:.0f}"
+        assert row[4] == f"{tables.load_summary('pilot-paper', 'quadrotor', arena)['sr']:.0f}"
+        assert float(row[5]) == tables.PAPER["quadrotor"][arena]["MPC"][0]
+        assert float(row[6]) == tables.PAPER["quadrotor"][arena]["PILOT"][0]
 
 
 def test_sig_figures():
