@@ -17,9 +17,11 @@ Backends (the ``backend`` option):
   file (``pilot``: the shipped one when omitted).
 
 With ``limits`` (the default) the plan is projected into the vehicle's speed and
-acceleration polytopes, starting in its observed state (:mod:`pilot.planners.limits`); a
-step the projection cannot solve flies the network's own plan and is counted as a
-fallback. ``limits=false`` flies the network's control points as they come.
+acceleration polytopes, starting in the state of the previous projected plan (on the first
+step the observed velocity and zero acceleration; :mod:`pilot.planners.limits`); a step
+the projection cannot solve flies the network's own plan and is counted as a fallback.
+``limits=false`` flies the network's control points as they come. The projection knows no
+minimum speed: for the fixed-wing it bounds the speed and acceleration only.
 
 Shipped models, by planner name (:data:`pilot.models.SHIPPED`): ``pilot`` is the generalist
 (varied scenes + DAgger), ``pilot-paper`` the paper-protocol student (expert demonstrations
