@@ -224,8 +224,9 @@ def _cmd_dagger(args: argparse.Namespace) -> int:
         return _interrupted(err, f"finished rounds, committed episodes and finished epochs "
                                  f"are kept in {config.out}; re-run the same command to "
                                  f"resume")
-    print(f"{len(result.rounds)} rounds done; the last round's student is "
-          f"{result.out / f'round-{len(result.rounds)}' / 'model.safetensors'}")
+    c = result.chosen
+    print(f"{len(result.rounds)} rounds done; chosen ({c['select']}): round {c['round']}, "
+          f"{c['checkpoint']}")
     return 0
 
 

@@ -69,6 +69,12 @@ def test_a_round_flies_labels_appends_and_retrains(small_store, student, tmp_pat
     assert saved["dataset"] == [str(small_store), str(out / "dagger.zarr")]
     assert saved["init"] == student[0] and saved["success_only"] == [True, False]
     assert (out / "round-1" / "model.onnx").is_file() and list((out / "tb").iterdir())
+    # round 0's held-out SR is measured too, and the chosen round is named
+    zero = json.loads((out / "round-0.json").read_text())
+    assert zero["round"] == 0 and zero["sr_held_out"] is not None
+    best = max((zero, row), key=lambda r: (r["sr_held_out"], -r["round"]))
+    assert result.chosen["round"] == best["round"]
+    assert json.loads((out / "chosen.json").read_text()) == result.chosen
     # the labels are the expert's, from the states the mixture flew into
     steps = store.read("control_points_h")
     assert np.all(np.abs(steps[:, 0, 0]) < 1e-4)  # each plan starts at the vehicle
@@ -106,6 +112,9 @@ def test_a_killed_round_resumes_to_the_store_of_an_uninterrupted_one(
     for (name, p), (_, q) in zip(x.state_dict().items(), y.state_dict().items(), strict=True):
         assert np.array_equal(p.numpy(), q.numpy()), name
     assert resumed.rounds[0]["sr_flown"] == whole.rounds[0]["sr_flown"]
+    last = dagger(config(small_store, student, tmp_path / "killed", select="last"))
+    assert last.chosen["round"] == 1  # select is a run-only setting: no new round
+    assert last.chosen["checkpoint"].endswith("round-1/model.safetensors")
 
 
 def test_other_settings_are_refused_and_a_bad_config_is_one_line(small_store, student,

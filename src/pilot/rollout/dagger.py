@@ -59,7 +59,8 @@ from pilot.validation import check_choice
 from pilot.world import PLATFORMS, make_arena
 
 # settings that do not change the store or the rounds' students
-RUN_ONLY = ("rounds", "workers", "executor", "ray_address", "progress", "out")
+RUN_ONLY = ("rounds", "select", "workers", "executor", "ray_address", "progress", "out")
+SELECT = ("best_held_out", "last")
 
 
 @dataclass(frozen=True)
@@ -79,7 +80,11 @@ class DaggerConfig:
         learning_rate: per-round learning rate; None: the training config's.
         beta: β_r = beta ** r, the share of steps flown by the expert in round r.
         seed: episode i flies the scene and sensor noise of seed ``seed + i``.
-        eval_episodes, eval_seed: the held-out scenes flown by each round's student alone.
+        eval_episodes, eval_seed: the held-out scenes flown by each round's student alone
+            (round 0's too, once, before round 1).
+        select: which round's student is the run's result (``chosen.json``):
+            ``best_held_out`` (the highest held-out SR, the earliest on a tie; round 0
+            included) or ``last``.
         planner, planner_options: the labeller (the expert) and its options.
         slots: K, obstacle half-spaces kept per sample time.
         workers, executor, ray_address, progress: as ``pilot collect``.
@@ -100,6 +105,7 @@ class DaggerConfig:
     seed: int = 100_000
     eval_episodes: int = 20
     eval_seed: int = 900_000
+    select: str = "best_held_out"
     planner: str = "expert"
     planner_options: dict[str, Any] = field(default_factory=dict)
     slots: int = 10
@@ -112,6 +118,7 @@ class DaggerConfig:
     def __post_init__(self) -> None:
         check_choice(self.platform, PLATFORMS, "platform")
         check_choice(self.executor, EXECUTORS, "executor")
+        check_choice(self.select, SELECT, "select")
         if self.planner != "expert":
             raise ConfigError(f"planner: DAgger's labeller is the privileged expert, got "
                               f"{self.planner!r}")
@@ -256,6 +263,7 @@ def held_out_episode(config: DaggerConfig, index: int, student: str) -> str:
 class DaggerResult:
     out: Path
     rounds: list[dict[str, Any]]  # one row per finished round (rounds.jsonl)
+    chosen: dict[str, Any]  # chosen.json: the selected round and its checkpoint
 
 
 def _rounds(out: Path) -> list[dict[str, Any]]:
@@ -348,13 +356,12 @@ def dagger(config: DaggerConfig) -> DaggerResult:
     for row in rows:
         print(_round_line(row))
     writer = _writer(out) if len(rows) < config.rounds else None
+    first = out / "round-0.onnx"
+    if not first.exists():
+        export_onnx(config.init, first.with_suffix(".partial.onnx")).replace(first)
+    zero = _round_zero(config, out, first)
     for round_ in range(len(rows) + 1, config.rounds + 1):
-        previous = out / f"round-{round_ - 1}" / "model.onnx"
-        if round_ == 1:
-            previous = out / "round-0.onnx"
-            if not previous.exists():
-                export_onnx(config.init, previous.with_suffix(".partial.onnx")).replace(
-                    previous)
+        previous = first if round_ == 1 else out / f"round-{round_ - 1}" / "model.onnx"
         started = time.perf_counter()
         flown = _fly_round(config, fingerprint, round_, str(previous))
         fly_s = time.perf_counter() - started
@@ -386,7 +393,40 @@ def dagger(config: DaggerConfig) -> DaggerResult:
             writer.flush()
     if writer:
         writer.close()
-    return DaggerResult(out, rows)
+    chosen = _choose(config, out, zero, rows)
+    return DaggerResult(out, rows, chosen)
+
+
+def _round_zero(config: DaggerConfig, out: Path, onnx: Path) -> dict[str, Any]:
+    """Round 0's held-out SR (the init student's), measured once: ``round-0.json``."""
+    path = out / "round-0.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    row = {"round": 0, "sr_held_out": _held_out_sr(config, str(onnx))}
+    tmp = path.with_suffix(".partial")
+    tmp.write_text(json.dumps(row) + "\n")
+    tmp.replace(path)
+    return row
+
+
+def _choose(config: DaggerConfig, out: Path, zero: dict[str, Any],
+            rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The round ``config.select`` names, written to ``chosen.json`` (it follows the rounds
+    there are: a run extended by more rounds may choose another)."""
+    candidates = [zero, *rows]
+    if config.select == "last" or all(r["sr_held_out"] is None for r in candidates):
+        pick = candidates[-1]
+    else:  # the highest held-out SR, the earliest round on a tie
+        pick = max(candidates, key=lambda r: (r["sr_held_out"] or -1.0, -r["round"]))
+    r = pick["round"]
+    checkpoint = config.init if r == 0 else str(out / f"round-{r}" / "model.safetensors")
+    chosen = {"round": r, "select": config.select, "sr_held_out": pick["sr_held_out"],
+              "checkpoint": checkpoint,
+              "onnx": str(out / ("round-0.onnx" if r == 0 else f"round-{r}/model.onnx"))}
+    path, text = out / "chosen.json", json.dumps(chosen, indent=1) + "\n"
+    if not path.exists() or path.read_text() != text:  # a finished run writes nothing
+        path.write_text(text)
+    return chosen
 
 
 def _round_line(row: dict[str, Any]) -> str:
