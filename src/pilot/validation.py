@@ -11,6 +11,7 @@ import math
 import reprlib
 import types
 import typing
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -74,6 +75,38 @@ def check_choice(value: Any, choices: tuple[str, ...] | list[str] | dict, what: 
     """ValueError ``unknown {what} {value!r}; choose one of: …`` unless value is a choice."""
     if value not in choices:
         raise ConfigError(f"unknown {what} {value!r}; choose one of: {', '.join(choices)}")
+
+
+def check_counts(config: Any, names: tuple[str, ...], minimum: int = 1) -> None:
+    """Each field ``names`` of ``config`` an integer ≥ ``minimum`` (1: positive, 0:
+    non-negative), not a bool; else one ConfigError naming the field."""
+    kind = "positive" if minimum == 1 else "non-negative" if minimum == 0 else f"≥ {minimum}"
+    for name in names:
+        value = getattr(config, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise ConfigError(f"{name} must be a {kind} integer, got {value!r}")
+
+
+def read_config(path: Any, what: str, known: set[str],
+                overrides: dict[str, Any]) -> dict[str, Any]:
+    """The fields of a YAML (or JSON) config file, ``overrides`` that are not None applied;
+    an unreadable file, one that is not a mapping or an unknown field is one ConfigError
+    naming ``path`` (``what``: "training config", "DAgger config", …)."""
+    import yaml
+
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as err:
+        why = " ".join(str(err).split())  # YAML's messages span lines
+        raise ConfigError(f"{path}: cannot read the {what} ({why})") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: a {what} is a mapping of fields")
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ConfigError(f"{path}: unknown field(s) {unknown}; known: {sorted(known)}")
+    return data
 
 
 def fingerprint(config: Any, drop: tuple[str, ...]) -> dict[str, Any]:

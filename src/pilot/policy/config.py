@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from pilot.errors import ConfigError
-from pilot.validation import check_choice, field_number
+from pilot.validation import check_choice, check_counts, field_number, read_config
 
 VARIANTS: dict[str, dict[str, Any]] = {
     "pilot": {"history": 10, "temporal": "tcn", "target": "control_points"},
@@ -211,10 +211,7 @@ class TrainConfig:
             raise ConfigError(f"init must be a checkpoint path, got {self.init!r}")
         check_choice(self.preset, PRESETS, "preset")
         check_choice(self.lr_schedule, ("constant", "cosine"), "lr_schedule")
-        for name in ("epochs", "batch_size", "window"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+        check_counts(self, ("epochs", "batch_size", "window"))
         if self.batch_size % self.window:
             raise ConfigError(f"batch_size ({self.batch_size}) must be a multiple of window "
                               f"({self.window})")
@@ -241,21 +238,7 @@ class TrainConfig:
     @classmethod
     def load(cls, path: str | Path, **overrides) -> TrainConfig:
         """Read a YAML (or JSON) training config; ``overrides`` replace its fields."""
-        import yaml
-
-        path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text()) or {}
-        except (OSError, yaml.YAMLError) as err:
-            why = " ".join(str(err).split())  # YAML's messages span lines
-            raise ConfigError(f"{path}: cannot read the training config ({why})") from None
-        if not isinstance(data, dict):
-            raise ConfigError(f"{path}: a training config is a mapping of fields")
-        data.update({k: v for k, v in overrides.items() if v is not None})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"{path}: unknown field(s) {unknown}; known: {sorted(known)}")
+        data = read_config(path, "training config", {f.name for f in fields(cls)}, overrides)
         try:
             return cls(**data)
         except TypeError as err:

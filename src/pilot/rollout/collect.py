@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Iterable, Iterator
 from contextlib import closing
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -44,7 +45,7 @@ from pilot.planners import make as make_planner
 from pilot.planners import planner_class
 from pilot.rollout.record import record_demonstration
 from pilot.sim.episode import GOAL_TOLERANCE_M, EpisodeConfig, typed_options
-from pilot.validation import check_choice, coerce_options, fingerprint
+from pilot.validation import check_choice, check_counts, coerce_options, fingerprint
 from pilot.vehicles import VEHICLES
 from pilot.world import PLATFORMS, make_arena
 
@@ -88,15 +89,11 @@ class CollectConfig:
     def __post_init__(self) -> None:
         check_choice(self.platform, PLATFORMS, "platform")
         check_choice(self.executor, EXECUTORS, "executor")
-        for name in ("episodes", "workers", "slots"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+        check_counts(self, ("episodes", "workers", "slots"))
         if not (isinstance(self.perturb_mps, (int, float)) and self.perturb_mps >= 0):
             raise ConfigError(f"perturb_mps must be >= 0, got {self.perturb_mps!r}")
         typed_options(self)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
+        check_counts(self, ("seed",), minimum=0)
 
     def fingerprint(self) -> dict[str, Any]:
         """What the output records and a resumed run must match."""
@@ -159,16 +156,33 @@ class CollectResult:
 _PLANNERS: dict[str, Any] = {}
 
 
-def collect_episode(config: CollectConfig, index: int) -> Demonstration:
-    """Fly episode ``index`` (in this process or a worker; planners built once per
-    process)."""
-    key = json.dumps([config.planner, config.planner_options], sort_keys=True)
+def cached_planner(name: str, options: dict[str, Any]) -> Any:
+    """One planner per (name, options) per process: a worker builds each once."""
+    key = json.dumps([name, options], sort_keys=True)
     if key not in _PLANNERS:
-        _PLANNERS[key] = make_planner(config.planner, **config.planner_options)
+        _PLANNERS[key] = make_planner(name, **options)
+    return _PLANNERS[key]
+
+
+def in_order(results: Iterable[Demonstration], first: int, first_seed: int
+             ) -> Iterator[tuple[int, Demonstration]]:
+    """(index, episode) from index ``first`` on, in index order, from episodes that finish
+    in any order (episode i has seed ``first_seed + i``)."""
+    waiting: dict[int, Demonstration] = {}
+    next_index = first
+    for demo in results:
+        waiting[demo.seed - first_seed] = demo
+        while next_index in waiting:
+            yield next_index, waiting.pop(next_index)
+            next_index += 1
+
+
+def collect_episode(config: CollectConfig, index: int) -> Demonstration:
+    """Fly episode ``index`` (in this process or a worker)."""
     seed = config.seed + index
     arena = make_arena(config.platform, config.arena, seed)
-    return record_demonstration(_PLANNERS[key], arena, seed, config.episode, config.slots,
-                                config.perturb_mps)
+    return record_demonstration(cached_planner(config.planner, config.planner_options),
+                                arena, seed, config.episode, config.slots, config.perturb_mps)
 
 
 def _log_line(index: int, demo: Demonstration) -> str:
@@ -196,28 +210,22 @@ def collect(config: CollectConfig) -> CollectResult:
         return result
     log_file = log_path(out)
     log_file.parent.mkdir(parents=True, exist_ok=True)
-    waiting: dict[int, Demonstration] = {}
-    next_index = todo[0]
     results = map_unordered(collect_episode, [(config, i) for i in todo], config.workers,
                             config.executor, config.ray_address)
     with closing(results), open(log_file, "a") as log, \
             tqdm(total=config.episodes, initial=done, desc=f"collect {config.arena}",
                  unit="episode", disable=not config.progress) as bar:
-        for demo in results:
-            waiting[demo.seed - config.seed] = demo
-            while next_index in waiting:  # commit in episode order
-                demo = waiting.pop(next_index)
-                if store is None:
-                    store = DemoStore.create(out, fingerprint, demo)
-                store.append(demo)
-                log.write(_log_line(next_index, demo))
-                log.flush()
-                result.collected += 1
-                result.steps += demo.length
-                result.expert_s += demo.expert_s
-                result.render_s += demo.render_s
-                result.physics_s += demo.physics_s
-                next_index += 1
-                bar.update()
+        for index, demo in in_order(results, todo[0], config.seed):  # commit in episode order
+            if store is None:
+                store = DemoStore.create(out, fingerprint, demo)
+            store.append(demo)
+            log.write(_log_line(index, demo))
+            log.flush()
+            result.collected += 1
+            result.steps += demo.length
+            result.expert_s += demo.expert_s
+            result.render_s += demo.render_s
+            result.physics_s += demo.physics_s
+            bar.update()
     result.store = store
     return result

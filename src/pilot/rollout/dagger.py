@@ -51,11 +51,10 @@ from pilot.data.schema import OUTCOMES, Demonstration
 from pilot.data.store import DemoStore
 from pilot.errors import ConfigError
 from pilot.parallel import EXECUTORS, map_unordered
-from pilot.planners import make as make_planner
-from pilot.rollout.collect import settings_content
+from pilot.rollout.collect import cached_planner, in_order, settings_content
 from pilot.rollout.record import StepRecorder, timed_plan
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
-from pilot.validation import check_choice
+from pilot.validation import check_choice, check_counts, read_config
 from pilot.world import PLATFORMS, make_arena
 
 # settings that do not change the store or the rounds' students
@@ -129,14 +128,8 @@ class DaggerConfig:
             value = getattr(self, name)
             if not (isinstance(value, str) and value):
                 raise ConfigError(f"{name} must be a path, got {value!r}")
-        for name in ("rounds", "episodes", "epochs", "slots", "workers"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
-        for name in ("seed", "eval_seed", "eval_episodes"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ConfigError(f"{name} must be a non-negative integer, got {value!r}")
+        check_counts(self, ("rounds", "episodes", "epochs", "slots", "workers"))
+        check_counts(self, ("seed", "eval_seed", "eval_episodes"), minimum=0)
         if isinstance(self.beta, bool) or not (isinstance(self.beta, (int, float))
                                                and 0.0 <= self.beta <= 1.0):
             raise ConfigError(f"beta must be in [0, 1], got {self.beta!r}")
@@ -170,21 +163,7 @@ class DaggerConfig:
     @classmethod
     def load(cls, path: str | Path, **overrides) -> DaggerConfig:
         """Read a YAML DAgger config; ``overrides`` (not None) replace its fields."""
-        import yaml
-
-        path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text()) or {}
-        except (OSError, yaml.YAMLError) as err:
-            raise ConfigError(f"{path}: cannot read the DAgger config "
-                              f"({' '.join(str(err).split())})") from None
-        if not isinstance(data, dict):
-            raise ConfigError(f"{path}: a DAgger config is a mapping of fields")
-        data.update({k: v for k, v in overrides.items() if v is not None})
-        known = set(cls.__dataclass_fields__)
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"{path}: unknown field(s) {unknown}; known: {sorted(known)}")
+        data = read_config(path, "DAgger config", set(cls.__dataclass_fields__), overrides)
         if isinstance(data.get("episode"), dict):
             data["episode"] = EpisodeConfig(**data["episode"])
         try:
@@ -215,25 +194,14 @@ def _train_config(config: DaggerConfig, round_: int):
         init=previous, success_only=[base.success_only] * len(config.data) + [False])
 
 
-_PLANNERS: dict[str, Any] = {}
-
-
-def _planner(name: str, **options) -> Any:
-    """One planner per (name, options) per process (a worker keeps its students)."""
-    key = json.dumps([name, options], sort_keys=True)
-    if key not in _PLANNERS:
-        _PLANNERS[key] = make_planner(name, **options)
-    return _PLANNERS[key]
-
-
 def dagger_episode(config: DaggerConfig, index: int, student: str) -> Demonstration:
     """Fly episode ``index`` with the ONNX student ``student`` mixed with the expert, each
     step labelled by the expert (in this process or a worker)."""
     seed = config.seed + index
     beta = config.beta_of(index // config.episodes + 1)
     arena = make_arena(config.platform, config.arena, seed)
-    expert = _planner(config.planner, **config.planner_options)
-    pupil = _planner("pilot", checkpoint=student)
+    expert = cached_planner(config.planner, config.planner_options)
+    pupil = cached_planner("pilot", {"checkpoint": student})
     episode = Episode(arena, seed, config=config.episode)
     observation = episode.reset()
     expert.reset(episode.context())
@@ -255,7 +223,7 @@ def held_out_episode(config: DaggerConfig, index: int, student: str) -> str:
     """The outcome of the ONNX student alone in held-out scene ``index``."""
     seed = config.eval_seed + index
     arena = make_arena(config.platform, config.arena, seed)
-    return run_episode(_planner("pilot", checkpoint=student), arena, seed,
+    return run_episode(cached_planner("pilot", {"checkpoint": student}), arena, seed,
                        config=config.episode).outcome
 
 
@@ -305,28 +273,21 @@ def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: st
     if done < first:
         raise ConfigError(f"{out / 'dagger.zarr'} holds {done} episodes, fewer than the "
                           f"{first} of the rounds before {round_}; use another --out")
-    waiting: dict[int, Demonstration] = {}
-    next_index = done
     jobs = [(config, i, student) for i in range(done, last)]
     results = map_unordered(dagger_episode, jobs, config.workers, config.executor,
                             config.ray_address)
     with closing(results), open(out / "dagger.log", "a") as log, \
             tqdm(total=config.episodes, initial=done - first, unit="episode",
                  desc=f"dagger round {round_}", disable=not config.progress) as bar:
-        for demo in results:
-            waiting[demo.seed - config.seed] = demo
-            while next_index in waiting:  # commit in episode order
-                demo = waiting.pop(next_index)
-                if store is None:
-                    store = DemoStore.create(out / "dagger.zarr", fingerprint, demo)
-                store.append(demo)
-                log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} round {round_} episode "
-                          f"{next_index} seed {demo.seed} steps {demo.length} outcome "
-                          f"{demo.outcome} expert {1e3 * demo.expert_s / demo.length:.2f} "
-                          f"ms/step\n")
-                log.flush()
-                next_index += 1
-                bar.update()
+        for index, demo in in_order(results, done, config.seed):  # commit in episode order
+            if store is None:
+                store = DemoStore.create(out / "dagger.zarr", fingerprint, demo)
+            store.append(demo)
+            log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} round {round_} episode {index} "
+                      f"seed {demo.seed} steps {demo.length} outcome {demo.outcome} expert "
+                      f"{1e3 * demo.expert_s / demo.length:.2f} ms/step\n")
+            log.flush()
+            bar.update()
     outcomes = DemoStore(out / "dagger.zarr").read("episode_outcome")[first:last]
     return {"episodes": config.episodes,
             "successes": int(np.sum(outcomes == OUTCOMES.index("success")))}
