@@ -17,13 +17,13 @@ import time
 
 import numpy as np
 import torch
+from pilot.expert.polytope import inner_polytope
 
 from common import machine, write_result
-from pilot.expert.polytope import inner_polytope
 from pilot.policy.config import LossWeights, PolicyConfig
 from pilot.policy.loss import PilotLoss
 from pilot.policy.model import PilotPolicy
-from pilot.policy.train import _step_loss
+from pilot.policy.train import _step_loss, _Windows
 
 
 def synthetic_batch(config: PolicyConfig, windows: int, window: int) -> dict:
@@ -57,7 +57,7 @@ def measure(preset: str, bf16: bool, steps: int, windows: int = 8, window: int =
     times = []
     for i in range(steps + 2):
         started = time.perf_counter()
-        total, _, _, _ = _step_loss(model, loss_fn, batch, bf16)
+        total, _, _, _ = _step_loss(_Windows(model), loss_fn, batch, bf16)
         optimizer.zero_grad(set_to_none=True)
         total.backward()
         optimizer.step()

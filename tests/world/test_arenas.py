@@ -34,8 +34,9 @@ def test_start_goal_and_keep_out(platform, name):
     ("platform", "name", "density"),
     [("quadrotor", "sparse", 1 / 9), ("quadrotor", "moderate", 1 / 7),
      ("quadrotor", "dense", 1 / 5), ("quadrotor", "tilted", 1 / 7), ("quadrotor", "cube", 1 / 7),
-     ("fixedwing", "sparse", 1 / 250), ("fixedwing", "moderate", 1 / 125),
-     ("fixedwing", "dense", 1 / 50)],
+     ("fixedwing", "sparse", 1 / 600), ("fixedwing", "moderate", 1 / 400),
+     ("fixedwing", "dense", 1 / 250), ("fixedwing", "sparse-hard", 1 / 250),
+     ("fixedwing", "moderate-hard", 1 / 125), ("fixedwing", "dense-hard", 1 / 50)],
 )
 def test_obstacle_count_is_density_times_area(platform, name, density):
     lay = LAYOUTS[platform]
@@ -163,7 +164,8 @@ def test_unreadable_file_is_one_error(tmp_path):
 def test_unknown_names_list_the_choices():
     with pytest.raises(ValueError, match="choose one of: quadrotor, fixedwing"):
         make_arena("boat", "dense", 0)
-    with pytest.raises(ValueError, match="choose one of: sparse, moderate, dense, train"):
+    with pytest.raises(ValueError, match="choose one of: sparse, moderate, dense, sparse-hard, "
+                                         "moderate-hard, dense-hard, train"):
         make_arena("fixedwing", "tilted", 0)
     with pytest.raises(ValueError, match="seed"):
         make_arena("quadrotor", "dense", -1)
@@ -193,23 +195,50 @@ def test_empty_arena():
     assert arena.surface_points(0.1).shape == (0, 3)
 
 
-#: sha256 (first 16 hex digits) of each evaluation arena's sorted JSON at seed 1000: the
-#: training families may grow, the arenas the tables are measured in may not move
+#: sha256 (first 16 hex digits) of each evaluation arena's sorted JSON at seed 1000, its
+#: floats rounded to 12 significant digits (libm's sin and cos differ in the last bit between
+#: CPUs: the tilted poles' axes did between the Intel and AMD machines): the training
+#: families may grow, the arenas the tables are measured in may not move
 EVALUATION_DIGESTS = {
-    "quadrotor/sparse": "c6fb8662c6d3ce67", "quadrotor/moderate": "5db97b938dc5ff35",
-    "quadrotor/dense": "6ba2cd34b24d8bca", "quadrotor/tilted": "4c79b2e3903e1969",
-    "quadrotor/cube": "9cc97cef059b353e", "quadrotor/narrow_gap": "6cbb9f380acbf3fe",
-    "fixedwing/sparse": "f9d70118d5e6f5af", "fixedwing/moderate": "4fddca6e99648247",
-    "fixedwing/dense": "aafd15ca55f6c367"}
+    "quadrotor/sparse": "e0f2ee0b32228294", "quadrotor/moderate": "fcc6867d23f92a1a",
+    "quadrotor/dense": "e12e91d445129dfa", "quadrotor/tilted": "0c9fcb3c1f9d3f5c",
+    "quadrotor/cube": "be676e258173c074", "quadrotor/narrow_gap": "92f5cccada7700b4",
+    "fixedwing/sparse": "56f6bacb20108006", "fixedwing/moderate": "60d34200b3074607",
+    "fixedwing/dense": "bf871eb7c0afc30e",
+    # the first wave's fixed-wing arenas under their new names, digested under the old name
+    # (the only field that changed): the same obstacles, start and goal as before
+    "fixedwing/sparse-hard": "87567de3410c92a6", "fixedwing/moderate-hard": "4b8ddcced058c9db",
+    "fixedwing/dense-hard": "e9251894b1f56d4d"}
+
+
+def _rounded(value):
+    if isinstance(value, float):
+        return float(f"{value:.12g}")
+    if isinstance(value, list):
+        return [_rounded(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    return value
+
+
+def _digest(platform: str, name: str, seed: int) -> str:
+    import hashlib
+
+    d = _rounded(make_arena(platform, name, seed).to_dict())
+    d["name"] = name.removesuffix("-hard")
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 
 @pytest.mark.parametrize("key", sorted(EVALUATION_DIGESTS))
 def test_evaluation_arenas_stay_exactly_as_they_are(key):
-    import hashlib
-
     platform, name = key.split("/")
-    text = json.dumps(make_arena(platform, name, 1000).to_dict(), sort_keys=True)
-    assert hashlib.sha256(text.encode()).hexdigest()[:16] == EVALUATION_DIGESTS[key]
+    assert _digest(platform, name, 1000) == EVALUATION_DIGESTS[key]
+
+
+def test_calibrated_fixed_wing_arenas_do_not_replay_the_hard_ones():
+    for name in ("sparse", "moderate", "dense"):
+        new, hard = (make_arena("fixedwing", n, 1000) for n in (name, f"{name}-hard"))
+        assert new.to_dict()["start"] != hard.to_dict()["start"]
 
 
 def _openings(arena, x):

@@ -33,6 +33,9 @@ from typing import Any
 from pilot.errors import ConfigError
 from pilot.validation import check_choice, check_counts, field_number, read_config
 
+#: where ``pilot train`` runs (``TrainConfig.device``)
+DEVICES = ("auto", "cpu", "cuda")
+
 VARIANTS: dict[str, dict[str, Any]] = {
     "pilot": {"history": 10, "temporal": "tcn", "target": "control_points"},
     "pilot-s": {"history": 1, "temporal": "none", "target": "control_points"},
@@ -176,7 +179,13 @@ class TrainConfig:
         seed: initialisation, shuffling.
         loss: :class:`LossWeights` fields.
         threads: torch intra-op threads (0: torch's default).
-        bf16: bfloat16 autocast for the encoder (faster on CPUs with AMX/AVX-512 BF16).
+        bf16: bfloat16 autocast for the encoder (on CUDA; on CPUs with AMX/AVX-512 BF16).
+        device: ``auto`` (CUDA when torch sees it, else the CPU), ``cpu`` or ``cuda``.
+        workers: DataLoader worker processes assembling batches (0: in the training
+            process). Neither changes the batches; a resumed run may change both.
+
+    Under ``torchrun --nproc_per_node N`` the run is data-parallel
+    (:mod:`pilot.policy.distributed`): ``batch_size`` stays the global batch.
     """
 
     dataset: str | list[str] = "data/quadrotor.zarr"
@@ -195,6 +204,8 @@ class TrainConfig:
     loss: dict[str, float] = field(default_factory=dict)
     threads: int = 0
     bf16: bool = False
+    device: str = "auto"
+    workers: int = 0
 
     def __post_init__(self) -> None:
         datasets = [self.dataset] if isinstance(self.dataset, str) else self.dataset
@@ -211,6 +222,10 @@ class TrainConfig:
             raise ConfigError(f"init must be a checkpoint path, got {self.init!r}")
         check_choice(self.preset, PRESETS, "preset")
         check_choice(self.lr_schedule, ("constant", "cosine"), "lr_schedule")
+        check_choice(self.device, DEVICES, "device")
+        if isinstance(self.workers, bool) or not isinstance(self.workers, int) \
+                or self.workers < 0:
+            raise ConfigError(f"workers must be an integer ≥ 0, got {self.workers!r}")
         check_counts(self, ("epochs", "batch_size", "window"))
         if self.batch_size % self.window:
             raise ConfigError(f"batch_size ({self.batch_size}) must be a multiple of window "

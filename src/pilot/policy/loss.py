@@ -38,26 +38,28 @@ TERMS = ("imitation", "lower", "upper", "continuity", "obstacle")
 
 
 class PilotLoss:
-    """Callable: ``loss(prediction, batch) -> (total, {term: value})``."""
+    """Callable: ``loss(prediction, batch) -> (total, {term: value})``; its constant tensors
+    live on ``device`` (the batch's)."""
 
     def __init__(self, config: PolicyConfig, weights: LossWeights,
                  velocity_bound: np.ndarray, acceleration_bound: np.ndarray,
-                 min_speed: float) -> None:
+                 min_speed: float, device: torch.device | str = "cpu") -> None:
         self.config, self.weights = config, weights
         basis = BezierBasis(config.degree, config.segments, config.segment_duration_s,
                             config.plan_dim)
         horizon = config.segments * config.segment_duration_s
         times = np.arange(1, config.horizon_samples + 1) * horizon / config.horizon_samples
-        self.maps = TorchBezierMaps(basis, times)
-        self.velocity_bound = torch.as_tensor(velocity_bound, dtype=torch.float32)
-        self.acceleration_bound = torch.as_tensor(acceleration_bound, dtype=torch.float32)
+        self.maps = TorchBezierMaps(basis, times, device=device)
+        self.velocity_bound = torch.as_tensor(velocity_bound, dtype=torch.float32, device=device)
+        self.acceleration_bound = torch.as_tensor(acceleration_bound, dtype=torch.float32,
+                                                  device=device)
         self.min_speed = float(min_speed)
         # residuals of the d-th derivative as control-point displacements (m): × T_s^d / m!/(m−d)!
         m, T_s = config.degree, config.segment_duration_s
         self.scale = (1.0, T_s / m, T_s**2 / (m * (m - 1)))
         orders = torch.arange(3 * config.segments) % 3
         self.continuity_scale = torch.tensor(self.scale)[orders].repeat_interleave(
-            config.plan_dim)  # [3n·M], the row order of A_c
+            config.plan_dim).to(device)  # [3n·M], the row order of A_c
 
     def constraint_terms(self, points: torch.Tensor, batch: dict[str, torch.Tensor]
                          ) -> dict[str, torch.Tensor]:

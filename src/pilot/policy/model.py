@@ -20,7 +20,10 @@ The encoder is torchvision's ResNet-18 layout built from torchvision's ``BasicBl
 configurable base width (64: the standard network, with its stem taking one channel), last
 stage width and output stride (the CPU preset's last stage: 4 × width at stride 1; see
 :mod:`pilot.policy.config`).
-Every convolution runs in ``channels_last``, the fast CPU path.
+Every convolution runs in ``channels_last``, the fast CPU path, when the base width is at
+least 8: below it, the backward pass of torch 2.14's CPU convolutions in ``channels_last``
+crashes the process (a segmentation fault seen on AMD EPYC), so such toy widths run in the
+default layout (the same numbers, slower).
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from pilot.errors import ConfigError
 from pilot.policy.config import PolicyConfig
 
 DILATIONS = (1, 2, 4)
+CHANNELS_LAST_MIN_WIDTH = 8
 
 
 def resnet18_encoder(width: int = 64, last_multiplier: int = 8,
@@ -108,7 +112,10 @@ class PilotPolicy(nn.Module):
         self.config = c = config
         self.encoder = resnet18_encoder(c.encoder_width, c.encoder_last_multiplier,
                                         c.encoder_output_stride)
-        self.encoder = self.encoder.to(memory_format=torch.channels_last)
+        #: channels_last, the fast CPU path, from CHANNELS_LAST_MIN_WIDTH on
+        self.memory_format = (torch.channels_last if c.encoder_width >= CHANNELS_LAST_MIN_WIDTH
+                              else torch.contiguous_format)
+        self.encoder = self.encoder.to(memory_format=self.memory_format)
         #: D, the size of F̄ (encoder features and the 3 velocity components)
         self.feature_dim = feature = c.encoder_last_multiplier * c.encoder_width + 3
         if c.temporal == "tcn":
@@ -139,7 +146,7 @@ class PilotPolicy(nn.Module):
             raise ConfigError(f"the model takes {c.depth_height}×{c.depth_width} depth, got "
                               f"{tuple(depth_m.shape[-2:])}")
         x = (depth_m / c.max_depth_m).unsqueeze(1).contiguous(
-            memory_format=torch.channels_last)
+            memory_format=self.memory_format)
         return torch.cat([self.encoder(x), velocity_h / c.max_speed_mps], dim=-1)
 
     def head(self, features: torch.Tensor, goal_h: torch.Tensor) -> torch.Tensor:

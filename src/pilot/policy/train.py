@@ -21,7 +21,12 @@ complete epoch stays on disk, resumable.
 The shuffling of epoch e is seeded by (seed, e), so ``resume`` after a kill continues to
 the same weights as an uninterrupted run (same machine, same thread count). A resumed run
 must have the same settings except ``epochs``, which may grow to train longer (constant
-learning rate only).
+learning rate only), and ``device`` and ``workers``.
+
+Where it runs (:mod:`pilot.policy.distributed`): ``device: auto`` takes a CUDA GPU when
+torch sees one; ``workers`` DataLoader processes assemble the batches; under ``torchrun
+--nproc_per_node N`` the run is data-parallel, each rank taking its share of every global
+batch, and rank 0 validates and writes the run directory.
 """
 
 from __future__ import annotations
@@ -39,10 +44,15 @@ import torch
 
 from pilot.data.dataset import WindowDataset
 from pilot.errors import CheckpointError, ConfigError, NonFiniteError
+from pilot.policy import distributed
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
 from pilot.policy.config import TrainConfig
+from pilot.policy.distributed import Ranks
 from pilot.policy.loss import TERMS, PilotLoss
 from pilot.policy.model import PilotPolicy
+
+#: settings a resumed run may change: they do not change the batches or the loss
+RESUME_FREE = ("device", "workers")
 
 
 @dataclass
@@ -61,27 +71,69 @@ def split_episodes(episodes: int, fraction: float) -> tuple[np.ndarray, np.ndarr
     return np.arange(episodes - held), np.arange(episodes - held, episodes)
 
 
-def _batches(dataset: WindowDataset, windows: int, seed: int, epoch: int, shuffle: bool):
+def batch_indices(size: int, windows: int, seed: int, epoch: int, shuffle: bool,
+                  rank: int = 0, world: int = 1) -> list[list[int]]:
+    """The window indices of every batch of an epoch on ``rank`` of ``world``: the global
+    batches of ``windows`` windows (shuffled by (seed, epoch)), rank r taking windows r,
+    r + world, … of each; under DDP a last batch with fewer windows than ranks is left out."""
     generator = torch.Generator().manual_seed(seed * 100_003 + epoch)
-    order = (torch.randperm(len(dataset), generator=generator) if shuffle
-             else torch.arange(len(dataset)))
-    for start in range(0, len(order), windows):
-        items = [dataset[int(i)] for i in order[start:start + windows]]
-        yield {key: torch.stack([item[key] for item in items]) for key in items[0]}
+    order = (torch.randperm(size, generator=generator) if shuffle else torch.arange(size))
+    batches = [order[start:start + windows] for start in range(0, size, windows)]
+    return [b[rank::world].tolist() for b in batches if len(b) >= world]
 
 
-def _step_loss(model: PilotPolicy, loss_fn: PilotLoss, batch, bf16: bool):
+def _stack(items: list[dict[str, torch.Tensor]]) -> dict[str, torch.Tensor]:
+    return {key: torch.stack([item[key] for item in items]) for key in items[0]}
+
+
+def _batches(dataset: WindowDataset, windows: int, seed: int, epoch: int, shuffle: bool,
+             ranks: Ranks | None = None, workers: int = 0):
+    """This rank's batches of an epoch (dicts of stacked windows), on its device."""
+    rank, world = (ranks.rank, ranks.world) if ranks else (0, 1)
+    device = ranks.device if ranks else torch.device("cpu")
+    indices = batch_indices(len(dataset), windows, seed, epoch, shuffle, rank, world)
+    loader = torch.utils.data.DataLoader(dataset, batch_sampler=indices, num_workers=workers,
+                                         collate_fn=_stack,
+                                         pin_memory=device.type == "cuda")
+    for batch in loader:
+        yield {key: value.to(device, non_blocking=True) for key, value in batch.items()}
+
+
+class _Windows(torch.nn.Module):
+    """``PilotPolicy.forward_windows`` as a module's ``forward``: what DDP wraps."""
+
+    def __init__(self, policy: PilotPolicy) -> None:
+        super().__init__()
+        self.policy = policy
+
+    def forward(self, depth_m, velocity_h, goal_h):
+        return self.policy.forward_windows(depth_m, velocity_h, goal_h)
+
+
+def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
+               ranks: Ranks | None = None):
     """(total, terms, prediction, targets) on the valid steps of a batch of windows; the
-    prediction and targets (the per-step entries) flattened from [B, W, ...] to [N, ...]."""
-    autocast = torch.autocast("cpu", dtype=torch.bfloat16) if bf16 else nullcontext()
+    prediction and targets (the per-step entries) flattened from [B, W, ...] to [N, ...].
+
+    ``model``: a :class:`_Windows` (or the DDP around one). Under DDP ``total`` is
+    weighted by world × this rank's share of the global batch's valid steps, so that DDP's
+    mean of the ranks' gradients is the gradient of the global mean.
+    """
+    device = batch["depth_m"].device.type
+    autocast = torch.autocast(device, dtype=torch.bfloat16) if bf16 else nullcontext()
     with autocast:
-        prediction = model.forward_windows(batch["depth_m"], batch["velocity_h"],
-                                           batch["goal_h"])
+        prediction = model(batch["depth_m"], batch["velocity_h"], batch["goal_h"])
     valid = batch["valid"].flatten() > 0
     prediction = prediction.float().flatten(0, 1)[valid]
     targets = {key: value.flatten(0, 1)[valid] for key, value in batch.items()
                if key not in ("depth_m", "velocity_h", "goal_h", "valid")}
     total, terms = loss_fn(prediction, targets)
+    if ranks is not None and ranks.world > 1:
+        mine = valid.sum().to(torch.float32)
+        share = mine / ranks.sum(mine)
+        total = total * (ranks.world * share)
+        terms = {key: value.detach() * share for key, value in terms.items()}
+        terms = dict(zip(terms, ranks.sum(torch.stack(list(terms.values()))), strict=True))
     return total, terms, prediction, targets
 
 
@@ -89,7 +141,7 @@ def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
     """Refuse to resume with other settings; ``epochs`` may grow (train longer) under a
     constant learning rate (a cosine schedule spans the epochs: changing them changes it)."""
     saved = json.loads((out / "config.json").read_text())
-    free = () if resolved["train"]["lr_schedule"] == "cosine" else ("epochs",)
+    free = RESUME_FREE + (() if resolved["train"]["lr_schedule"] == "cosine" else ("epochs",))
     ignore = lambda d: {**d, "train": {k: v for k, v in d["train"].items()  # noqa: E731
                                        if k not in free}}
     if ignore(saved) != ignore(resolved):
@@ -101,7 +153,16 @@ def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
 
 
 def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> TrainResult:
-    """Train (or, with ``resume``, continue training) and return the run's outputs."""
+    """Train (or, with ``resume``, continue training) and return the run's outputs (on
+    every rank under torchrun; rank 0 writes them)."""
+    ranks = distributed.setup(config.device)
+    try:
+        return _train(config, ranks, resume, progress)
+    finally:
+        distributed.teardown(ranks)
+
+
+def _train(config: TrainConfig, ranks: Ranks, resume: bool, progress: bool) -> TrainResult:
     from tqdm import tqdm
 
     started = time.perf_counter()
@@ -131,7 +192,7 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
                           f"successful)")
     bounds = train_set.bounds
     loss_fn = PilotLoss(policy_config, config.loss_weights(), bounds["velocity"],
-                        bounds["acceleration"], bounds["min_speed"])
+                        bounds["acceleration"], bounds["min_speed"], ranks.device)
 
     state = _load_state(state_path) if resume and state_path.exists() else None
     if state is not None:
@@ -139,11 +200,11 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
         model.load_state_dict(state["model"])
         torch.set_rng_state(state["torch_rng"])
         first_epoch, history = state["epoch"], state["history"]
-        _publish(model, checkpoint, state["training"], out, history)
+        if ranks.main:
+            _publish(model, checkpoint, state["training"], out, history)
     elif config.init:
         model = _warm_start(config.init, policy_config)
         first_epoch, history = 0, []
-        out.mkdir(parents=True, exist_ok=True)
     else:
         model = PilotPolicy(policy_config)
         target = "accel_cmd_h" if policy_config.target == "acceleration" else "control_points_h"
@@ -151,28 +212,38 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
         values = train_set.per_step[target][steps].astype(np.float64)
         model.set_target_statistics(values.mean(0), values.std(0))
         first_epoch, history = 0, []
-        out.mkdir(parents=True, exist_ok=True)
+    model.to(ranks.device)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
     if state is not None:
         optimizer.load_state_dict(state["optimizer"])
-    (out / "config.json").write_text(json.dumps(resolved, indent=1) + "\n")
+    step_model: torch.nn.Module = _Windows(model)
+    if ranks.world > 1:
+        distributed.synchronise_batchnorm(step_model, ranks.device)
+        step_model = torch.nn.parallel.DistributedDataParallel(step_model)
+    writer = None
+    if ranks.main:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "config.json").write_text(json.dumps(resolved, indent=1) + "\n")
+        writer = _writer(out)
+    ranks.barrier()
 
-    writer = _writer(out)
     windows = config.batch_size // config.window
-    per_epoch = -(-len(train_set) // windows)
+    per_epoch = len(batch_indices(len(train_set), windows, config.seed, 0, True, 0,
+                                  ranks.world))
     for epoch in range(first_epoch, config.epochs):
-        model.train()
+        step_model.train()
         sums = dict.fromkeys(TERMS, 0.0)
         count = 0
-        bar = tqdm(_batches(train_set, windows, config.seed, epoch, shuffle=True),
+        bar = tqdm(_batches(train_set, windows, config.seed, epoch, True, ranks,
+                            config.workers),
                    total=per_epoch, desc=f"epoch {epoch + 1}/{config.epochs}", unit="batch",
-                   disable=not progress)
+                   disable=not (progress and ranks.main))
         for i, batch in enumerate(bar):
             if config.lr_schedule == "cosine":
                 done = (epoch * per_epoch + i) / (config.epochs * per_epoch)
                 for group in optimizer.param_groups:
                     group["lr"] = config.learning_rate * 0.5 * (1 + math.cos(math.pi * done))
-            total, terms, _, _ = _step_loss(model, loss_fn, batch, config.bf16)
+            total, terms, _, _ = _step_loss(step_model, loss_fn, batch, config.bf16, ranks)
             if not torch.isfinite(total):
                 raise NonFiniteError(
                     f"epoch {epoch + 1} batch {i + 1}: the loss is {total.item()} (a non-finite "
@@ -192,20 +263,23 @@ def train(config: TrainConfig, resume: bool = False, progress: bool = True) -> T
             bar.set_postfix(loss=f"{total.item():.4f}")
         row = {"epoch": epoch + 1, **{f"train_{k}": v / max(count, 1) for k, v in sums.items()
                                       if k in terms}}
-        if val_set is not None:
-            row.update({f"val_{k}": v for k, v in evaluate_loss(model, loss_fn, val_set,
-                                                                windows, config.bf16).items()})
-            if writer:
-                for key, value in row.items():
-                    if key.startswith("val_"):
-                        writer.add_scalar(f"val/{key[4:]}", value, epoch + 1)
-        history.append(row)
-        training = {"epochs": epoch + 1, "dataset": config.dataset, "seed": config.seed, **row}
-        _commit_state(state_path, {"model": model.state_dict(), "training": training,
-                                   "optimizer": optimizer.state_dict(),
-                                   "torch_rng": torch.get_rng_state(), "epoch": epoch + 1,
-                                   "history": history})
-        _publish(model, checkpoint, training, out, history)
+        if ranks.main:
+            if val_set is not None:
+                row.update({f"val_{k}": v for k, v in evaluate_loss(
+                    model, loss_fn, val_set, windows, config.bf16, ranks.device).items()})
+                if writer:
+                    for key, value in row.items():
+                        if key.startswith("val_"):
+                            writer.add_scalar(f"val/{key[4:]}", value, epoch + 1)
+            history.append(row)
+            training = {"epochs": epoch + 1, "dataset": config.dataset, "seed": config.seed,
+                        **row}
+            _commit_state(state_path, {"model": model.state_dict(), "training": training,
+                                       "optimizer": optimizer.state_dict(),
+                                       "torch_rng": torch.get_rng_state(), "epoch": epoch + 1,
+                                       "history": history})
+            _publish(model, checkpoint, training, out, history)
+        ranks.barrier()
     if writer:
         writer.close()
     return TrainResult(out, checkpoint, config.epochs, history, time.perf_counter() - started)
@@ -261,15 +335,17 @@ def _publish(model: PilotPolicy, checkpoint: Path, training: dict[str, Any], out
 
 @torch.no_grad()
 def evaluate_loss(model: PilotPolicy, loss_fn: PilotLoss, dataset: WindowDataset,
-                  windows: int, bf16: bool = False) -> dict[str, float]:
+                  windows: int, bf16: bool = False,
+                  device: torch.device | None = None) -> dict[str, float]:
     """Mean loss terms over ``dataset`` (eval mode), plus ``final_error_m``: the mean
     distance between the predicted and the expert's last control point (control-point
     targets only)."""
     model.eval()
     sums: dict[str, float] = {}
     count = 0
-    for batch in _batches(dataset, windows, 0, 0, shuffle=False):
-        _, terms, prediction, targets = _step_loss(model, loss_fn, batch, bf16)
+    ranks = Ranks(0, 1, device or torch.device("cpu"))
+    for batch in _batches(dataset, windows, 0, 0, False, ranks):
+        _, terms, prediction, targets = _step_loss(_Windows(model), loss_fn, batch, bf16)
         if model.config.target == "control_points":
             expert = targets["control_points_h"]
             error = (prediction[:, -1, -1] - expert[:, -1, -1]).norm(dim=-1).mean()

@@ -7,6 +7,9 @@ stand from the ground to 4 m and keep 1.0 m from start and goal.
 Fixed-wing: altitude 10 m; start (0, U[-5, 5]), goal (100, U[-5, 5]); obstacles in
 x ∈ [10, 90], y ∈ [-30, 30]; bounds x ∈ [-10, 110], y ∈ [-40, 40], z ∈ [5, 15];
 cylinders 30 m tall keep 5 m from start and goal (our choice: the turn radius is ~6 m).
+Sparse / Moderate / Dense hold 1/600, 1/400, 1/250 cylinders per m² (calibrated to the
+paper's TL and D2NO); ``sparse-hard`` / ``moderate-hard`` / ``dense-hard`` are the first
+wave's 1/250, 1/125, 1/50, each seed the same arena as before (``ArenaSpec.stream``).
 
 Obstacle count = round(density × obstacle-region area). Obstacles may overlap (uniform
 placement, as a Poisson scene would). Each (platform, name, seed) seeds its own stream, so
@@ -18,7 +21,7 @@ from __future__ import annotations
 import math
 import zlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -204,6 +207,8 @@ class ArenaSpec:
 
     draw: Draw | str  # "walls": the Narrow Gap; "varied": the varied training family
     density: tuple[float, float]  # obstacles per m², drawn uniformly when lo < hi
+    radius: tuple[float, float] | None = None  # cylinder radii (m); None: the layout's
+    stream: str | None = None  # the name that seeds the arena's stream; None: its own
 
 
 ARENAS: dict[str, dict[str, ArenaSpec]] = {
@@ -217,11 +222,18 @@ ARENAS: dict[str, dict[str, ArenaSpec]] = {
         "train": ArenaSpec(vertical_cylinder, (1 / 7, 1 / 5)),
         "varied": ArenaSpec("varied", (0.0, 0.0)),
     },
+    # Sparse / Moderate / Dense calibrated so that the expert's TL and D2NO land near the
+    # paper's Table VI (benchmarks/calibrate_fixedwing.py, docs/arenas.md); the first-wave
+    # arenas, far more obstructed, stay as the -hard ones (their own streams: unchanged)
     "fixedwing": {
-        "sparse": ArenaSpec(vertical_cylinder, (1 / 250, 1 / 250)),
-        "moderate": ArenaSpec(vertical_cylinder, (1 / 125, 1 / 125)),
-        "dense": ArenaSpec(vertical_cylinder, (1 / 50, 1 / 50)),
-        "train": ArenaSpec(vertical_cylinder, (1 / 125, 1 / 50)),
+        "sparse": ArenaSpec(vertical_cylinder, (1 / 600, 1 / 600), stream="sparse/calibrated"),
+        "moderate": ArenaSpec(vertical_cylinder, (1 / 400, 1 / 400),
+                              stream="moderate/calibrated"),
+        "dense": ArenaSpec(vertical_cylinder, (1 / 250, 1 / 250), stream="dense/calibrated"),
+        "sparse-hard": ArenaSpec(vertical_cylinder, (1 / 250, 1 / 250), stream="sparse"),
+        "moderate-hard": ArenaSpec(vertical_cylinder, (1 / 125, 1 / 125), stream="moderate"),
+        "dense-hard": ArenaSpec(vertical_cylinder, (1 / 50, 1 / 50), stream="dense"),
+        "train": ArenaSpec(vertical_cylinder, (1 / 400, 1 / 250)),
     },
 }
 
@@ -253,8 +265,16 @@ def make_arena(platform: str, name: str, seed: int) -> Arena:
     check_choice(name, ARENAS[platform], f"{platform} arena")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
-    spec, lay = ARENAS[platform][name], LAYOUTS[platform]
-    rng = arena_rng(platform, name, int(seed))
+    return build_arena(platform, name, int(seed), ARENAS[platform][name])
+
+
+def build_arena(platform: str, name: str, seed: int, spec: ArenaSpec) -> Arena:
+    """The arena ``spec`` draws at ``seed`` (``make_arena`` without the registry: what a
+    calibration tries before it is named)."""
+    lay = LAYOUTS[platform]
+    if spec.radius is not None:
+        lay = replace(lay, radius=spec.radius)
+    rng = arena_rng(platform, spec.stream or name, seed)
     if spec.draw == "varied":
         y, z = VARIED["endpoint_y"], VARIED["endpoint_z"]
         start = np.array([lay.start_x, rng.uniform(-y, y), rng.uniform(*z)])
