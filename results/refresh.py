@@ -20,11 +20,19 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 QUADROTOR = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap")
 FIXEDWING = ("sparse", "moderate", "dense")
+FIXEDWING_HARD = ("sparse-hard", "moderate-hard", "dense-hard")
+SEVERAL = ("sparse", "moderate", "dense")  # Tables IV and V
 
-#: label → (planner arguments, platform, arenas)
+#: label → (planner arguments, platform, arenas); a label ``X-fixedwing`` writes under X
 RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "expert": (["--planner", "expert"], "quadrotor", QUADROTOR),
-    "expert-fixedwing": (["--planner", "expert"], "fixedwing", FIXEDWING),
+    "expert-fixedwing": (["--planner", "expert"], "fixedwing", FIXEDWING + FIXEDWING_HARD),
+    "pilot-fixedwing": (["--planner", "pilot"], "fixedwing", FIXEDWING),
+    "pilot-s-fixedwing": (["--planner", "pilot-s"], "fixedwing", FIXEDWING),
+    "pilot-s": (["--planner", "pilot-s"], "quadrotor", QUADROTOR),
+    "pilot-a": (["--planner", "pilot-a"], "quadrotor", SEVERAL),
+    "pilot-h5": (["--planner", "pilot-h5"], "quadrotor", SEVERAL),
+    "pilot-h15": (["--planner", "pilot-h15"], "quadrotor", SEVERAL),
     "pilot": (["--planner", "pilot"], "quadrotor", QUADROTOR),
     "pilot-paper": (["--planner", "pilot-paper"], "quadrotor", QUADROTOR),
     "pilot-paper-nolimits": (["--planner", "pilot-paper", "--planner-option", "limits=false"],
@@ -41,7 +49,7 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
 
 def refresh(label: str, arenas: tuple[str, ...], workers: int = 2) -> None:
     args, platform, default = RUNS[label]
-    directory = "expert" if label == "expert-fixedwing" else label
+    directory = label.removesuffix("-fixedwing")
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
                             capture_output=True, text=True, check=True).stdout.strip()
     for arena in arenas or default:

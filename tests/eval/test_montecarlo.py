@@ -43,7 +43,8 @@ def test_outputs_and_summary(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == {"planner", "platform", "arena", "trials", "seed", "sr", "d2no",
                             "tl", "ct_ms", "ths_mean", "ths_var", "tcs_mean", "tcs_var",
-                            "over_speed_pct", "over_accel_pct", "outcomes"}
+                            "over_speed_pct", "over_accel_pct", "under_speed_pct",
+                            "under_speed_cmd_pct", "outcomes"}
     assert sum(summary["outcomes"].values()) == 4
     lines = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     assert [line["seed"] for line in lines] == [10, 11, 12, 13]

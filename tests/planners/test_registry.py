@@ -14,7 +14,7 @@ import pytest
 import pilot.planners as planners
 from pilot.deploy.runtime import Runtime
 from pilot.errors import CheckpointError, ConfigError
-from pilot.models import SHIPPED_CHECKPOINT, SHIPPED_ONNX
+from pilot.models import SHIPPED, SHIPPED_CHECKPOINT, SHIPPED_ONNX, shipped_files
 from pilot.planners import REGISTRY, Planner, available, make, planner_class
 from pilot.planners.straight import StraightPlanner
 from pilot.planners.student import StudentPlanner, TorchStep
@@ -23,7 +23,7 @@ from pilot.validation import coerce_options
 from pilot.world import make_arena
 
 STUDENTS = ("pilot", "pilot-paper", "pilot-s", "pilot-a", "pilot-h5", "pilot-h15")
-SHIPPED_STUDENTS = ("pilot", "pilot-paper")
+FIXEDWING_STUDENTS = ("pilot", "pilot-s")
 
 
 def one_line_config_error(excinfo, *fragments: str) -> str:
@@ -116,26 +116,42 @@ def test_the_planners_own_checks_run_after_coercion():
     one_line_config_error(excinfo, "'tensorrt'", "onnx, torch")
 
 
-@pytest.mark.parametrize("name", [s for s in STUDENTS if s not in SHIPPED_STUDENTS])
-def test_students_without_a_shipped_model_need_a_checkpoint(name):
-    for backend in ("onnx", "torch"):
-        with pytest.raises(CheckpointError) as excinfo:
-            make(name, backend=backend)
-        assert name in str(excinfo.value) and "checkpoint" in str(excinfo.value)
-        assert "\n" not in str(excinfo.value)
+def test_every_student_ships_for_the_quadrotor_and_pilot_and_pilot_s_for_the_fixed_wing():
+    assert {name for platform, name in SHIPPED if platform == "quadrotor"} == set(STUDENTS)
+    assert {name for platform, name in SHIPPED if platform == "fixedwing"} == \
+        set(FIXEDWING_STUDENTS)
 
 
-@pytest.mark.parametrize("name", SHIPPED_STUDENTS)
-def test_each_shipped_student_flies_its_own_files_with_their_provenance(name):
-    from pilot.models import shipped_files
-
-    files = shipped_files(name)
+@pytest.mark.parametrize("name", [s for s in STUDENTS if s not in FIXEDWING_STUDENTS])
+def test_a_student_without_a_model_for_the_platform_needs_a_checkpoint(name):
     planner = make(name)
+    with pytest.raises(CheckpointError) as excinfo:
+        planner.reset(Episode(make_arena("fixedwing", "sparse", 0), 0).context())
+    message = str(excinfo.value)
+    assert name in message and "fixedwing" in message and "checkpoint=" in message
+    assert "\n" not in message
+
+
+@pytest.mark.parametrize(("platform", "name"), sorted(SHIPPED))
+def test_each_shipped_student_flies_its_own_files_with_their_provenance(platform, name):
+    files = shipped_files(name, platform)
+    planner = make(name)
+    planner.reset(Episode(make_arena(platform, "sparse", 0), 0).context())
     assert planner.checkpoint == str(files["onnx"])
+    assert planner.config["platform"] == platform
     provenance = json.loads(files["json"].read_text())
     assert provenance["model"] == files["safetensors"].name
     assert provenance["onnx"] == files["onnx"].name
+    assert provenance["variant"] == planner.variant
     assert {"commands", "dataset", "training"} <= set(provenance)
+    assert files["safetensors"].stat().st_size < 4e6  # small: a few MB
+
+
+def test_the_shipped_models_stay_under_20_mb_together():
+    """The checkpoints; each ONNX export holds the same weights again (docs/student.md)."""
+    sizes = [shipped_files(name, platform)["safetensors"].stat().st_size
+             for platform, name in SHIPPED]
+    assert sum(sizes) < 20e6
 
 
 def test_pilot_without_options_flies_the_shipped_model_on_either_backend():

@@ -141,3 +141,17 @@ def test_the_log_counts_what_planners_report(tmp_path):
     assert log.summary()["fallbacks"] == plans
     again = EpisodeLog.load_npz(log.save_npz(tmp_path / "log.npz"))
     assert again.nonfinite_pixels == 2 * plans
+
+
+def test_a_fixed_wing_plan_below_the_stall_speed_is_counted_and_clipped():
+    from pilot.eval.metrics import summarize
+
+    arena = make_arena("fixedwing", "sparse", 1000)
+    slow = run_episode(make("straight", speed_fraction=0.5), arena, 1000, "fixedwing")
+    fast = run_episode(make("straight"), arena, 1000, "fixedwing")
+    assert slow.min_speed == 8.0 and slow.under_speed_command_share == 1.0  # 6 m/s asked
+    assert slow.under_speed_share == 0.0  # the aircraft holds its band: ≥ 8 m/s flown
+    assert fast.under_speed_command_share == 0.0
+    assert summarize([slow, fast])["under_speed_cmd_pct"] == 50.0
+    quad = run_episode(make("straight"), make_arena("quadrotor", "sparse", 1000), 1000)
+    assert quad.under_speed_share is None and summarize([quad])["under_speed_pct"] is None

@@ -16,7 +16,10 @@ With N_t trials and N_s successes (D2NO, TL, CT, THS and TCS use the successes o
 - Over-limit shares (ours; the paper states that PILOT's profiles respect the limits):
   ``over_speed_pct`` and ``over_accel_pct``, the mean over **all** trials (a crash's flight
   too) of the share of flight time (physics-rate samples) at which the flown ‖v‖ or ‖a‖
-  exceeds the vehicle's ``max_speed`` or ``max_acceleration`` (%).
+  exceeds the vehicle's ``max_speed`` or ``max_acceleration`` (%). For a vehicle with a
+  stall bound (the fixed-wing), ``under_speed_pct`` (the flown speed below it: zero while
+  the aircraft model holds its speed band) and ``under_speed_cmd_pct`` (the plan asking for
+  a speed below it, which the aircraft clips), likewise; None for the quadrotor.
 - TCS: with u_i the commanded acceleration at planning step i (the plan's acceleration),
   μ = mean_k (Σ_i ‖u_{i+1} − u_i‖ / (T_k − 1)), σ² likewise with (‖Δu‖ − μ)².
 
@@ -114,4 +117,7 @@ def summarize(logs: Sequence[EpisodeLog]) -> dict:
             "tcs_mean": tcs_mean, "tcs_var": tcs_var,
             "over_speed_pct": over_limit_pct(logs, lambda log: log.over_speed_share),
             "over_accel_pct": over_limit_pct(logs, lambda log: log.over_acceleration_share),
+            "under_speed_pct": over_limit_pct(logs, lambda log: log.under_speed_share),
+            "under_speed_cmd_pct": over_limit_pct(
+                logs, lambda log: log.under_speed_command_share),
             "outcomes": {o: sum(log.outcome == o for log in logs) for o in OUTCOMES}}

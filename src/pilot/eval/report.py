@@ -18,7 +18,8 @@ OUTCOME_STYLE = {"success": ("tab:green", "successes"), "collision": ("tab:red",
                  "out_of_bounds": ("tab:purple", "out of bounds")}
 ARENA_LABELS = {"sparse": "Sparse", "moderate": "Moderate", "dense": "Dense",
                 "tilted": "Tilted Cylinder", "cube": "Cube", "narrow_gap": "Narrow Gap",
-                "train": "Train"}
+                "train": "Train", "sparse-hard": "Sparse (hard)",
+                "moderate-hard": "Moderate (hard)", "dense-hard": "Dense (hard)"}
 
 
 def _fmt(value: float | None, digits: int = 3) -> str:

@@ -38,28 +38,72 @@ from pilot.eval.report import ARENA_LABELS, table_markdown
 ROOT = Path(__file__).resolve().parents[3]
 QUADROTOR_ARENAS = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap")
 FIXEDWING_ARENAS = ("sparse", "moderate", "dense")
+FIXEDWING_HARD = ("sparse-hard", "moderate-hard", "dense-hard")  # the first wave's
 STUDENT = "pilot"  # the shipped student's directory under results/
 
-#: the paper's figures (SR %, D2NO m, TL m, CT ms): Table III (quadrotor) and Table VI
-#: (fixed-wing) of paper/pilot-paper.tex, simulated in Isaac Sim on a workstation (Intel Xeon
-#: Gold 5218R, NVIDIA RTX A6000)
-PAPER: dict[str, dict[str, dict[str, tuple[float, float, float, float]]]] = {
-    "quadrotor": {  # Table III
-        "sparse": {"MPC": (100, 0.646, 20.211, 53.779), "PILOT": (100, 0.458, 20.546, 8.593)},
-        "moderate": {"MPC": (100, 0.602, 20.282, 54.379),
-                     "PILOT": (100, 0.424, 20.559, 8.816)},
-        "dense": {"MPC": (100, 0.519, 20.860, 55.200), "PILOT": (96, 0.393, 20.934, 8.752)},
-        "tilted": {"MPC": (100, 0.603, 20.279, 55.671), "PILOT": (91, 0.417, 20.577, 8.696)},
-        "cube": {"MPC": (100, 0.603, 20.280, 55.827), "PILOT": (97, 0.437, 20.536, 8.971)},
-        "narrow_gap": {"MPC": (100, 0.679, 20.635, 53.046),
-                       "PILOT": (83, 0.406, 20.928, 8.759)},
+#: the paper's figures (SR %, D2NO m, TL m, CT ms): Tables III (MPC, PILOT, PILOT-S), IV
+#: (PILOT-H5, PILOT-H15), V (PILOT-A) and VI (fixed-wing) of paper/pilot-paper.tex, simulated
+#: in Isaac Sim on a workstation (Intel Xeon Gold 5218R, NVIDIA RTX A6000). PILOT-S flies no
+#: Narrow Gap trial (no metric). Table V prints PILOT's Sparse TL as 20.456 and permutes its
+#: CTs against Table III (typos: PILOT is Table III's throughout).
+PAPER: dict[str, dict[str, dict[str, tuple[float | None, ...]]]] = {
+    "quadrotor": {  # Tables III–V
+        "sparse": {
+            "MPC": (100, 0.646, 20.211, 53.779),
+            "PILOT": (100, 0.458, 20.546, 8.593),
+            "PILOT-S": (100, 0.397, 20.597, 4.654),
+            "PILOT-H5": (100, 0.383, 20.553, 8.362),
+            "PILOT-H15": (100, 0.456, 20.608, 8.738),
+            "PILOT-A": (100, 0.422, 20.352, 8.636),
+        },
+        "moderate": {
+            "MPC": (100, 0.602, 20.282, 54.379),
+            "PILOT": (100, 0.424, 20.559, 8.816),
+            "PILOT-S": (93, 0.418, 20.684, 4.341),
+            "PILOT-H5": (96, 0.380, 20.740, 8.280),
+            "PILOT-H15": (97, 0.409, 20.618, 8.503),
+            "PILOT-A": (93, 0.413, 20.438, 8.556),
+        },
+        "dense": {
+            "MPC": (100, 0.519, 20.860, 55.200),
+            "PILOT": (96, 0.393, 20.934, 8.752),
+            "PILOT-S": (82, 0.350, 21.127, 4.596),
+            "PILOT-H5": (86, 0.307, 21.114, 8.614),
+            "PILOT-H15": (89, 0.329, 21.127, 8.782),
+            "PILOT-A": (90, 0.358, 21.129, 8.753),
+        },
+        "tilted": {
+            "MPC": (100, 0.603, 20.279, 55.671),
+            "PILOT": (91, 0.417, 20.577, 8.696),
+            "PILOT-S": (83, 0.409, 20.646, 4.691),
+        },
+        "cube": {
+            "MPC": (100, 0.603, 20.280, 55.827),
+            "PILOT": (97, 0.437, 20.536, 8.971),
+            "PILOT-S": (93, 0.422, 20.624, 4.927),
+        },
+        "narrow_gap": {
+            "MPC": (100, 0.679, 20.635, 53.046),
+            "PILOT": (83, 0.406, 20.928, 8.759),
+            "PILOT-S": (0, None, None, None),
+        },
     },
     "fixedwing": {  # Table VI
-        "sparse": {"MPC": (100, 3.102, 100.159, 51.914),
-                   "PILOT": (100, 2.441, 100.148, 8.272)},
-        "moderate": {"MPC": (100, 2.041, 100.238, 58.734),
-                     "PILOT": (100, 1.818, 100.308, 8.683)},
-        "dense": {"MPC": (100, 1.681, 100.444, 51.402), "PILOT": (98, 1.651, 100.483, 8.597)},
+        "sparse": {
+            "MPC": (100, 3.102, 100.159, 51.914),
+            "PILOT": (100, 2.441, 100.148, 8.272),
+            "PILOT-S": (100, 2.426, 100.257, 4.290),
+        },
+        "moderate": {
+            "MPC": (100, 2.041, 100.238, 58.734),
+            "PILOT": (100, 1.818, 100.308, 8.683),
+            "PILOT-S": (99, 1.774, 100.421, 4.139),
+        },
+        "dense": {
+            "MPC": (100, 1.681, 100.444, 51.402),
+            "PILOT": (98, 1.651, 100.483, 8.597),
+            "PILOT-S": (93, 1.474, 100.542, 4.309),
+        },
     },
 }
 
@@ -128,9 +172,9 @@ def _relabel(summary: dict[str, Any], planner: str | None = None) -> dict[str, A
 # -- the tables -------------------------------------------------------------------------------
 
 def table_expert(root: Path = ROOT) -> str:
-    """The expert (``nearest``) in the nine arenas: every metric, as ``table_markdown``."""
+    """The expert (``nearest``) in the twelve arenas: every metric, as ``table_markdown``."""
     runs = [("quadrotor", a) for a in QUADROTOR_ARENAS]
-    runs += [("fixedwing", a) for a in FIXEDWING_ARENAS]
+    runs += [("fixedwing", a) for a in FIXEDWING_ARENAS + FIXEDWING_HARD]
     return table_markdown([_relabel(load_summary("expert", p, a, root)) for p, a in runs])
 
 
@@ -148,12 +192,17 @@ def table_straight(root: Path = ROOT) -> str:
 
 
 def _paper_rows(platform: str, arena: str, ours: Sequence[tuple[str, dict]],
-                paper: Sequence[str]) -> list[list[str]]:
-    rows = [[name, f"{s['sr']:.0f}", _f3(s["d2no"]), _f3(s["tl"]), _f3(s["ct_ms"])]
-            for name, s in ours]
+                paper: Sequence[str], interval: bool = False,
+                extra: Callable[[dict | None], list[str]] | None = None) -> list[list[str]]:
+    """One arena's rows: ours (SR with its 95 % interval when ``interval``), then the
+    paper's; ``extra`` adds columns (None for a paper row)."""
+    more = extra or (lambda s: [])
+    rows = [[name, sr_interval(s) if interval else f"{s['sr']:.0f}", _f3(s["d2no"]),
+             _f3(s["tl"]), _f3(s["ct_ms"]), *more(s)] for name, s in ours]
     for algorithm in paper:
         sr, d2no, tl, ct = PAPER[platform][arena][algorithm]
-        rows.append([f"paper {algorithm}", f"{sr:.0f}", _f3(d2no), _f3(tl), _f3(ct)])
+        rows.append([f"paper {algorithm}", f"{sr:.0f}", _f3(d2no), _f3(tl), _f3(ct),
+                     *more(None)])
     label = arena_label(platform, arena)
     return [[label if i == 0 else "", *row] for i, row in enumerate(rows)]
 
@@ -189,13 +238,67 @@ def table_quadrotor_paper(root: Path = ROOT) -> str:
     return _table(HEAD, rows)
 
 
-def table_fixedwing_paper(root: Path = ROOT) -> str:
-    """Fixed-wing, three arenas: our expert beside the paper's MPC (Table VI)."""
+HEAD_CI = ("Evaluation arenas", "Algorithms", "SR (%) [95 % CI]", "D2NO (m)", "TL (m)",
+           "CT (ms)")
+
+
+def _ablation(platform: str, arenas: Sequence[str], runs: Sequence[tuple[str, str]],
+              paper: Sequence[str], root: Path, extra_head: Sequence[str] = (),
+              extra: Callable[[dict | None], list[str]] | None = None) -> str:
+    """Our runs ``(results directory, label)`` beside the paper's rows, in each arena."""
     rows = []
-    for a in FIXEDWING_ARENAS:
-        rows += _paper_rows("fixedwing", a, [("expert", load_summary("expert", "fixedwing", a,
-                                                                      root))], ("MPC",))
-    return _table(HEAD, rows)
+    for a in arenas:
+        ours = [(label, load_summary(d, platform, a, root)) for d, label in runs]
+        rows += _paper_rows(platform, a, ours, paper, interval=True, extra=extra)
+    return _table((*HEAD_CI, *extra_head), rows)
+
+
+#: the paper-protocol students: PILOT is the shipped pilot-paper (k = 10); each ablation is
+#: trained as it was, on the same command's demonstrations
+PILOT_PAPER = ("pilot-paper", "PILOT (pilot-paper)")
+
+
+def table_ablation_s(root: Path = ROOT) -> str:
+    """Table III's MPC, PILOT and PILOT-S rows: ours beside the paper's."""
+    return _ablation("quadrotor", QUADROTOR_ARENAS,
+                     (("expert", "MPC (expert)"), PILOT_PAPER, ("pilot-s", "PILOT-S")),
+                     ("MPC", "PILOT", "PILOT-S"), root)
+
+
+def table_ablation_history(root: Path = ROOT) -> str:
+    """Table IV: the history length k = 5, 10, 15 in Sparse, Moderate and Dense."""
+    return _ablation("quadrotor", ("sparse", "moderate", "dense"),
+                     (("pilot-h5", "PILOT-H5"), PILOT_PAPER, ("pilot-h15", "PILOT-H15")),
+                     ("PILOT-H5", "PILOT", "PILOT-H15"), root)
+
+
+def _smoothness(s: dict | None) -> list[str]:
+    if s is None:
+        return ["-", "-", "-", "-"]
+    return [sig(s["ths_mean"]), sig(s["ths_var"]), sig(s["tcs_mean"]), sig(s["tcs_var"])]
+
+
+def table_ablation_acceleration(root: Path = ROOT) -> str:
+    """Table V: PILOT against PILOT-A (accelerations instead of control points), with THS
+    and TCS (the paper gives those only as a figure)."""
+    return _ablation("quadrotor", ("sparse", "moderate", "dense"),
+                     (PILOT_PAPER, ("pilot-a", "PILOT-A")), ("PILOT", "PILOT-A"), root,
+                     ("THS μ", "THS σ²", "TCS μ", "TCS σ²"), _smoothness)
+
+
+def _stall(s: dict | None) -> list[str]:
+    if s is None:
+        return ["-", "-"]
+    return [_pct(s.get("under_speed_pct")), _pct(s.get("under_speed_cmd_pct"))]
+
+
+def table_fixedwing_students(root: Path = ROOT) -> str:
+    """Table VI: the fixed-wing MPC, PILOT and PILOT-S in the calibrated arenas, with the
+    share of flight time below the 8 m/s stall bound (flown, and asked for by the plan)."""
+    return _ablation("fixedwing", FIXEDWING_ARENAS,
+                     (("expert", "MPC (expert)"), ("pilot", "PILOT"), ("pilot-s", "PILOT-S")),
+                     ("MPC", "PILOT", "PILOT-S"), root,
+                     ("flown < 8 m/s (%)", "planned < 8 m/s (%)"), _stall)
 
 
 def wilson(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
@@ -294,6 +397,17 @@ def table_runs(root: Path = ROOT) -> str:
                      "-" if wall is None else f"{wall:.0f}"])
     return _table(("run", "trials", "success", "collision", "timeout", "out of bounds",
                    "wall (s)"), rows)
+
+
+def table_calibration_fixedwing(root: Path = ROOT) -> str:
+    """The fixed-wing expert in the candidate arenas of the calibration
+    (``benchmarks/results/calibrate_fixedwing.json``)."""
+    rows = [[r["density_per_m2"], f"U[{r['radius_m'][0]:g}, {r['radius_m'][1]:g}]",
+             f"{r['sr_pct']:.0f}", f"{r['tl_m']:.1f}", f"{r['tl_excess_m']:.1f}",
+             f"{r['d2no_m']:.2f}"]
+            for r in load_benchmark("calibrate_fixedwing", root)["candidates"]]
+    return _table(("density (per m²)", "radii (m)", "SR (%)", "TL (m)",
+                   "TL over the straight line (m)", "D2NO (m)"), rows)
 
 
 def table_bench_depth(root: Path = ROOT) -> str:
@@ -418,11 +532,9 @@ def table_arenas(root: Path = ROOT) -> str:
     def density(lo: float, hi: float) -> str:
         return one(lo) if lo == hi else f"U[{one(lo)}, {one(hi)}]"
 
-    rows = []
-    for platform, specs in A.ARENAS.items():
-        lay = A.LAYOUTS[platform]
-        r0, r1 = lay.radius
-        what = {
+    def what(spec, lay) -> str:
+        r0, r1 = spec.radius or lay.radius
+        return {
             A.vertical_cylinder: f"vertical cylinders, r ~ U[{r0:g}, {r1:g}] m, "
                                  f"{lay.obstacle_top:g} m tall",
             A.tilted_cylinder: f"cylinders, r ~ U[{r0:g}, {r1:g}] m, each axis tilted "
@@ -437,17 +549,21 @@ def table_arenas(root: Path = ROOT) -> str:
                       f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m × "
                       f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m; start and "
                       "goal varied in y and z, a start heading and speed (below)",
-        }
+        }[spec.draw]
+
+    rows = []
+    for platform, specs in A.ARENAS.items():
+        lay = A.LAYOUTS[platform]
         for name, spec in specs.items():
             drawn = isinstance(spec.draw, str)
             if spec.draw == "varied":
                 lo, hi = A.VARIED["density"]
-                rows.append([platform, f"`{name}`", what["varied"], density(lo, hi) +
+                rows.append([platform, f"`{name}`", what(spec, lay), density(lo, hi) +
                              " (½ with walls)", "-"])
                 continue
             lo, hi = (round(d * lay.region_area) for d in spec.density)
             count = "-" if drawn else (str(lo) if lo == hi else f"{lo}–{hi}")
-            rows.append([platform, f"`{name}`", what[spec.draw],
+            rows.append([platform, f"`{name}`", what(spec, lay),
                          "-" if drawn else density(*spec.density), count])
     return _table(("platform", "name", "obstacles", "density (per m²)", "count"), rows)
 
@@ -466,13 +582,17 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "expert": table_expert,
     "student": table_student,
     "quadrotor_paper": table_quadrotor_paper,
-    "fixedwing_paper": table_fixedwing_paper,
+    "ablation_s": table_ablation_s,
+    "ablation_history": table_ablation_history,
+    "ablation_acceleration": table_ablation_acceleration,
+    "fixedwing_students": table_fixedwing_students,
     "straight": table_straight,
     "generalization": table_generalization,
     "limits": table_limits,
     "dagger_rounds": table_dagger_rounds,
     "pipeline": table_pipeline,
     "runs": table_runs,
+    "calibration_fixedwing": table_calibration_fixedwing,
     "bench_depth": table_bench_depth,
     "bench_episode": table_bench_episode,
     "bench_expert": table_bench_expert,

@@ -1,26 +1,39 @@
 """The shipped students: checkpoints, ONNX exports and their provenance (files only).
 
-:data:`SHIPPED` maps a planner name to the stem of its files: ``<stem>.safetensors`` (the
-checkpoint, ``backend=torch``, ``pilot-uav[train]``), ``<stem>.onnx`` (what
-``pilot.planners.make(name)`` flies on onnxruntime, the core install) and ``<stem>.json``
-(the commands, data, config, seed and training time that made them).
+:data:`SHIPPED` maps (platform, planner name) to the stem of its files:
+``<stem>.safetensors`` (the checkpoint, ``backend=torch``, ``pilot-uav[train]``),
+``<stem>.onnx`` (what ``pilot.planners.make(name)`` flies on onnxruntime, the core install)
+and ``<stem>.json`` (the commands, data, config, seed and training time that made them).
+
+Quadrotor:
 
 - ``pilot``: the generalist — varied training scenes, then DAgger with the expert as the
   labeller; the default student.
 - ``pilot-paper``: the paper protocol — expert demonstrations (with DART noise) in the
   cylinder training arenas, as the paper trains PILOT.
+- ``pilot-s``, ``pilot-a``, ``pilot-h5``, ``pilot-h15``: the paper's ablations, each trained
+  as ``pilot-paper`` on its demonstrations (only the variant differs).
+
+Fixed-wing: ``pilot`` and ``pilot-s``, the paper protocol on the aircraft's expert.
 """
 
 from pathlib import Path
 
 DIRECTORY = Path(__file__).parent
-SHIPPED = {"pilot": "pilot-quadrotor-cpu", "pilot-paper": "pilot-paper-quadrotor-cpu"}
+SHIPPED = {
+    ("quadrotor", "pilot"): "pilot-quadrotor-cpu",
+    ("quadrotor", "pilot-paper"): "pilot-paper-quadrotor-cpu",
+    **{("quadrotor", v): f"{v}-quadrotor-cpu" for v in ("pilot-s", "pilot-a", "pilot-h5",
+                                                        "pilot-h15")},
+    ("fixedwing", "pilot"): "pilot-fixedwing-cpu",
+    ("fixedwing", "pilot-s"): "pilot-s-fixedwing-cpu",
+}
 
 
-def shipped_files(planner: str) -> dict[str, Path] | None:
-    """``{"safetensors", "onnx", "json"}`` → the shipped files of ``planner``; None when it
-    has no shipped model."""
-    stem = SHIPPED.get(planner)
+def shipped_files(planner: str, platform: str = "quadrotor") -> dict[str, Path] | None:
+    """``{"safetensors", "onnx", "json"}`` → the shipped files of ``planner`` for
+    ``platform``; None when it has none."""
+    stem = SHIPPED.get((platform, planner))
     if stem is None:
         return None
     return {suffix: DIRECTORY / f"{stem}.{suffix}" for suffix in ("safetensors", "onnx", "json")}

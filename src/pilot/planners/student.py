@@ -23,9 +23,12 @@ the projection cannot solve flies the network's own plan and is counted as a fal
 ``limits=false`` flies the network's control points as they come. The projection knows no
 minimum speed: for the fixed-wing it bounds the speed and acceleration only.
 
-Shipped models, by planner name (:data:`pilot.models.SHIPPED`): ``pilot`` is the generalist
-(varied scenes + DAgger), ``pilot-paper`` the paper-protocol student (expert demonstrations
-in the cylinder training arenas, as the paper trains PILOT).
+Shipped models, by platform and planner name (:data:`pilot.models.SHIPPED`): for the
+quadrotor ``pilot`` is the generalist (varied scenes + DAgger), ``pilot-paper`` the
+paper-protocol student (expert demonstrations in the cylinder training arenas, as the paper
+trains PILOT) and ``pilot-s`` / ``-a`` / ``-h5`` / ``-h15`` its ablations; for the fixed-wing
+``pilot`` and ``pilot-s``. Without a ``checkpoint`` the planner loads the quadrotor's model
+and, when a trial resets it on another platform, that platform's.
 
 Non-finite depth pixels (NaN, ±inf) are read as no return (the model's max range) and
 counted: ``plan.info["nonfinite_pixels"]`` per step, summed per trial by the episode log.
@@ -153,24 +156,32 @@ class StudentPlanner(Planner):
     def __init__(self, checkpoint: str | None = None, threads: int = 1,
                  backend: str = "onnx", limits: bool = True) -> None:
         StudentOptions(checkpoint, threads, backend, limits)  # the options' own checks
-        if checkpoint is None:
-            files = shipped_files(self.name)
-            if files is None:
-                raise CheckpointError(f"planner {self.name!r} needs a checkpoint (it has no "
-                                      f"shipped model): --checkpoint FILE")
-            checkpoint = str(files["onnx" if backend == "onnx" else "safetensors"])
-        self.checkpoint, self.threads, self.backend = str(checkpoint), threads, backend
-        self.limits = bool(limits)
+        self.threads, self.backend, self.limits = threads, backend, bool(limits)
+        self.shipped = checkpoint is None  # follow the platform of each trial
         self._projection: DynamicProjection | None = None
         self._keep: list = []  # temporary export directories
-        if backend == "torch":
-            self.network: Runtime | TorchStep = TorchStep(checkpoint, self.variant, threads)
+        self._load(self._shipped_checkpoint("quadrotor") if checkpoint is None else checkpoint)
+
+    def _shipped_checkpoint(self, platform: str) -> str:
+        files = shipped_files(self.name, platform)
+        if files is None:
+            raise CheckpointError(f"planner {self.name!r} has no shipped model for the "
+                                  f"{platform}: give one with --planner-option checkpoint=FILE")
+        return str(files["onnx" if self.backend == "onnx" else "safetensors"])
+
+    def _load(self, checkpoint: str | Path) -> None:
+        self.checkpoint = str(checkpoint)
+        if self.backend == "torch":
+            self.network: Runtime | TorchStep = TorchStep(checkpoint, self.variant,
+                                                          self.threads)
         else:
-            self.network = onnx_runtime(checkpoint, self.variant, threads, self._keep)
+            self.network = onnx_runtime(checkpoint, self.variant, self.threads, self._keep)
         self.config: dict[str, Any] = self.network.config
 
     def reset(self, context: EpisodeContext) -> None:
         super().reset(context)
+        if self.shipped and context.platform != self.config["platform"]:
+            self._load(self._shipped_checkpoint(context.platform))
         c, b = self.config, context.basis
         mine = (c["segments"], c["degree"], c["segment_duration_s"], c["plan_dim"])
         theirs = (b.num_segments, b.degree, b.segment_duration, b.dim)

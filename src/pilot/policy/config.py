@@ -36,6 +36,14 @@ from pilot.validation import check_choice, check_counts, field_number, read_conf
 #: where ``pilot train`` runs (``TrainConfig.device``)
 DEVICES = ("auto", "cpu", "cuda")
 
+#: what a platform sets in the policy (from the dataset's platform; ``policy`` entries
+#: override): the plan's dimension, the camera's range (pilot.sensors.depth
+#: PLATFORM_RANGE_M) and the vehicle's top speed (its config), which scale the inputs
+PLATFORM_POLICY: dict[str, dict[str, Any]] = {
+    "quadrotor": {"plan_dim": 3, "max_depth_m": 7.0, "max_speed_mps": 3.0},
+    "fixedwing": {"plan_dim": 2, "max_depth_m": 30.0, "max_speed_mps": 12.0},
+}
+
 VARIANTS: dict[str, dict[str, Any]] = {
     "pilot": {"history": 10, "temporal": "tcn", "target": "control_points"},
     "pilot-s": {"history": 1, "temporal": "none", "target": "control_points"},
@@ -239,8 +247,11 @@ class TrainConfig:
                 raise ConfigError(f"loss.{name} must be ≥ 0, got {value!r}")
         self.policy_config()
 
-    def policy_config(self) -> PolicyConfig:
-        options = dict(self.policy)
+    def policy_config(self, platform: str = "quadrotor") -> PolicyConfig:
+        """The policy for data of ``platform`` (its :data:`PLATFORM_POLICY`, then
+        ``policy``'s entries)."""
+        check_choice(platform, PLATFORM_POLICY, "platform")
+        options = {"platform": platform, **PLATFORM_POLICY[platform], **self.policy}
         variant = options.pop("variant", "pilot")
         return PolicyConfig.from_variant(variant, self.preset, **options)
 

@@ -43,6 +43,7 @@ import numpy as np
 import torch
 
 from pilot.data.dataset import WindowDataset
+from pilot.data.store import DemoStore
 from pilot.errors import CheckpointError, ConfigError, NonFiniteError
 from pilot.policy import distributed
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
@@ -167,7 +168,7 @@ def _train(config: TrainConfig, ranks: Ranks, resume: bool, progress: bool) -> T
 
     started = time.perf_counter()
     out = Path(config.out)
-    policy_config = config.policy_config()
+    policy_config = config.policy_config(dataset_platform(config.dataset))
     resolved = {"train": config.to_dict(), "policy": policy_config.to_dict()}
     checkpoint, state_path = out / "model.safetensors", out / "train_state.pt"
     if resume and (out / "config.json").exists():
@@ -283,6 +284,16 @@ def _train(config: TrainConfig, ranks: Ranks, resume: bool, progress: bool) -> T
     if writer:
         writer.close()
     return TrainResult(out, checkpoint, config.epochs, history, time.perf_counter() - started)
+
+
+def dataset_platform(dataset: str | list[str]) -> str:
+    """The platform the store(s) were flown on (all the same, else ConfigError)."""
+    paths = [dataset] if isinstance(dataset, str) else dataset
+    platforms = {DemoStore(p).config.get("platform", "quadrotor") for p in paths}
+    if len(platforms) != 1:
+        raise ConfigError(f"{', '.join(paths)}: demonstrations of {sorted(platforms)}; one "
+                          f"student trains on one platform")
+    return platforms.pop()
 
 
 def _warm_start(path: str, policy_config) -> PilotPolicy:

@@ -136,7 +136,8 @@ class Episode:
         self.log = EpisodeLog.allocate(capacity, seed=self.seed, platform=self.platform,
                                        arena=arena.name, start=arena.start, goal=arena.goal,
                                        max_speed=self.vehicle.max_speed,
-                                       max_acceleration=self.vehicle.max_acceleration)
+                                       max_acceleration=self.vehicle.max_acceleration,
+                                       min_speed=self.vehicle.min_speed)
         self.log.record(0.0, state, np.zeros(3), self._clearance(state.position_w))
         self.outcome: str | None = None
         self._step = 0
@@ -176,7 +177,8 @@ class Episode:
             state = self.vehicle.step(Reference(p_ref[k], v_ref[k], a_ref[k], p_ahead[k], yaw))
             self._step += 1
             clearance = self._clearance(state.position_w)
-            self.log.record(self.time_s, state, a_ref[k], clearance)
+            self.log.record(self.time_s, state, a_ref[k], clearance,
+                            float(np.linalg.norm(v_ref[k])))
             self.outcome = self._judge(state.position_w, clearance)
             if self.outcome:
                 self.log.finish(self.outcome)

@@ -46,21 +46,29 @@ class EpisodeLog:
     nonfinite_pixels: int = 0  # depth pixels a planner read as max range (NaN/inf)
     max_speed: float | None = None  # the vehicle's limits (m/s, m/s²; None: not recorded)
     max_acceleration: float | None = None
+    min_speed: float | None = None  # the stall bound (m/s; the fixed-wing's; None: none)
+    under_speed_commands: int = 0  # physics steps whose planned speed fell below min_speed
     _n: int = 0
     _plans: list[tuple[int, float]] = field(default_factory=list)
 
     @classmethod
     def allocate(cls, capacity: int, *, seed: int, platform: str, arena: str,
                  start: np.ndarray, goal: np.ndarray, max_speed: float | None = None,
-                 max_acceleration: float | None = None) -> EpisodeLog:
+                 max_acceleration: float | None = None,
+                 min_speed: float | None = None) -> EpisodeLog:
         vec = lambda: np.zeros((capacity, 3))  # noqa: E731
         return cls(seed, platform, arena, np.array(start), np.array(goal), np.zeros(capacity),
                    vec(), vec(), vec(), vec(), np.zeros(capacity), np.zeros(capacity),
-                   max_speed=max_speed, max_acceleration=max_acceleration)
+                   max_speed=max_speed, max_acceleration=max_acceleration,
+                   min_speed=min_speed)
 
     def record(self, t: float, state: Any, acceleration_cmd: np.ndarray,
-               clearance: float) -> None:
+               clearance: float, speed_cmd: float | None = None) -> None:
+        """One physics sample; ``speed_cmd``: the plan's speed there (m/s), counted when it
+        falls below ``min_speed`` (the vehicle clips it)."""
         i = self._n
+        if self.min_speed is not None and speed_cmd is not None and speed_cmd < self.min_speed:
+            self.under_speed_commands += 1
         self.t[i] = t
         self.position[i], self.velocity[i] = state.position_w, state.velocity_w
         self.acceleration[i], self.acceleration_cmd[i] = state.acceleration_w, acceleration_cmd
@@ -112,6 +120,20 @@ class EpisodeLog:
         return self.share_above(self.acceleration, self.max_acceleration)
 
     @property
+    def under_speed_share(self) -> float | None:
+        """Share of flight time with the flown speed below the stall bound (None: no bound)."""
+        if self.min_speed is None or not len(self.velocity):
+            return None
+        return float(np.mean(np.linalg.norm(self.velocity, axis=1) < self.min_speed))
+
+    @property
+    def under_speed_command_share(self) -> float | None:
+        """Share of flight time at which the plan asked for a speed below the stall bound."""
+        if self.min_speed is None or not len(self.t):
+            return None
+        return self.under_speed_commands / len(self.t)
+
+    @property
     def mean_compute_s(self) -> float:
         return float(self.plan_compute_s.mean()) if len(self.plan_compute_s) else 0.0
 
@@ -124,7 +146,9 @@ class EpisodeLog:
                 "mean_compute_ms": 1e3 * self.mean_compute_s, "plans": len(self.plan_index),
                 "fallbacks": self.fallbacks, "nonfinite_pixels": self.nonfinite_pixels,
                 "over_speed_share": self.over_speed_share,
-                "over_acceleration_share": self.over_acceleration_share}
+                "over_acceleration_share": self.over_acceleration_share,
+                "under_speed_share": self.under_speed_share,
+                "under_speed_command_share": self.under_speed_command_share}
 
     def save_npz(self, path: str | Path) -> Path:
         """Write the arrays and metadata atomically (a temporary file, then a rename)."""
@@ -133,7 +157,8 @@ class EpisodeLog:
                 "planner": self.planner, "outcome": self.outcome, "fallbacks": self.fallbacks,
                 "nonfinite_pixels": self.nonfinite_pixels,
                 "start": self.start.tolist(), "goal": self.goal.tolist(),
-                "max_speed": self.max_speed, "max_acceleration": self.max_acceleration}
+                "max_speed": self.max_speed, "max_acceleration": self.max_acceleration,
+                "min_speed": self.min_speed, "under_speed_commands": self.under_speed_commands}
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as f:
@@ -157,7 +182,8 @@ class EpisodeLog:
                        nonfinite_pixels=meta.get("nonfinite_pixels", 0), _n=len(arrays["t"]),
                        max_speed=meta.get("max_speed"),
                        max_acceleration=meta.get("max_acceleration"),
-                       **arrays)
+                       min_speed=meta.get("min_speed"),
+                       under_speed_commands=meta.get("under_speed_commands", 0), **arrays)
         except Exception as err:  # zip, zlib, EOF, JSON and key errors of a damaged file
             why = " ".join(str(err).split())[:120]
             raise ConfigError(f"{path}: not a readable episode log "

@@ -56,6 +56,7 @@ class Vehicle(ABC):
     radius_m: float
     #: the norm limits the planners must respect: speed (m/s) and acceleration (m/s²)
     max_speed: float
+    min_speed: float | None = None  # the stall bound (m/s); None: the vehicle may hover
     max_acceleration: float
     #: the planned trajectory's spatial dimension (3: full 3-D, 2: the horizontal plane)
     plan_dim: int

@@ -62,7 +62,7 @@ class FixedWing(Vehicle):
     def __init__(self, config: FixedWingConfig | None = None) -> None:
         self.config = c = config or FixedWingConfig()
         self.rate_hz, self.radius_m = c.rate_hz, c.radius_m
-        self.max_speed = c.max_speed
+        self.max_speed, self.min_speed = c.max_speed, c.min_speed
         self.max_acceleration = c.max_lateral_acceleration
         self.reset(np.array([0.0, 0.0, c.altitude_m]), 0.0)
 
