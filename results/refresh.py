@@ -47,6 +47,14 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
 }
 
 
+def cpu() -> str:
+    """The machine's CPU model (the runs of this project moved between Intel and AMD VMs)."""
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip()
+    return "unknown"
+
+
 def refresh(label: str, arenas: tuple[str, ...], workers: int = 2) -> None:
     args, platform, default = RUNS[label]
     directory = label.removesuffix("-fixedwing")
@@ -67,7 +75,7 @@ def refresh(label: str, arenas: tuple[str, ...], workers: int = 2) -> None:
         path = ROOT / "results" / "machine.json"
         machine = json.loads(path.read_text())
         machine["runs"][f"{directory}/{platform}_{arena}"] = {
-            "wall_s": round(wall, 1), "commit": commit,
+            "wall_s": round(wall, 1), "commit": commit, "cpu": cpu(),
             "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
             "load_average_at_start": [round(x, 2) for x in load]}
         path.write_text(json.dumps(machine, indent=1) + "\n")

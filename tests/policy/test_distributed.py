@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 
+import pytest
 import torch
 import yaml
 
@@ -79,3 +80,17 @@ def test_a_killed_ddp_run_resumes_to_the_same_weights(small_store, tmp_path):
     whole, split = weights(tmp_path / "whole"), weights(tmp_path / "split")
     for key in whole:
         assert torch.equal(whole[key], split[key]), key
+
+
+def test_the_device_is_cuda_only_where_torch_sees_one():
+    from pilot.errors import ConfigError
+    from pilot.policy.distributed import resolve_device
+
+    if torch.cuda.is_available():
+        assert resolve_device("auto").type == "cuda"
+    else:
+        assert resolve_device("auto").type == "cpu"
+        with pytest.raises(ConfigError, match="torch sees no CUDA device"):
+            resolve_device("cuda")
+    with pytest.raises(ConfigError, match="device"):
+        TrainConfig(device="tpu")

@@ -128,10 +128,11 @@ class EpisodeLog:
 
     @property
     def under_speed_command_share(self) -> float | None:
-        """Share of flight time at which the plan asked for a speed below the stall bound."""
-        if self.min_speed is None or not len(self.t):
+        """Share of flight time at which the plan asked for a speed below the stall bound
+        (over the physics steps flown on a plan: every sample but the initial state)."""
+        if self.min_speed is None or len(self.t) < 2:
             return None
-        return self.under_speed_commands / len(self.t)
+        return self.under_speed_commands / (len(self.t) - 1)
 
     @property
     def mean_compute_s(self) -> float:
