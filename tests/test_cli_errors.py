@@ -65,7 +65,8 @@ CASES = [
     ([*EV, "--arena", "{tmp}/missing.json", "--out", "{tmp}/e"], "missing.json"),
     ([*EV, "--arena", "{tmp}/garbage.json", "--out", "{tmp}/e"], "garbage.json"),
     # evaluate: student checkpoints
-    (["evaluate", "--planner", "pilot-s", "--out", "{tmp}/e"], "needs a checkpoint"),
+    (["evaluate", "--planner", "pilot-a", "--platform", "fixedwing", "--arena", "sparse",
+      "--out", "{tmp}/e"], "no shipped model for the fixedwing"),
     (["evaluate", "--planner", "pilot", "--checkpoint", "{tmp}/missing.onnx", "--out",
       "{tmp}/e"], "missing.onnx: no such ONNX file"),
     (["evaluate", "--planner", "pilot", "--checkpoint", "{tmp}/garbage.onnx", "--out",

@@ -122,8 +122,8 @@ def test_results_tables_show_each_runs_sr():
     results = tables.ROOT / "docs" / "results.md"
     expert = _rows(_block(results, "expert"))
     runs = [("quadrotor", a) for a in tables.QUADROTOR_ARENAS]
-    runs += [("fixedwing", a) for a in tables.FIXEDWING_ARENAS]
-    assert len(expert) == len(runs) == 9
+    runs += [("fixedwing", a) for a in tables.FIXEDWING_ARENAS + tables.FIXEDWING_HARD]
+    assert len(expert) == len(runs) == 12
     for row, (platform, arena) in zip(expert, runs, strict=True):
         s = tables.load_summary("expert", platform, arena)
         assert row[0] == tables.arena_label(platform, arena)

@@ -112,8 +112,9 @@ def test_bad_checkpoints_are_one_clear_error(checkpoint, tmp_path, backend):
     junk.write_bytes(b"not a checkpoint")
     with pytest.raises(CheckpointError, match="not a readable"):
         make("pilot", checkpoint=str(junk), backend=backend)
-    with pytest.raises(CheckpointError, match="needs a checkpoint"):
-        make("pilot-s", backend=backend)
+    with pytest.raises(CheckpointError, match="no shipped model for the fixedwing"):
+        make("pilot-a", backend=backend).reset(
+            Episode(make_arena("fixedwing", "sparse", 0), 0).context())
     # a checkpoint of another variant: one line naming the file and both variants
     with pytest.raises(CheckpointError) as excinfo:
         make("pilot-a", checkpoint=str(checkpoint), backend=backend)
