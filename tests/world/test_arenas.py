@@ -196,8 +196,9 @@ def test_empty_arena():
 
 
 #: sha256 (first 16 hex digits) of each evaluation arena's sorted JSON at seed 1000, its
-#: floats rounded to 12 significant digits (libm's sin and cos differ in the last bit between
-#: CPUs: the tilted poles' axes did between the Intel and AMD machines): the training
+#: floats rounded to 12 significant digits (floating-point results differ in the last bit
+#: between CPUs: the Tilted arena's digest changed between the Intel and AMD machines, the
+#: exact operation not isolated): the training
 #: families may grow, the arenas the tables are measured in may not move
 EVALUATION_DIGESTS = {
     "quadrotor/sparse": "e0f2ee0b32228294", "quadrotor/moderate": "fcc6867d23f92a1a",

@@ -88,16 +88,15 @@ def _stack(items: list[dict[str, torch.Tensor]]) -> dict[str, torch.Tensor]:
 
 
 def _batches(dataset: WindowDataset, windows: int, seed: int, epoch: int, shuffle: bool,
-             ranks: Ranks | None = None, workers: int = 0):
+             ranks: Ranks, workers: int = 0):
     """This rank's batches of an epoch (dicts of stacked windows), on its device."""
-    rank, world = (ranks.rank, ranks.world) if ranks else (0, 1)
-    device = ranks.device if ranks else torch.device("cpu")
-    indices = batch_indices(len(dataset), windows, seed, epoch, shuffle, rank, world)
+    indices = batch_indices(len(dataset), windows, seed, epoch, shuffle, ranks.rank,
+                            ranks.world)
     loader = torch.utils.data.DataLoader(dataset, batch_sampler=indices, num_workers=workers,
                                          collate_fn=_stack,
-                                         pin_memory=device.type == "cuda")
+                                         pin_memory=ranks.device.type == "cuda")
     for batch in loader:
-        yield {key: value.to(device, non_blocking=True) for key, value in batch.items()}
+        yield {key: value.to(ranks.device, non_blocking=True) for key, value in batch.items()}
 
 
 class _Windows(torch.nn.Module):
