@@ -18,6 +18,7 @@ REGISTRY: dict[str, str] = {
     "pilot-a": "pilot.planners.student:PilotA",
     "pilot-h5": "pilot.planners.student:PilotH5",
     "pilot-h15": "pilot.planners.student:PilotH15",
+    "ego": "pilot.baselines.ego.planner:EgoPlanner",
 }
 
 

@@ -1,0 +1,20 @@
+# The second training seed of the paper-protocol student (configs/pilot-cpu.yaml with seed 1),
+# (the ResNet-18 layout at base width 16, its last stage 64 channels at output stride 16;
+# a 64-channel TCN: 1.8 MB of weights), trained on 2 CPU cores.
+#   pilot collect --platform quadrotor --arena train --episodes 400 --seed 0 --workers 2 \
+#       --perturb 0.5 --out data/quadrotor-dart.zarr
+#   pilot train --config configs/pilot-cpu.yaml
+dataset: data/quadrotor-dart.zarr
+out: runs/pilot-cpu-seed1
+preset: cpu
+policy: {variant: pilot}
+epochs: 12
+batch_size: 64        # samples (paper Table II)
+window: 8             # consecutive steps per sequence; 8 sequences per batch
+learning_rate: 0.0005 # paper: 1e-4 constant over 200 epochs; our CPU budget allows ~12
+lr_schedule: cosine   # to 0 over the run
+validation_fraction: 0.1
+success_only: true
+seed: 1
+loss: {lower: 0.1, upper: 0.1, continuity: 0.1, obstacle: 1.0}  # see README (lambda sweep)
+threads: 1             # the machine is shared; 2 threads stall when another process runs

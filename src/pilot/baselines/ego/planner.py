@@ -1,0 +1,547 @@
+"""``ego``: an EGO-Planner-style planner (Zhou et al., RA-L 2021) that sees only what the
+student sees and builds its own map.
+
+Each ``plan`` call (10 Hz) does what upstream's ROS nodes do in 0.1 s
+(``shared/baselines.md`` §3.1): integrate the newest depth frame into the :class:`VoxelMap`
+(EGO preset), run the trajectory's collision check (upstream: 20 Hz), then tick the replan
+FSM up to ``fsm_ticks`` times (upstream: 100 Hz) — GEN_NEW_TRAJ, REPLAN_TRAJ, EXEC_TRAJ,
+EMERGENCY_STOP — and return the current B-spline re-timed to "now" as the harness's
+:class:`Plan`. The collision check runs before the FSM, so that a hit found in this frame
+is answered in this call (upstream's two timers interleave within the same 0.1 s).
+
+Replanning (``rebound_replan``): a local target ``planning_horizon_m`` ahead on a straight
+global reference (a trapezoidal speed profile stands in for upstream's min-snap: only its
+positions and its velocity at the target are used), an initial path (a quintic from the
+start state, or a random-midpoint two-piece one after a failure, or the previous spline
+extended by a quintic), its B-spline, the {p, v} pairs from A*, the rebound optimisation,
+and, where the result breaks the limits, EGO's time re-allocation and refinement
+(:mod:`pilot.baselines.ego.optimizer`). A replan starts from the current spline's state,
+not odometry, as upstream (``start_from_odometry`` changes that).
+
+Harness adaptations, each a departure from upstream: per-axis limits are the vehicle's norm
+limits (so ‖v‖ may reach √3 × ``max_speed`` on a diagonal; ``strict_limits`` divides by √3);
+A* stops after an expansion cap, not a 0.2 s timer; when a spline runs out short of the goal
+(upstream: WAIT_TARGET until a new goal is sent) the goal is sent again; the random
+polynomial init draws from the trial's seeded generator. Nothing here reads the clock: the
+FSM runs on ``observation.time_s``, so a seed replays exactly.
+
+``Plan.info``: ``map_s``, ``search_s`` (A*), ``optimize_s`` (the rest of replanning),
+``retime_s`` (s), ``state`` and ``events`` (each replan, its failure, emergency stop and
+A* failure, counted by the episode log).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from pilot.baselines.ego import bspline
+from pilot.baselines.ego.astar import AStar
+from pilot.baselines.ego.optimizer import ControlPoints, ReboundOptimizer, Weights
+from pilot.errors import ConfigError
+from pilot.geometry.bezier import PiecewiseBezier
+from pilot.mapping.voxel import EGO_MAP, CameraModel, VoxelMap
+from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
+from pilot.sensors.depth import DepthCamera
+
+GEN_NEW, REPLAN, EXEC, EMERGENCY, WAIT = "gen_new", "replan", "exec", "emergency", "wait"
+RETIME_STEP_S = 0.02
+COLLISION_STEP_S = 0.01
+
+
+@dataclass(frozen=True)
+class EgoConfig:
+    """The planner's parameters: upstream's ``advanced_param.xml`` defaults.
+
+    Attributes:
+        max_vel, max_acc: per-axis limits (m/s, m/s²); None: the vehicle's.
+        strict_limits: divide the per-axis limits by √3 so the norms stay within them.
+        planning_horizon_m, control_point_distance_m, feasibility_tolerance: the manager's.
+        lambda_smooth, lambda_collision, lambda_feasibility, lambda_fitness, dist0_m: the
+            optimiser's weights and clearance.
+        replan_distance_m, no_replan_distance_m, emergency_time_s: the FSM's
+            ``thresh_replan``, ``thresh_no_replan`` and ``emergency_time``.
+        fsm_ticks: FSM ticks per ``plan`` call (100 Hz upstream ÷ 10 Hz planning).
+        astar_pool, astar_max_expansions: the A* node pool (a side) and expansion cap.
+        inflation_voxels, updates_per_frame: the map (EGO preset otherwise).
+        start_from_odometry: start each replan from odometry instead of the current spline.
+    """
+
+    max_vel: float | None = None
+    max_acc: float | None = None
+    strict_limits: bool = False
+    planning_horizon_m: float = 7.5
+    control_point_distance_m: float = 0.4
+    feasibility_tolerance: float = 0.05
+    lambda_smooth: float = 1.0
+    lambda_collision: float = 0.5
+    lambda_feasibility: float = 0.1
+    lambda_fitness: float = 1.0
+    dist0_m: float = 0.5
+    replan_distance_m: float = 1.5
+    no_replan_distance_m: float = 2.0
+    emergency_time_s: float = 1.0
+    fsm_ticks: int = 10
+    astar_pool: int = 100
+    astar_max_expansions: int = 200_000
+    inflation_voxels: int = 1
+    updates_per_frame: int = 2
+    start_from_odometry: bool = False
+
+    def __post_init__(self) -> None:
+        positive = ("planning_horizon_m", "control_point_distance_m", "dist0_m",
+                    "replan_distance_m", "no_replan_distance_m", "emergency_time_s")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"ego: {name} must be > 0, got {getattr(self, name)}")
+        for name in ("max_vel", "max_acc"):
+            if getattr(self, name) is not None and not getattr(self, name) > 0:
+                raise ConfigError(f"ego: {name} must be > 0, got {getattr(self, name)}")
+        if self.fsm_ticks < 1 or self.astar_pool < 8 or self.astar_max_expansions < 1:
+            raise ConfigError("ego: need fsm_ticks ≥ 1, astar_pool ≥ 8, astar_max_expansions ≥ 1")
+        if self.inflation_voxels < 0 or self.updates_per_frame < 1:
+            raise ConfigError("ego: need inflation_voxels ≥ 0 and updates_per_frame ≥ 1")
+
+
+@dataclass
+class Spline:
+    """The executing trajectory: control points float[N, 3], interval dt (s), start time
+    (s, trial time)."""
+
+    points: np.ndarray
+    dt: float
+    t0: float
+
+    @property
+    def duration(self) -> float:
+        return bspline.duration(self.points, self.dt)
+
+    def at(self, t: float, order: int = 0) -> np.ndarray:
+        """float[3] the ``order``-th derivative ``t`` s after the spline's start."""
+        return bspline.evaluate(self.points, self.dt, np.array([t]), order)[0]
+
+
+def quintic(p0, v0, a0, p1, v1, a1, duration_s: float) -> np.ndarray:
+    """Coefficients float[6, 3] (p(τ) = Σ c_k τ^k) of the quintic from (p0, v0, a0) to
+    (p1, v1, a1) in ``duration_s``."""
+    t = duration_s
+    m = np.array([[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 2, 0, 0, 0],
+                  [1, t, t**2, t**3, t**4, t**5], [0, 1, 2 * t, 3 * t**2, 4 * t**3, 5 * t**4],
+                  [0, 0, 2, 6 * t, 12 * t**2, 20 * t**3]])
+    return np.linalg.solve(m, np.array([p0, v0, a0, p1, v1, a1], dtype=float))
+
+
+def polynomial_at(coefficients: np.ndarray, t: float, order: int = 0) -> np.ndarray:
+    k = np.arange(6)
+    if order == 0:
+        weights = t**k
+    elif order == 1:
+        weights = np.where(k >= 1, k * t ** np.maximum(k - 1, 0), 0.0)
+    else:
+        weights = np.where(k >= 2, k * (k - 1) * t ** np.maximum(k - 2, 0), 0.0)
+    return weights @ coefficients
+
+
+class Pieces:
+    """A piecewise quintic in time: [(start time, duration, coefficients)]."""
+
+    def __init__(self, pieces: list[tuple[float, np.ndarray]]) -> None:
+        self.pieces, self.duration = pieces, sum(d for d, _ in pieces)
+
+    def at(self, t: float, order: int = 0) -> np.ndarray:
+        for duration, c in self.pieces[:-1]:
+            if t <= duration:
+                return polynomial_at(c, t, order)
+            t -= duration
+        return polynomial_at(self.pieces[-1][1], t, order)
+
+
+class GlobalReference:
+    """A straight line start → goal flown on a trapezoidal speed profile (v_max, a_max)."""
+
+    def __init__(self, start: np.ndarray, goal: np.ndarray, max_vel: float,
+                 max_acc: float) -> None:
+        self.start, self.goal = start.copy(), goal.copy()
+        self.length = float(np.linalg.norm(goal - start))
+        self.direction = (goal - start) / self.length if self.length > 0 else np.zeros(3)
+        ramp = max_vel**2 / max_acc
+        self.peak = max_vel if self.length > ramp else math.sqrt(self.length * max_acc)
+        self.t_ramp = self.peak / max_acc
+        self.acc = max_acc
+        self.duration = 2 * self.t_ramp + max(self.length - self.peak * self.t_ramp, 0) / self.peak \
+            if self.length > 0 else 0.0
+
+    def _s(self, t: float) -> tuple[float, float]:
+        t = min(max(t, 0.0), self.duration)
+        if t < self.t_ramp:
+            return 0.5 * self.acc * t * t, self.acc * t
+        if t > self.duration - self.t_ramp:
+            r = self.duration - t
+            return self.length - 0.5 * self.acc * r * r, self.acc * r
+        return 0.5 * self.acc * self.t_ramp**2 + self.peak * (t - self.t_ramp), self.peak
+
+    def position(self, t: float) -> np.ndarray:
+        return self.start + self._s(t)[0] * self.direction
+
+    def velocity(self, t: float) -> np.ndarray:
+        return self._s(t)[1] * self.direction
+
+
+class EgoPlanner(Planner):
+    """The EGO-Planner-style baseline (non-privileged: depth and odometry only)."""
+
+    name = "ego"
+    options_type = EgoConfig
+
+    def __init__(self, **options) -> None:
+        self.config = EgoConfig(**options)
+
+    def reset(self, context: EpisodeContext) -> None:
+        if context.platform != "quadrotor":
+            raise ConfigError(f"ego flies the quadrotor only, not the {context.platform}")
+        super().reset(context)
+        cfg = self.config
+        scale = 1 / math.sqrt(3) if cfg.strict_limits else 1.0
+        self.max_vel = (cfg.max_vel or context.max_speed) * scale
+        self.max_acc = (cfg.max_acc or context.max_acceleration) * scale
+        self.weights = Weights(cfg.lambda_smooth, cfg.lambda_collision, cfg.lambda_feasibility,
+                               cfg.lambda_fitness, cfg.dist0_m)
+        self.map: VoxelMap | None = None
+        self.optimizer: ReboundOptimizer | None = None
+        self.spline: Spline | None = None
+        self.reference: GlobalReference | None = None
+        self.state, self.same_state_calls = GEN_NEW, 1
+        self.first_call = True
+        self.force_polynomial = False
+        self.failures = 0
+        self.escape_emergency = False
+        self.last_progress_s = 0.0
+        self.local_target = context.goal_w.copy()
+        self._retime = _retime_maps(context.basis)
+
+    # -- the map -------------------------------------------------------------------------
+    def _build_map(self, depth_shape: tuple[int, int]) -> None:
+        camera = DepthCamera.for_platform(self.context.platform, height=depth_shape[0],
+                                          width=depth_shape[1])
+        k = camera.intrinsics
+        model = CameraModel(k.fx, k.fy, k.cx, k.cy, k.height, k.width,
+                            tuple(camera.translation_b), tuple(map(tuple, camera.rotation_bo)))
+        config = EGO_MAP.replace(inflation_voxels=(self.config.inflation_voxels,) * 3,
+                                 updates_per_frame=self.config.updates_per_frame)
+        bounds = self.context.bounds
+        self.map = VoxelMap(bounds.lo, bounds.hi, model, config)
+        self.optimizer = ReboundOptimizer(self.map, self.max_vel, self.max_acc, self.weights,
+                                          AStar(self.config.astar_pool,
+                                                self.config.astar_max_expansions))
+
+    # -- the FSM -------------------------------------------------------------------------
+    def plan(self, observation: Observation, privileged=None) -> Plan:
+        started = time.perf_counter()
+        depth = observation.depth_m[-1]
+        nonfinite = int(np.count_nonzero(~np.isfinite(depth)))
+        if self.map is None:
+            self._build_map(depth.shape)
+        self.map.integrate(depth, observation.position_w, observation.rotation_wb)
+        map_s = time.perf_counter() - started
+        self._events: list[str] = []
+        self.optimizer.search_s = 0.0
+        failures_before = self.optimizer.stats["astar_failures"]
+        now = observation.time_s
+        odom_p, odom_v = observation.position_w.copy(), observation.velocity_w
+        if self.reference is None:
+            self.reference = GlobalReference(odom_p, self.context.goal_w, self.max_vel,
+                                             self.max_acc)
+        replan_started = time.perf_counter()
+        self._check_collision(now)
+        for _ in range(self.config.fsm_ticks):
+            if not self._tick(now, odom_p, odom_v):
+                break
+        replan_s = time.perf_counter() - replan_started
+        retime_started = time.perf_counter()
+        trajectory = self._plan_trajectory(now, odom_p)
+        retime_s = time.perf_counter() - retime_started
+        search_s = self.optimizer.search_s
+        self._events += ["astar_failed"] * (self.optimizer.stats["astar_failures"]
+                                            - failures_before)
+        return Plan(trajectory=trajectory, info={
+            "map_s": map_s, "search_s": search_s, "optimize_s": replan_s - search_s,
+            "retime_s": retime_s, "state": self.state, "events": self._events,
+            "nonfinite_pixels": nonfinite})
+
+    def _set_state(self, state: str) -> None:
+        self.same_state_calls = self.same_state_calls + 1 if state == self.state else 1
+        if state == EMERGENCY and self.state != EMERGENCY:
+            self.escape_emergency = True
+        self.state = state
+
+    def _tick(self, now: float, odom_p: np.ndarray, odom_v: np.ndarray) -> bool:
+        """One FSM tick; False when the FSM rests until the next call."""
+        if self.state == GEN_NEW:
+            random_init = self.same_state_calls > 1
+            ok = self._rebound_replan(odom_p, odom_v, np.zeros(3), now, True, random_init)
+            self._set_state(EXEC if ok else GEN_NEW)
+            return True
+        if self.state == REPLAN:
+            self._set_state(EXEC if self._plan_from_current(now, odom_p, odom_v) else REPLAN)
+            return True
+        if self.state == EXEC:
+            spline = self.spline
+            t_cur = min(now - spline.t0, spline.duration)
+            position = spline.at(t_cur)
+            if t_cur > spline.duration - 1e-2:
+                self._set_state(WAIT)
+                return True
+            if np.linalg.norm(self.context.goal_w - position) < self.config.no_replan_distance_m:
+                return False
+            if np.linalg.norm(spline.at(0.0) - position) < self.config.replan_distance_m:
+                return False
+            self._set_state(REPLAN)
+            return True
+        if self.state == EMERGENCY:
+            if self.escape_emergency:
+                self.spline = Spline(np.repeat(odom_p[None], 6, axis=0), 1.0, now)
+                self._events.append("emergency_stop")
+            elif np.linalg.norm(odom_v) < 0.1:
+                self._set_state(GEN_NEW)
+                self.escape_emergency = False
+                return True
+            self.escape_emergency = False
+            return False
+        # WAIT: the spline ended; where it ended short of the goal, send the goal again
+        if self.spline is not None and np.linalg.norm(
+                self.context.goal_w - self.spline.at(self.spline.duration)) > 0.5:
+            self._events.append("goal_resent")
+            self.reference = GlobalReference(odom_p, self.context.goal_w, self.max_vel,
+                                             self.max_acc)
+            self.last_progress_s = 0.0
+            self._set_state(GEN_NEW)
+            return True
+        return False
+
+    def _check_collision(self, now: float) -> None:
+        """Upstream's ``checkCollisionCallback`` on the executing spline."""
+        spline = self.spline
+        if spline is None or self.state == WAIT:
+            return
+        t_cur = now - spline.t0
+        t_23 = spline.duration * 2 / 3
+        end = t_23 if t_cur < t_23 else spline.duration
+        times = np.arange(t_cur, end, COLLISION_STEP_S)
+        if not len(times):
+            return
+        hit = self.map.is_inflated(bspline.evaluate(spline.points, spline.dt, times))
+        if not hit.any():
+            return
+        hit_t = float(times[np.argmax(hit)])
+        if self._plan_from_current(now, None, None):
+            self._events.append("collision_replan")
+            self._set_state(EXEC)
+        elif hit_t - t_cur < self.config.emergency_time_s:
+            self._set_state(EMERGENCY)
+        else:
+            self._events.append("collision_replan_pending")
+            self._set_state(REPLAN)
+
+    def _plan_from_current(self, now: float, odom_p, odom_v) -> bool:
+        """``planFromCurrentTraj``: start from the spline's state now (or odometry), trying
+        the previous-trajectory, the polynomial and the random polynomial inits in turn."""
+        spline = self.spline
+        t_cur = now - spline.t0
+        if self.config.start_from_odometry and odom_p is not None:
+            start = (odom_p, odom_v, np.zeros(3))
+        else:
+            start = (spline.at(t_cur), spline.at(t_cur, 1), spline.at(t_cur, 2))
+        for poly, random_init in ((False, False), (True, False), (True, True)):
+            if self._rebound_replan(*start, now, poly, random_init):
+                return True
+        return False
+
+    # -- one replan ----------------------------------------------------------------------
+    def _target(self, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``getLocalTarget``: the first reference point ``planning_horizon_m`` from the
+        start (or the goal), and the velocity to arrive with."""
+        ref, horizon = self.reference, self.config.planning_horizon_m
+        step = horizon / 20 / self.max_vel
+        dist_min, dist_min_t = 9999.0, 0.0
+        t = self.last_progress_s
+        found = False
+        while t < ref.duration:
+            position = ref.position(t)
+            dist = float(np.linalg.norm(position - start))
+            if t < self.last_progress_s + 1e-5 and dist > horizon:
+                break  # upstream's "last_progress_time_ ERROR": keep the last target
+            if dist < dist_min:
+                dist_min, dist_min_t = dist, t
+            if dist >= horizon:
+                self.local_target, self.last_progress_s, found = position, dist_min_t, True
+                break
+            t += step
+        if not found and t >= ref.duration:
+            self.local_target = self.context.goal_w.copy()
+        goal = self.context.goal_w
+        if np.linalg.norm(goal - self.local_target) < self.max_vel**2 / (2 * self.max_acc):
+            return self.local_target, np.zeros(3)
+        return self.local_target, ref.velocity(t)
+
+    def _rebound_replan(self, p0, v0, a0, now: float, polynomial: bool,
+                        random_init: bool) -> bool:
+        """``reboundReplan``: initial path → B-spline → rebound optimisation → (time
+        re-allocation and refinement if infeasible). True: ``self.spline`` is the new one."""
+        target, target_vel = self._target(p0)
+        self._events.append("replan")
+        if np.linalg.norm(p0 - target) < 0.2:
+            self.failures += 1
+            self._events.append("replan_failed")
+            return False
+        ts = self.config.control_point_distance_m / self.max_vel * 1.2
+        while True:
+            if self.first_call or polynomial or self.force_polynomial or self.spline is None:
+                self.first_call = self.force_polynomial = False
+                samples, derivatives, ts = self._polynomial_init(p0, v0, a0, target, target_vel,
+                                                                 random_init, ts)
+                break
+            samples, derivatives = self._previous_init(now, target, target_vel, ts)
+            horizon_points = self.config.planning_horizon_m / self.config.control_point_distance_m
+            if samples is not None and len(samples) <= horizon_points * 3:
+                break
+            if samples is None:
+                self.failures += 1
+                self._events.append("replan_failed")
+                return False
+            self.force_polynomial = True
+        cps = ControlPoints(bspline.parameterize(ts, samples, derivatives))
+        self.optimizer.init_control_points(cps)
+        ok = self.optimizer.rebound_optimize(cps, ts)
+        points, dt = cps.points, ts
+        if ok:
+            feasible, ratio = bspline.feasibility(points, dt, self.max_vel, self.max_acc,
+                                                  self.config.feasibility_tolerance)
+            if not feasible:
+                stretched, dt, reference = bspline.reparameterize(points, dt, ratio, derivatives)
+                points, ok = self.optimizer.refine_optimize(stretched, dt, reference)
+        if not ok:
+            self.failures += 1
+            self._events.append("replan_failed")
+            return False
+        self.spline = Spline(points.copy(), dt, now)
+        self.failures = 0
+        return True
+
+    def _polynomial_init(self, p0, v0, a0, target, target_vel, random_init, ts):
+        cfg = self.config
+        distance = float(np.linalg.norm(target - p0))
+        ramp = self.max_vel**2 / self.max_acc
+        duration = math.sqrt(distance / self.max_acc) if ramp > distance else \
+            (distance - ramp) / self.max_vel + 2 * self.max_vel / self.max_acc
+        if not random_init:
+            path = Pieces([(duration, quintic(p0, v0, a0, target, target_vel, np.zeros(3),
+                                              duration))])
+        else:
+            d = p0 - target
+            horizontal = np.cross(d, [0.0, 0.0, 1.0])
+            horizontal /= max(np.linalg.norm(horizontal), 1e-9)
+            vertical = np.cross(d, horizontal)
+            vertical /= max(np.linalg.norm(vertical), 1e-9)
+            shrink = -0.978 / (self.failures + 0.989) + 0.989
+            u = self.context.rng.random(2)
+            middle = (p0 + target) / 2 + (u[0] - 0.5) * distance * horizontal * 0.8 * shrink \
+                + (u[1] - 0.5) * distance * vertical * 0.4 * shrink
+            # a two-piece quintic through the midpoint (at the mean velocity, no acceleration)
+            # stands in for upstream's two-segment min-snap: it is only an initial guess
+            v_mid = (target - p0) / duration
+            half = duration / 2
+            path = Pieces([(half, quintic(p0, v0, a0, middle, v_mid, np.zeros(3), half)),
+                           (half, quintic(middle, v_mid, np.zeros(3), target, target_vel,
+                                          np.zeros(3), half))])
+        ts *= 1.5
+        while True:
+            ts /= 1.5
+            samples, last, too_far = [], path.at(0.0), False
+            t = 0.0
+            while t < duration:
+                point = path.at(t)
+                if np.linalg.norm(last - point) > cfg.control_point_distance_m * 1.5:
+                    too_far = True
+                    break
+                last = point
+                samples.append(point)
+                t += ts
+            if not too_far and len(samples) >= 7:
+                break
+        t -= ts
+        derivatives = np.array([path.at(0.0, 1), target_vel, path.at(0.0, 2), path.at(t, 2)])
+        return np.array(samples), derivatives, ts
+
+    def _previous_init(self, now, target, target_vel, ts):
+        spline, cfg = self.spline, self.config
+        t_cur = now - spline.t0
+        times = np.arange(t_cur, spline.duration + 1e-3, ts)
+        if not len(times):
+            return None, None
+        points = list(bspline.evaluate(spline.points, spline.dt, times))
+        t = float(times[-1])
+        end = spline.at(t)
+        poly_time = float(np.linalg.norm(end - target)) / self.max_vel * 2
+        if poly_time > ts:
+            c = quintic(end, spline.at(t, 1), spline.at(t, 2), target, target_vel, np.zeros(3),
+                        poly_time)
+            points += [polynomial_at(c, tau) for tau in np.arange(ts, poly_time, ts)]
+        points = np.array(points)
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+        spacing = cfg.control_point_distance_m * 1.5
+        while True:
+            spacing /= 1.5
+            samples, length, i = [], 0.0, 0
+            while i <= len(arc) - 2 and length <= arc[-1]:
+                if arc[i] <= length < arc[i + 1]:
+                    w = (length - arc[i]) / (arc[i + 1] - arc[i])
+                    samples.append(w * points[i + 1] + (1 - w) * points[i])
+                    length += spacing
+                else:
+                    i += 1
+            samples.append(target)
+            if len(samples) >= 7:
+                break
+        derivatives = np.array([spline.at(t_cur, 1), target_vel, spline.at(t_cur, 2),
+                                np.zeros(3)])
+        return np.array(samples), derivatives
+
+    # -- the harness's Plan --------------------------------------------------------------
+    def _plan_trajectory(self, now: float, odom_p: np.ndarray) -> PiecewiseBezier:
+        """The spline from now, in the harness basis: p, v, a at t = 0 pinned exactly, the
+        positions over the horizon fitted (least squares) every 20 ms; at rest at the odometry
+        position before the first spline."""
+        basis = self.context.basis
+        pin, fit, times = self._retime
+        if self.spline is None:
+            state = np.stack([odom_p, np.zeros(3), np.zeros(3)])
+            samples = np.repeat(odom_p[None], len(times), axis=0)
+        else:
+            s = self.spline
+            t_cur = now - s.t0
+            state = np.stack([s.at(t_cur, d) for d in range(3)])
+            samples = bspline.evaluate(s.points, s.dt, t_cur + times)
+        points = pin @ state + fit @ samples  # [M(m+1), 3]
+        return PiecewiseBezier(points.reshape(basis.shape), basis.segment_duration)
+
+
+def _retime_maps(basis) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Linear maps of the equality-constrained fit: control points (one coordinate)
+    = ``pin`` @ (p0, v0, a0) + ``fit`` @ positions at ``times`` (0 … horizon every 20 ms),
+    with C² junctions."""
+    times = np.arange(0.0, basis.horizon + 1e-9, RETIME_STEP_S)
+    a_c, _ = basis.continuity_map(np.zeros(basis.dim), np.zeros(basis.dim), np.zeros(basis.dim))
+    scalar = a_c[::basis.dim, ::basis.dim]  # the constraints of one coordinate
+    sampling = basis.scalar_sampling_matrix(times)
+    # U = A⁺ c + N z; c = (p0, v0, a0, 0, …); z fits the samples
+    pinv = np.linalg.pinv(scalar)
+    _, sv, vt = np.linalg.svd(scalar)
+    null = vt[np.sum(sv > 1e-10):].T
+    fit_null = np.linalg.pinv(sampling @ null)
+    project = np.eye(len(pinv)) - null @ fit_null @ sampling
+    pin = project @ pinv[:, :3]
+    fit = null @ fit_null
+    return pin, fit, times
