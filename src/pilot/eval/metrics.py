@@ -109,9 +109,14 @@ def over_limit_pct(logs: Sequence[EpisodeLog], share) -> float | None:
 
 def summarize(logs: Sequence[EpisodeLog]) -> dict:
     """All metrics: ``sr`` (%), ``d2no``, ``tl`` (m), ``ct_ms``, THS and TCS mean and
-    variance, the over-limit shares (%) and the count of each outcome."""
+    variance, the over-limit shares (%), the count of each outcome and (planners that
+    report them) the total of each planner event."""
     ths_mean, ths_var = ths(logs)
     tcs_mean, tcs_var = tcs(logs)
+    events: dict[str, int] = {}
+    for log in logs:
+        for name, count in log.events.items():
+            events[name] = events.get(name, 0) + count
     return {"sr": success_rate(logs), "d2no": d2no(logs), "tl": trajectory_length(logs),
             "ct_ms": computation_time_ms(logs), "ths_mean": ths_mean, "ths_var": ths_var,
             "tcs_mean": tcs_mean, "tcs_var": tcs_var,
@@ -120,4 +125,5 @@ def summarize(logs: Sequence[EpisodeLog]) -> dict:
             "under_speed_pct": over_limit_pct(logs, lambda log: log.under_speed_share),
             "under_speed_cmd_pct": over_limit_pct(
                 logs, lambda log: log.under_speed_command_share),
-            "outcomes": {o: sum(log.outcome == o for log in logs) for o in OUTCOMES}}
+            "outcomes": {o: sum(log.outcome == o for log in logs) for o in OUTCOMES},
+            **({"events": dict(sorted(events.items()))} if events else {})}

@@ -48,6 +48,9 @@ class EpisodeLog:
     max_acceleration: float | None = None
     min_speed: float | None = None  # the stall bound (m/s; the fixed-wing's; None: none)
     under_speed_commands: int = 0  # physics steps whose planned speed fell below min_speed
+    #: planner events counted over the trial (``Plan.info["events"]``: e.g. the ``ego``
+    #: planner's replans, their failures, emergency stops and A* failures)
+    events: dict[str, int] = field(default_factory=dict)
     _n: int = 0
     _plans: list[tuple[int, float]] = field(default_factory=list)
 
@@ -79,6 +82,8 @@ class EpisodeLog:
         self._plans.append((step, plan.compute_s))
         self.fallbacks += int(bool(plan.info.get("fallback", False)))
         self.nonfinite_pixels += int(plan.info.get("nonfinite_pixels", 0))
+        for event in plan.info.get("events", ()):
+            self.events[event] = self.events.get(event, 0) + 1
 
     def finish(self, outcome: str) -> None:
         """Trim the arrays to what was recorded and set the outcome."""
@@ -149,7 +154,8 @@ class EpisodeLog:
                 "over_speed_share": self.over_speed_share,
                 "over_acceleration_share": self.over_acceleration_share,
                 "under_speed_share": self.under_speed_share,
-                "under_speed_command_share": self.under_speed_command_share}
+                "under_speed_command_share": self.under_speed_command_share,
+                "events": dict(sorted(self.events.items()))}
 
     def save_npz(self, path: str | Path) -> Path:
         """Write the arrays and metadata atomically (a temporary file, then a rename)."""
@@ -159,7 +165,8 @@ class EpisodeLog:
                 "nonfinite_pixels": self.nonfinite_pixels,
                 "start": self.start.tolist(), "goal": self.goal.tolist(),
                 "max_speed": self.max_speed, "max_acceleration": self.max_acceleration,
-                "min_speed": self.min_speed, "under_speed_commands": self.under_speed_commands}
+                "min_speed": self.min_speed, "under_speed_commands": self.under_speed_commands,
+                "events": self.events}
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as f:
@@ -184,7 +191,8 @@ class EpisodeLog:
                        max_speed=meta.get("max_speed"),
                        max_acceleration=meta.get("max_acceleration"),
                        min_speed=meta.get("min_speed"),
-                       under_speed_commands=meta.get("under_speed_commands", 0), **arrays)
+                       under_speed_commands=meta.get("under_speed_commands", 0),
+                       events=meta.get("events", {}), **arrays)
         except Exception as err:  # zip, zlib, EOF, JSON and key errors of a damaged file
             why = " ".join(str(err).split())[:120]
             raise ConfigError(f"{path}: not a readable episode log "

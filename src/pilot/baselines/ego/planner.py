@@ -65,7 +65,14 @@ class EgoConfig:
         replan_distance_m, no_replan_distance_m, emergency_time_s: the FSM's
             ``thresh_replan``, ``thresh_no_replan`` and ``emergency_time``.
         fsm_ticks: FSM ticks per ``plan`` call (100 Hz upstream ÷ 10 Hz planning).
-        astar_pool, astar_max_expansions: the A* node pool (a side) and expansion cap.
+        replans_per_call: ``rebound_replan`` attempts one call may make before the FSM rests
+            until the next call: the deterministic stand-in for upstream's real time, where
+            each attempt takes milliseconds (a failing one, with A* exhausting its pool, tens)
+            while the vehicle flies on, so 0.1 s holds a few, not the 30 of 10 ticks × 3 inits.
+        astar_pool, astar_max_expansions: the A* node pool (a side) and the expansion cap
+            that replaces upstream's 0.2 s timer (50 000 ≈ 50 ms here; a search that fails
+            in front of a wall wider than the camera sees exhausts the pool otherwise, and
+            the rebound loop repeats it up to 20 times).
         inflation_voxels, updates_per_frame: the map (EGO preset otherwise).
         start_from_odometry: start each replan from odometry instead of the current spline.
     """
@@ -85,8 +92,9 @@ class EgoConfig:
     no_replan_distance_m: float = 2.0
     emergency_time_s: float = 1.0
     fsm_ticks: int = 10
+    replans_per_call: int = 2
     astar_pool: int = 100
-    astar_max_expansions: int = 200_000
+    astar_max_expansions: int = 50_000
     inflation_voxels: int = 1
     updates_per_frame: int = 2
     start_from_odometry: bool = False
@@ -100,6 +108,8 @@ class EgoConfig:
         for name in ("max_vel", "max_acc"):
             if getattr(self, name) is not None and not getattr(self, name) > 0:
                 raise ConfigError(f"ego: {name} must be > 0, got {getattr(self, name)}")
+        if self.replans_per_call < 1:
+            raise ConfigError(f"ego: replans_per_call must be ≥ 1, got {self.replans_per_call}")
         if self.fsm_ticks < 1 or self.astar_pool < 8 or self.astar_max_expansions < 1:
             raise ConfigError("ego: need fsm_ticks ≥ 1, astar_pool ≥ 8, astar_max_expansions ≥ 1")
         if self.inflation_voxels < 0 or self.updates_per_frame < 1:
@@ -248,6 +258,7 @@ class EgoPlanner(Planner):
         map_s = time.perf_counter() - started
         self._events: list[str] = []
         self.optimizer.search_s = 0.0
+        self._attempts = 0
         failures_before = self.optimizer.stats["astar_failures"]
         now = observation.time_s
         odom_p, odom_v = observation.position_w.copy(), observation.velocity_w
@@ -257,7 +268,9 @@ class EgoPlanner(Planner):
         replan_started = time.perf_counter()
         self._check_collision(now)
         for _ in range(self.config.fsm_ticks):
-            if not self._tick(now, odom_p, odom_v):
+            resting = self.state in (GEN_NEW, REPLAN) and \
+                self._attempts >= self.config.replans_per_call
+            if resting or not self._tick(now, odom_p, odom_v):
                 break
         replan_s = time.perf_counter() - replan_started
         retime_started = time.perf_counter()
@@ -355,6 +368,8 @@ class EgoPlanner(Planner):
         else:
             start = (spline.at(t_cur), spline.at(t_cur, 1), spline.at(t_cur, 2))
         for poly, random_init in ((False, False), (True, False), (True, True)):
+            if self._attempts >= self.config.replans_per_call:
+                return False
             if self._rebound_replan(*start, now, poly, random_init):
                 return True
         return False
@@ -392,6 +407,7 @@ class EgoPlanner(Planner):
         re-allocation and refinement if infeasible). True: ``self.spline`` is the new one."""
         target, target_vel = self._target(p0)
         self._events.append("replan")
+        self._attempts += 1
         if np.linalg.norm(p0 - target) < 0.2:
             self.failures += 1
             self._events.append("replan_failed")
