@@ -43,6 +43,9 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
                       "runs/dagger-varied-cpu/round-0.onnx"], "quadrotor", QUADROTOR),
     "pilot-dagger-r5": (["--planner", "pilot", "--checkpoint",
                          "runs/dagger-varied-cpu/round-5/model.onnx"], "quadrotor", QUADROTOR),
+    "pilot-paper-seed1": (["--planner", "pilot-paper", "--checkpoint",
+                           "runs/pilot-cpu-seed1/model.onnx"], "quadrotor", QUADROTOR),
+    "ego": (["--planner", "ego"], "quadrotor", QUADROTOR),
     "straight": (["--planner", "straight"], "quadrotor", ("sparse",)),
 }
 

@@ -120,6 +120,13 @@ def test_low_layers_stay_low():
     assert {package_of(t) for t in runtime} <= {"errors", "validation", "geometry"}
 
 
+def test_mapping_and_baselines_see_only_the_observation():
+    # DESIGN §3: no arena, no expert and no simulator state reaches a non-privileged planner
+    assert uses("mapping") <= {"errors", "validation", "geometry"}, uses("mapping")
+    assert not uses("baselines") & {"world", "expert", "sim", "policy", "rollout", "eval"}, \
+        uses("baselines")
+
+
 def loaded_by(statement: str) -> dict[str, list[str]]:
     """The ``pilot`` modules and the top-level third-party packages that ``statement``
     loads in a fresh interpreter."""

@@ -38,7 +38,7 @@ def one_line_config_error(excinfo, *fragments: str) -> str:
 # --- the registry -----------------------------------------------------------------------
 def test_available_lists_the_registry_in_order():
     assert available() == tuple(REGISTRY)
-    assert set(available()) == {"straight", "expert", *STUDENTS}
+    assert set(available()) == {"straight", "expert", "ego", *STUDENTS}
 
 
 @pytest.mark.parametrize("name", list(REGISTRY))
@@ -58,10 +58,10 @@ def test_every_name_resolves_to_a_planner_with_a_dataclass_of_options(name):
 
 
 def test_an_unknown_planner_name_lists_the_known_ones():
-    for call in (lambda: planner_class("ego"), lambda: make("ego")):
+    for call in (lambda: planner_class("egoo"), lambda: make("egoo")):
         with pytest.raises(ConfigError) as excinfo:
             call()
-        one_line_config_error(excinfo, "'ego'", "choose one of: " + ", ".join(REGISTRY))
+        one_line_config_error(excinfo, "'egoo'", "choose one of: " + ", ".join(REGISTRY))
 
 
 def test_the_package_exports_what_it_documents():
