@@ -1,9 +1,6 @@
-# The second training seed of the paper-protocol student (configs/pilot-cpu.yaml with seed 1),
-# (the ResNet-18 layout at base width 16, its last stage 64 channels at output stride 16;
-# a 64-channel TCN: 1.8 MB of weights), trained on 2 CPU cores.
-#   pilot collect --platform quadrotor --arena train --episodes 400 --seed 0 --workers 2 \
-#       --perturb 0.5 --out data/quadrotor-dart.zarr
-#   pilot train --config configs/pilot-cpu.yaml
+# The second training seed of the paper-protocol student: configs/pilot-cpu.yaml with seed 1
+# (not shipped; its rows in Tables III-V say whether the first seed's orderings hold).
+#   pilot train --config configs/pilot-seed1-cpu.yaml
 dataset: data/quadrotor-dart.zarr
 out: runs/pilot-cpu-seed1
 preset: cpu

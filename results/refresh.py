@@ -45,7 +45,12 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
                          "runs/dagger-varied-cpu/round-5/model.onnx"], "quadrotor", QUADROTOR),
     "pilot-paper-seed1": (["--planner", "pilot-paper", "--checkpoint",
                            "runs/pilot-cpu-seed1/model.onnx"], "quadrotor", QUADROTOR),
+    "pilot-paper-seed1-fixedwing": (["--planner", "pilot", "--checkpoint",
+                                     "runs/pilot-fixedwing-cpu-seed1/model.onnx"],
+                                    "fixedwing", FIXEDWING),
     "ego": (["--planner", "ego"], "quadrotor", QUADROTOR),
+    "ego-inflate2": (["--planner", "ego", "--planner-option", "inflation_voxels=2"],
+                     "quadrotor", QUADROTOR),
     "straight": (["--planner", "straight"], "quadrotor", ("sparse",)),
 }
 

@@ -67,15 +67,15 @@ def test_invalid_pixels_are_free_rays_and_close_ones_are_skipped():
     depth[:, 56:60] = 0.1   # closer than depth_min: skipped
     for _ in range(3):
         grid.integrate(depth, POSITION, ROTATION)
-    assert grid.is_occupied(WALL_POINT + [0, -0.5, 0])[0]  # the right half (y < 0)
-    assert not grid.is_occupied(WALL_POINT + [0, 0.5, 0])[0]
+    assert grid.is_occupied(WALL_POINT + np.array([0, -0.5, 0]))[0]  # the right half (y < 0)
+    assert not grid.is_occupied(WALL_POINT + np.array([0, 0.5, 0]))[0]
 
 
 def test_the_map_forgets_what_leaves_the_local_box():
     grid = VoxelMap(LO, HI, camera())
     for _ in range(3):
         grid.integrate(wall(), POSITION, ROTATION)
-    grid.integrate(wall(7.0), POSITION + [12.0, 0, 0], ROTATION)  # 12 m on: > 5.5 m box
+    grid.integrate(wall(7.0), POSITION + np.array([12.0, 0, 0]), ROTATION)  # 12 m on: > 5.5 m box
     assert not grid.is_known(WALL_POINT)[0] and not grid.is_inflated(WALL_POINT)[0]
 
 

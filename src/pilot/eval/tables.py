@@ -42,13 +42,16 @@ FIXEDWING_HARD = ("sparse-hard", "moderate-hard", "dense-hard")  # the first wav
 STUDENT = "pilot"  # the shipped student's directory under results/
 
 #: the paper's figures (SR %, D2NO m, TL m, CT ms): Tables III (MPC, PILOT, PILOT-S), IV
-#: (PILOT-H5, PILOT-H15), V (PILOT-A) and VI (fixed-wing) of paper/pilot-paper.tex, simulated
+#: (PILOT-H5, PILOT-H15), V (PILOT-A) and VI (fixed-wing) of paper/pilot-paper.tex, and Table
+#: III's external planners (EGO-Planner in C++, NavRL; their setups are not stated), simulated
 #: in Isaac Sim on a workstation (Intel Xeon Gold 5218R, NVIDIA RTX A6000). PILOT-S flies no
 #: Narrow Gap trial (no metric). Table V prints PILOT's Sparse TL as 20.456 and permutes its
 #: CTs against Table III (typos: PILOT is Table III's throughout).
 PAPER: dict[str, dict[str, dict[str, tuple[float | None, ...]]]] = {
     "quadrotor": {  # Tables III–V
         "sparse": {
+            "EGO-Planner": (100, 0.449, 20.531, 5.756),
+            "NavRL": (22, 0.355, 21.133, 2.393),
             "MPC": (100, 0.646, 20.211, 53.779),
             "PILOT": (100, 0.458, 20.546, 8.593),
             "PILOT-S": (100, 0.397, 20.597, 4.654),
@@ -57,6 +60,8 @@ PAPER: dict[str, dict[str, dict[str, tuple[float | None, ...]]]] = {
             "PILOT-A": (100, 0.422, 20.352, 8.636),
         },
         "moderate": {
+            "EGO-Planner": (79, 0.29, 20.555, 5.406),
+            "NavRL": (95, 0.298, 21.585, 2.191),
             "MPC": (100, 0.602, 20.282, 54.379),
             "PILOT": (100, 0.424, 20.559, 8.816),
             "PILOT-S": (93, 0.418, 20.684, 4.341),
@@ -65,6 +70,8 @@ PAPER: dict[str, dict[str, dict[str, tuple[float | None, ...]]]] = {
             "PILOT-A": (93, 0.413, 20.438, 8.556),
         },
         "dense": {
+            "EGO-Planner": (78, 0.359, 21.555, 6.368),
+            "NavRL": (63, 0.19, 21.06, 2.192),
             "MPC": (100, 0.519, 20.860, 55.200),
             "PILOT": (96, 0.393, 20.934, 8.752),
             "PILOT-S": (82, 0.350, 21.127, 4.596),
@@ -73,16 +80,22 @@ PAPER: dict[str, dict[str, dict[str, tuple[float | None, ...]]]] = {
             "PILOT-A": (90, 0.358, 21.129, 8.753),
         },
         "tilted": {
+            "EGO-Planner": (74, 0.284, 20.558, 5.391),
+            "NavRL": (95, 0.287, 21.57, 2.168),
             "MPC": (100, 0.603, 20.279, 55.671),
             "PILOT": (91, 0.417, 20.577, 8.696),
             "PILOT-S": (83, 0.409, 20.646, 4.691),
         },
         "cube": {
+            "EGO-Planner": (88, 0.283, 20.574, 5.566),
+            "NavRL": (97, 0.313, 21.12, 2.107),
             "MPC": (100, 0.603, 20.280, 55.827),
             "PILOT": (97, 0.437, 20.536, 8.971),
             "PILOT-S": (93, 0.422, 20.624, 4.927),
         },
         "narrow_gap": {
+            "EGO-Planner": (100, 0.331, 20.875, 6.036),
+            "NavRL": (81, 0.183, 20.856, 2.168),
             "MPC": (100, 0.679, 20.635, 53.046),
             "PILOT": (83, 0.406, 20.928, 8.759),
             "PILOT-S": (0, None, None, None),
@@ -256,19 +269,24 @@ def _ablation(platform: str, arenas: Sequence[str], runs: Sequence[tuple[str, st
 #: the paper-protocol students: PILOT is the shipped pilot-paper (k = 10); each ablation is
 #: trained as it was, on the same command's demonstrations
 PILOT_PAPER = ("pilot-paper", "PILOT (pilot-paper)")
+#: the same recipe with training seed 1 (configs/pilot-seed1-cpu.yaml; not shipped): where an
+#: ordering of the paper does not reproduce, the issue asks for a second training seed
+PILOT_SEED1 = ("pilot-paper-seed1", "PILOT, training seed 1")
 
 
 def table_ablation_s(root: Path = ROOT) -> str:
     """Table III's MPC, PILOT and PILOT-S rows: ours beside the paper's."""
     return _ablation("quadrotor", QUADROTOR_ARENAS,
-                     (("expert", "MPC (expert)"), PILOT_PAPER, ("pilot-s", "PILOT-S")),
+                     (("expert", "MPC (expert)"), PILOT_PAPER, PILOT_SEED1,
+                      ("pilot-s", "PILOT-S")),
                      ("MPC", "PILOT", "PILOT-S"), root)
 
 
 def table_ablation_history(root: Path = ROOT) -> str:
     """Table IV: the history length k = 5, 10, 15 in Sparse, Moderate and Dense."""
     return _ablation("quadrotor", ("sparse", "moderate", "dense"),
-                     (("pilot-h5", "PILOT-H5"), PILOT_PAPER, ("pilot-h15", "PILOT-H15")),
+                     (("pilot-h5", "PILOT-H5"), PILOT_PAPER, PILOT_SEED1,
+                      ("pilot-h15", "PILOT-H15")),
                      ("PILOT-H5", "PILOT", "PILOT-H15"), root)
 
 
@@ -282,8 +300,28 @@ def table_ablation_acceleration(root: Path = ROOT) -> str:
     """Table V: PILOT against PILOT-A (accelerations instead of control points), with THS
     and TCS (the paper gives those only as a figure)."""
     return _ablation("quadrotor", ("sparse", "moderate", "dense"),
-                     (PILOT_PAPER, ("pilot-a", "PILOT-A")), ("PILOT", "PILOT-A"), root,
+                     (PILOT_PAPER, PILOT_SEED1, ("pilot-a", "PILOT-A")), ("PILOT", "PILOT-A"),
+                     root,
                      ("THS μ", "THS σ²", "TCS μ", "TCS σ²"), _smoothness)
+
+
+def _events(s: dict | None) -> list[str]:
+    """Per trial: the ego planner's emergency stops, failed replans and A* failures."""
+    if s is None or "events" not in s:
+        return ["-", "-", "-"]
+    e, n = s["events"], s["trials"]
+    return [f"{e.get(k, 0) / n:.2f}" for k in ("emergency_stop", "replan_failed",
+                                               "astar_failed")]
+
+
+def table_ego(root: Path = ROOT) -> str:
+    """The EGO-style baseline (``ego``, Python + numba) in the six quadrotor arenas beside
+    our paper-protocol and shipped students and the paper's EGO-Planner (C++) and PILOT."""
+    return _ablation("quadrotor", QUADROTOR_ARENAS,
+                     (("ego", "EGO-style (ours, Python)"), PILOT_PAPER,
+                      (STUDENT, "pilot (shipped)")), ("EGO-Planner", "PILOT"), root,
+                     ("emergency stops / trial", "failed replans / trial",
+                      "A* failures / trial"), _events)
 
 
 def _stall(s: dict | None) -> list[str]:
@@ -505,6 +543,21 @@ def table_bench_latency(root: Path = ROOT) -> str:
                    f"paper preset (width {paper['encoder_width']})"), rows)
 
 
+def table_bench_baselines(root: Path = ROOT) -> str:
+    """The honest compute comparison (benchmarks/bench_baselines.py): each planner's step on
+    one ego flight, and the ego step's parts."""
+    b = load_benchmark("bench_baselines", root)
+    names = {"student_streaming_onnx": "student, streaming (onnxruntime)",
+             "ego": "EGO-style (map update included)", "expert_nearest": "expert, nearest",
+             "expert_all": "expert, all (paper)"}
+    rows = [[label, sig(b["planners"][k]["median_ms"]), sig(b["planners"][k]["p95_ms"]),
+             sig(b["planners"][k]["median_ms"] / b["planners"]["student_streaming_onnx"][
+                 "median_ms"])] for k, label in names.items()]
+    rows += [[f"ego: {part}", sig(v["median_ms"]), sig(v["p95_ms"]), "-"]
+             for part, v in b["ego_breakdown"].items()]
+    return _table(("step", "median (ms)", "p95 (ms)", "× student"), rows)
+
+
 def table_bench_startup(root: Path = ROOT) -> str:
     d = load_benchmark("bench_startup", root)
     rows = [[f"`{statement}`", f"{r['s_median']:.2f}", str(r["pilot_modules"]),
@@ -586,6 +639,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "ablation_history": table_ablation_history,
     "ablation_acceleration": table_ablation_acceleration,
     "fixedwing_students": table_fixedwing_students,
+    "ego": table_ego,
     "straight": table_straight,
     "generalization": table_generalization,
     "limits": table_limits,
@@ -600,6 +654,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "bench_train": table_bench_train,
     "bench_latency": table_bench_latency,
     "bench_startup": table_bench_startup,
+    "bench_baselines": table_bench_baselines,
     "bench_startup_step": table_bench_startup_step,
     "arenas": table_arenas,
     "zarr_arrays": table_zarr_arrays,

@@ -184,9 +184,9 @@ class VoxelMap:
         """Fold one depth frame (float[H, W] z-depth, m; NaN/inf read as invalid) seen from
         a body pose (odometry) into the map."""
         depth = np.asarray(depth_m, dtype=np.float64)
-        if depth.shape != (self.camera.height, self.camera.width):
-            raise ConfigError(f"map: depth must have shape {(self.camera.height, self.camera.width)}"
-                              f", got {depth.shape}")
+        shape = (self.camera.height, self.camera.width)
+        if depth.shape != shape:
+            raise ConfigError(f"map: depth must have shape {shape}, got {depth.shape}")
         depth = np.where(np.isfinite(depth), depth, 0.0)
         origin, r_wo = self.camera.pose(position_w, rotation_wb)
         cfg = self.config
@@ -245,9 +245,9 @@ def query(inflated, lo, resolution, points):
     out = np.empty(points.shape[0], dtype=np.uint8)
     nx, ny, nz = inflated.shape
     for n in range(points.shape[0]):
-        ix = int(math.floor((points[n, 0] - lo[0]) / resolution))
-        iy = int(math.floor((points[n, 1] - lo[1]) / resolution))
-        iz = int(math.floor((points[n, 2] - lo[2]) / resolution))
+        ix = math.floor((points[n, 0] - lo[0]) / resolution)
+        iy = math.floor((points[n, 1] - lo[1]) / resolution)
+        iz = math.floor((points[n, 2] - lo[2]) / resolution)
         if ix < 0 or iy < 0 or iz < 0 or ix >= nx or iy >= ny or iz >= nz:
             out[n] = 1
         else:
@@ -259,9 +259,9 @@ def query(inflated, lo, resolution, points):
 def query_one(inflated, lo, resolution, x, y, z):
     """1 where the world point (x, y, z) is inflated or outside the grid, else 0."""
     nx, ny, nz = inflated.shape
-    ix = int(math.floor((x - lo[0]) / resolution))
-    iy = int(math.floor((y - lo[1]) / resolution))
-    iz = int(math.floor((z - lo[2]) / resolution))
+    ix = math.floor((x - lo[0]) / resolution)
+    iy = math.floor((y - lo[1]) / resolution)
+    iz = math.floor((z - lo[2]) / resolution)
     if ix < 0 or iy < 0 or iz < 0 or ix >= nx or iy >= ny or iz >= nz:
         return 1
     return inflated[ix, iy, iz]
@@ -326,7 +326,7 @@ def _integrate(depth, rays_o, origin, r_wo, lo, res, dims, local, skip, margin, 
             e0 = (p[0] - lo[0]) / res
             e1 = (p[1] - lo[1]) / res
             e2 = (p[2] - lo[2]) / res
-            ix, iy, iz = int(math.floor(e0)), int(math.floor(e1)), int(math.floor(e2))
+            ix, iy, iz = math.floor(e0), math.floor(e1), math.floor(e2)
             if ix < 0 or iy < 0 or iz < 0 or ix >= nx or iy >= ny or iz >= nz:
                 continue
             flat = (ix * ny + iy) * nz + iz

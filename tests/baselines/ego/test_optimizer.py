@@ -7,8 +7,14 @@ import numpy as np
 import pytest
 
 from pilot.baselines.ego import bspline
-from pilot.baselines.ego.optimizer import (ControlPoints, ReboundOptimizer, collision_cost,
-                                           feasibility_cost, fitness_cost, smoothness_cost)
+from pilot.baselines.ego.optimizer import (
+    ControlPoints,
+    ReboundOptimizer,
+    collision_cost,
+    feasibility_cost,
+    fitness_cost,
+    smoothness_cost,
+)
 from pilot.mapping import CameraModel, VoxelMap
 from pilot.mapping.voxel import _inflate
 

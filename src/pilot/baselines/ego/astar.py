@@ -127,12 +127,12 @@ def _astar(inflated, lo, res, start, end, step, pool, max_expansions, stamp, g, 
         travelled += step
         if travelled > length:
             return 0, 0
-    sx = int(math.floor((s[0] - centre[0]) / step + 0.5)) + half
-    sy = int(math.floor((s[1] - centre[1]) / step + 0.5)) + half
-    sz = int(math.floor((s[2] - centre[2]) / step + 0.5)) + half
-    ex = int(math.floor((e[0] - centre[0]) / step + 0.5)) + half
-    ey = int(math.floor((e[1] - centre[1]) / step + 0.5)) + half
-    ez = int(math.floor((e[2] - centre[2]) / step + 0.5)) + half
+    sx = math.floor((s[0] - centre[0]) / step + 0.5) + half
+    sy = math.floor((s[1] - centre[1]) / step + 0.5) + half
+    sz = math.floor((s[2] - centre[2]) / step + 0.5) + half
+    ex = math.floor((e[0] - centre[0]) / step + 0.5) + half
+    ey = math.floor((e[1] - centre[1]) / step + 0.5) + half
+    ez = math.floor((e[2] - centre[2]) / step + 0.5) + half
     for c in (sx, sy, sz, ex, ey, ez):
         if c < 1 or c >= pool - 1:
             return 0, 0  # "ran out of pool"

@@ -156,7 +156,8 @@ def polynomial_at(coefficients: np.ndarray, t: float, order: int = 0) -> np.ndar
 
 
 class Pieces:
-    """A piecewise quintic in time: [(start time, duration, coefficients)]."""
+    """A piecewise quintic in time: [(duration s, coefficients float[6, 3])], each piece's
+    time starting at 0."""
 
     def __init__(self, pieces: list[tuple[float, np.ndarray]]) -> None:
         self.pieces, self.duration = pieces, sum(d for d, _ in pieces)
@@ -181,8 +182,8 @@ class GlobalReference:
         self.peak = max_vel if self.length > ramp else math.sqrt(self.length * max_acc)
         self.t_ramp = self.peak / max_acc
         self.acc = max_acc
-        self.duration = 2 * self.t_ramp + max(self.length - self.peak * self.t_ramp, 0) / self.peak \
-            if self.length > 0 else 0.0
+        cruise_m = max(self.length - self.peak * self.t_ramp, 0.0)
+        self.duration = 2 * self.t_ramp + cruise_m / self.peak if self.length > 0 else 0.0
 
     def _s(self, t: float) -> tuple[float, float]:
         t = min(max(t, 0.0), self.duration)
