@@ -306,7 +306,8 @@ def table_ablation_acceleration(root: Path = ROOT) -> str:
 
 
 def _events(s: dict | None) -> list[str]:
-    """Per trial: the ego planner's emergency stops, failed replans and A* failures."""
+    """Per trial: the ego planner's emergency stops, failed replan attempts and A*
+    failures."""
     if s is None or "events" not in s:
         return ["-", "-", "-"]
     e, n = s["events"], s["trials"]

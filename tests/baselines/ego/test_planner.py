@@ -24,7 +24,8 @@ def sparse_logs():
 def test_it_flies_sparse(sparse_logs):
     assert [log.outcome for log in sparse_logs] == ["success"] * 3
     for log in sparse_logs:
-        assert log.events["replan"] >= 5 and log.summary()["events"] == log.events
+        assert log.events["replan_attempt"] >= 5 and log.events["replan_progress"] >= 5
+        assert log.summary()["events"] == dict(sorted(log.events.items()))
         assert log.min_clearance_m > 0.15
 
 

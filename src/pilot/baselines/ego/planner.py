@@ -26,8 +26,11 @@ polynomial init draws from the trial's seeded generator. Nothing here reads the 
 FSM runs on ``observation.time_s``, so a seed replays exactly.
 
 ``Plan.info``: ``map_s``, ``search_s`` (A*), ``optimize_s`` (the rest of replanning),
-``retime_s`` (s), ``state`` and ``events`` (each replan, its failure, emergency stop and
-A* failure, counted by the episode log).
+``retime_s`` (s), ``state`` and ``events``, counted by the episode log: why a replan was
+asked for (``replan_progress``: 1.5 m along the spline; ``replan_collision``: the check
+found the spline in an obstacle), each ``replan_attempt`` and ``replan_failed``,
+``emergency_stop`` (a hit under 1 s ahead that no replan avoided), ``astar_failed`` and
+``goal_resent``.
 """
 
 from __future__ import annotations
@@ -312,6 +315,7 @@ class EgoPlanner(Planner):
                 return False
             if np.linalg.norm(spline.at(0.0) - position) < self.config.replan_distance_m:
                 return False
+            self._events.append("replan_progress")
             self._set_state(REPLAN)
             return True
         if self.state == EMERGENCY:
@@ -350,13 +354,12 @@ class EgoPlanner(Planner):
         if not hit.any():
             return
         hit_t = float(times[np.argmax(hit)])
+        self._events.append("replan_collision")
         if self._plan_from_current(now, None, None):
-            self._events.append("collision_replan")
             self._set_state(EXEC)
         elif hit_t - t_cur < self.config.emergency_time_s:
             self._set_state(EMERGENCY)
         else:
-            self._events.append("collision_replan_pending")
             self._set_state(REPLAN)
 
     def _plan_from_current(self, now: float, odom_p, odom_v) -> bool:
@@ -407,7 +410,7 @@ class EgoPlanner(Planner):
         """``reboundReplan``: initial path → B-spline → rebound optimisation → (time
         re-allocation and refinement if infeasible). True: ``self.spline`` is the new one."""
         target, target_vel = self._target(p0)
-        self._events.append("replan")
+        self._events.append("replan_attempt")
         self._attempts += 1
         if np.linalg.norm(p0 - target) < 0.2:
             self.failures += 1
