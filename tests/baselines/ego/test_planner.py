@@ -36,6 +36,16 @@ def test_a_seed_replays_exactly(sparse_logs):
     assert again.events == first.events
 
 
+def test_the_blas_thread_count_does_not_change_a_trial(sparse_logs):
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=2, user_api="blas"):  # 1007 diverged by 0.4 m before
+        two = run_episode(make("ego"), make_arena("quadrotor", "sparse", 1007), 1007)
+    with threadpool_limits(limits=1, user_api="blas"):
+        one = run_episode(make("ego"), make_arena("quadrotor", "sparse", 1007), 1007)
+    np.testing.assert_array_equal(two.position, one.position)
+
+
 def test_no_arena_reaches_the_planner():
     planner = make("ego")
     assert planner.needs_privileged is False

@@ -19,7 +19,10 @@ Costs (``shared/baselines.md`` §3.5; no Δt scaling of smoothness, per-axis fea
 L-BFGS is scipy's (L-BFGS-B without bounds, memory 16, 200 iterations) with EGO's own
 stopping rule ``‖g‖₂ ≤ g_eps · max(1, ‖x‖₂)`` and its early exit on a rebound, both in the
 iteration callback. Line searches differ (scipy's ``dcsrch`` vs EGO's Moré–Thuente); an
-L-BFGS-B line-search stop counts as converged, as EGO's ``LBFGS_STOP`` does.
+L-BFGS-B line-search stop counts as converged, as EGO's ``LBFGS_STOP`` does. scipy's
+L-BFGS-B calls BLAS, whose results depend on its thread count in the last bits, which the
+rebound loop amplifies: :func:`one_blas_thread` pins BLAS to one thread while the planner
+works, so a seed replays the same in any process (a trial worker already runs one).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 from scipy.optimize import minimize
+from threadpoolctl import ThreadpoolController
 
 from pilot.baselines.ego import bspline
 from pilot.baselines.ego.astar import AStar
@@ -40,6 +44,15 @@ ORDER = 3
 ENOUGH_INTERVAL = 2
 MAX_REBOUNDS = 20
 MAX_RESTARTS = 3
+_BLAS: ThreadpoolController | None = None
+
+
+def one_blas_thread():
+    """A context in which numpy's and scipy's BLAS run on one thread (see the module doc)."""
+    global _BLAS
+    if _BLAS is None:
+        _BLAS = ThreadpoolController()
+    return _BLAS.limit(limits=1, user_api="blas")
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,8 @@ import numpy as np
 
 from pilot.baselines.ego import bspline
 from pilot.baselines.ego.astar import AStar
-from pilot.baselines.ego.optimizer import ControlPoints, ReboundOptimizer, Weights
+from pilot.baselines.ego.optimizer import (ControlPoints, ReboundOptimizer, Weights,
+                                           one_blas_thread)
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.mapping.voxel import EGO_MAP, CameraModel, VoxelMap
@@ -253,6 +254,10 @@ class EgoPlanner(Planner):
 
     # -- the FSM -------------------------------------------------------------------------
     def plan(self, observation: Observation, privileged=None) -> Plan:
+        with one_blas_thread():
+            return self._plan(observation)
+
+    def _plan(self, observation: Observation) -> Plan:
         started = time.perf_counter()
         depth = observation.depth_m[-1]
         nonfinite = int(np.count_nonzero(~np.isfinite(depth)))
