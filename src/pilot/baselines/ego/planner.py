@@ -43,8 +43,7 @@ import numpy as np
 
 from pilot.baselines.ego import bspline
 from pilot.baselines.ego.astar import AStar
-from pilot.baselines.ego.optimizer import (ControlPoints, ReboundOptimizer, Weights,
-                                           one_blas_thread)
+from pilot.baselines.ego.optimizer import ControlPoints, ReboundOptimizer, Weights, one_blas_thread
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.mapping.voxel import EGO_MAP, CameraModel, VoxelMap
