@@ -77,3 +77,10 @@ def test_over_limit_shares_by_hand(logs):
     assert summary["over_accel_pct"] == pytest.approx(100 * (2 / 3) / 3)
     a.max_speed = None  # a log without its limits: no share to report
     assert metrics.summarize(logs)["over_speed_pct"] is None
+
+
+def test_planner_events_are_totalled_and_absent_when_none(logs):
+    assert "events" not in metrics.summarize(logs)
+    logs[0].events = {"replan_attempt": 3, "emergency_stop": 1}
+    logs[2].events = {"replan_attempt": 2}
+    assert metrics.summarize(logs)["events"] == {"emergency_stop": 1, "replan_attempt": 5}

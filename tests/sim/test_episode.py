@@ -102,8 +102,12 @@ def test_velocity_command_becomes_an_exact_constant_velocity_plan():
 def test_log_round_trips_through_npz(tmp_path):
     log = run_episode(make("straight"), make_arena("quadrotor", "sparse", 1), 1, config=FAST)
     log.planner = "straight"
+    log.record_plan(0, Plan(velocity_command_w=np.zeros(3),
+                            info={"events": ["replan_attempt", "replan_failed",
+                                             "replan_attempt"]}))
+    assert log.events == {"replan_attempt": 2, "replan_failed": 1}
     again = EpisodeLog.load_npz(log.save_npz(tmp_path / "1.npz"))
-    assert again.summary() == log.summary()
+    assert again.summary() == log.summary() and again.events == log.events
     np.testing.assert_array_equal(again.position, log.position)
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="not a readable episode log"):
