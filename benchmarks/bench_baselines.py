@@ -1,6 +1,7 @@
 """The honest compute comparison: every planner's step, side by side on one flight.
 
-The ``ego`` planner flies one trial (Dense, seed 1000 by default); each of its steps is
+The ``ego`` planner flies one trial (Dense, seed 1001 by default: the first Dense seed it
+flies to the goal, so the flight has every phase); each of its steps is
 timed by the episode loop (map update included) with its breakdown (map / A* / optimise /
 re-time). That flight's recorded observations are then handed, step by step, to (a) the
 shipped student's streaming runtime on onnxruntime (:class:`pilot.deploy.Runtime`, one
@@ -9,7 +10,7 @@ expert with ``obstacle_points=nearest`` (our default) and (c) ``all`` (the paper
 formulation), each with the arena it needs. All on one thread, in one run, so the ratios
 compare one machine state; medians and p95 over the steps.
 
-    python benchmarks/bench_baselines.py [--arena dense] [--seed 1000]
+    python benchmarks/bench_baselines.py [--arena dense] [--seed 1001]
         [--out benchmarks/results/bench_baselines.json]
 """
 
@@ -83,7 +84,7 @@ def replay_student(observations) -> list[float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--arena", default="dense")
-    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=1001)
     parser.add_argument("--out", default="benchmarks/results/bench_baselines.json")
     args = parser.parse_args()
     arena = make_arena("quadrotor", args.arena, args.seed)

@@ -306,23 +306,33 @@ def table_ablation_acceleration(root: Path = ROOT) -> str:
 
 
 def _events(s: dict | None) -> list[str]:
-    """Per trial: the ego planner's emergency stops, failed replan attempts and A*
-    failures."""
+    """The failures (collisions / timeouts / out of bounds) and, per trial, the ego
+    planner's emergency stops, failed replan attempts and A* failures."""
     if s is None or "events" not in s:
-        return ["-", "-", "-"]
-    e, n = s["events"], s["trials"]
-    return [f"{e.get(k, 0) / n:.2f}" for k in ("emergency_stop", "replan_failed",
-                                               "astar_failed")]
+        return ["-", "-", "-", "-"]
+    e, n, o = s["events"], s["trials"], s["outcomes"]
+    return [f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}",
+            *(f"{e.get(k, 0) / n:.2f}" for k in ("emergency_stop", "replan_failed",
+                                                 "astar_failed"))]
+
+
+EGO_RUNS = (("ego", "EGO-style (ours, Python)"),
+            ("ego-inflate2", "EGO-style, 2-voxel inflation"), PILOT_PAPER,
+            (STUDENT, "pilot (shipped)"))
 
 
 def table_ego(root: Path = ROOT) -> str:
-    """The EGO-style baseline (``ego``, Python + numba) in the six quadrotor arenas beside
-    our paper-protocol and shipped students and the paper's EGO-Planner (C++) and PILOT."""
-    return _ablation("quadrotor", QUADROTOR_ARENAS,
-                     (("ego", "EGO-style (ours, Python)"), PILOT_PAPER,
-                      (STUDENT, "pilot (shipped)")), ("EGO-Planner", "PILOT"), root,
-                     ("emergency stops / trial", "failed replans / trial",
-                      "A* failures / trial"), _events)
+    """The EGO-style baseline (``ego``, Python + numba; and with its inflation covering the
+    vehicle, where run) in the six quadrotor arenas beside our paper-protocol and shipped
+    students and the paper's EGO-Planner (C++) and PILOT."""
+    rows = []
+    for a in QUADROTOR_ARENAS:
+        ours = [(label, load_summary(d, "quadrotor", a, root)) for d, label in EGO_RUNS
+                if (run_dir(d, "quadrotor", a, root) / "summary.json").exists()]
+        rows += _paper_rows("quadrotor", a, ours, ("EGO-Planner", "PILOT"), interval=True,
+                            extra=_events)
+    return _table((*HEAD_CI, "collided / timed out / left", "emergency stops / trial",
+                   "failed replans / trial", "A* failures / trial"), rows)
 
 
 def _stall(s: dict | None) -> list[str]:
