@@ -406,18 +406,16 @@ class ReboundOptimizer:
                 return w.smooth * fs + lam_c * fc + w.feasibility * fd, state["grad"].copy()
 
             x = self._lbfgs(fun, cps.points[ORDER:n - ORDER].ravel().copy(), 0.01, state)
+            cps.points[ORDER:n - ORDER] = x.reshape(-1, 3)
             self.stats["evaluations"] += state["evals"]
-            stop = state["stop"]
-            if stop == "error":
+            if state["stop"] == "error":
                 return False
-            if stop == "rebound":
-                cps.points[ORDER:n - ORDER] = x.reshape(-1, 3)
+            if state["stop"] == "rebound":
                 rebounds += 1
                 self.stats["rebounds"] += 1
                 if rebounds > MAX_REBOUNDS:
                     return False
                 continue
-            cps.points[ORDER:n - ORDER] = x.reshape(-1, 3)
             hit = self.first_hit(cps.points, dt)
             if hit is None:
                 return True
