@@ -269,8 +269,9 @@ def _ablation(platform: str, arenas: Sequence[str], runs: Sequence[tuple[str, st
 #: the paper-protocol students: PILOT is the shipped pilot-paper (k = 10); each ablation is
 #: trained as it was, on the same command's demonstrations
 PILOT_PAPER = ("pilot-paper", "PILOT (pilot-paper)")
-#: the same recipe with training seed 1 (configs/pilot-seed1-cpu.yaml; not shipped): where an
-#: ordering of the paper does not reproduce, the issue asks for a second training seed
+#: the same recipe with training seed 1 (configs/pilot-seed1-cpu.yaml, and for the fixed-wing
+#: configs/pilot-fixedwing-seed1-cpu.yaml; not shipped): where an ordering of the paper does
+#: not reproduce, the issue asks for a second training seed
 PILOT_SEED1 = ("pilot-paper-seed1", "PILOT, training seed 1")
 
 
@@ -345,7 +346,8 @@ def table_fixedwing_students(root: Path = ROOT) -> str:
     """Table VI: the fixed-wing MPC, PILOT and PILOT-S in the calibrated arenas, with the
     share of flight time below the 8 m/s stall bound (flown, and asked for by the plan)."""
     return _ablation("fixedwing", FIXEDWING_ARENAS,
-                     (("expert", "MPC (expert)"), ("pilot", "PILOT"), ("pilot-s", "PILOT-S")),
+                     (("expert", "MPC (expert)"), ("pilot", "PILOT"), PILOT_SEED1,
+                      ("pilot-s", "PILOT-S")),
                      ("MPC", "PILOT", "PILOT-S"), root,
                      ("flown < 8 m/s (%)", "planned < 8 m/s (%)"), _stall)
 
