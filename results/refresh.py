@@ -50,7 +50,7 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
                                     "fixedwing", FIXEDWING),
     "ego": (["--planner", "ego"], "quadrotor", QUADROTOR),
     "ego-inflate2": (["--planner", "ego", "--planner-option", "inflation_voxels=2"],
-                     "quadrotor", QUADROTOR[:5]),  # its Narrow Gap losses are not collisions
+                     "quadrotor", QUADROTOR),
     "straight": (["--planner", "straight"], "quadrotor", ("sparse",)),
 }
 

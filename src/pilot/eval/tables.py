@@ -324,12 +324,11 @@ EGO_RUNS = (("ego", "EGO-style (ours, Python)"),
 
 def table_ego(root: Path = ROOT) -> str:
     """The EGO-style baseline (``ego``, Python + numba; and with its inflation covering the
-    vehicle, where run) in the six quadrotor arenas beside our paper-protocol and shipped
-    students and the paper's EGO-Planner (C++) and PILOT."""
+    vehicle) in the six quadrotor arenas beside our paper-protocol and shipped students and
+    the paper's EGO-Planner (C++) and PILOT."""
     rows = []
     for a in QUADROTOR_ARENAS:
-        ours = [(label, load_summary(d, "quadrotor", a, root)) for d, label in EGO_RUNS
-                if (run_dir(d, "quadrotor", a, root) / "summary.json").exists()]
+        ours = [(label, load_summary(d, "quadrotor", a, root)) for d, label in EGO_RUNS]
         rows += _paper_rows("quadrotor", a, ours, ("EGO-Planner", "PILOT"), interval=True,
                             extra=_events)
     return _table((*HEAD_CI, "collided / timed out / left", "emergency stops / trial",
