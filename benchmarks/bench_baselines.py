@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from common import machine, write_result
+from common import machine, stats, write_result
 from pilot.deploy import Runtime
 from pilot.models import SHIPPED_ONNX
 from pilot.planners import make
@@ -29,10 +29,9 @@ from pilot.sim import Episode
 from pilot.world import make_arena
 
 
-def stats(seconds) -> dict:
-    ms = 1e3 * np.asarray(seconds)
-    return {"median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95)),
-            "mean_ms": float(ms.mean()), "steps": len(ms)}
+def step_stats(seconds) -> dict:
+    """:func:`common.stats` and the mean (ms)."""
+    return {**stats(seconds), "mean_ms": 1e3 * float(np.mean(seconds))}
 
 
 def fly_ego(arena, seed: int):
@@ -93,15 +92,15 @@ def main() -> None:
     student = replay_student(observations)
     nearest = replay_expert(arena, args.seed, observations, "nearest")
     every = replay_expert(arena, args.seed, observations, "all")
-    planners = {"student_streaming_onnx": stats(student), "ego": stats(ego_steps),
-                "expert_nearest": stats(nearest), "expert_all": stats(every)}
+    planners = {"student_streaming_onnx": step_stats(student), "ego": step_stats(ego_steps),
+                "expert_nearest": step_stats(nearest), "expert_all": step_stats(every)}
     median = {k: v["median_ms"] for k, v in planners.items()}
     result = {
         "machine": machine(), "arena": args.arena, "seed": args.seed,
         "flight": {"planner": "ego", "outcome": outcome, "steps": len(observations),
                    "events": events},
         "planners": planners,
-        "ego_breakdown": {k.removesuffix("_s"): stats(v) for k, v in parts.items()},
+        "ego_breakdown": {k.removesuffix("_s"): step_stats(v) for k, v in parts.items()},
         "ratios_of_medians": {
             "ego_over_student": median["ego"] / median["student_streaming_onnx"],
             "expert_nearest_over_student": median["expert_nearest"]

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from common import machine, write_result
+from common import machine, stats, write_result
 from pilot.deploy import Runtime
 from pilot.deploy.export import OPSET, export_onnx
 from pilot.planners import make
@@ -39,12 +39,6 @@ from pilot.policy.config import PolicyConfig
 from pilot.policy.model import PilotPolicy
 from pilot.sim import Episode, run_episode
 from pilot.world import make_arena
-
-
-def stats(seconds) -> dict:
-    ms = 1e3 * np.asarray(seconds)
-    return {"median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95)),
-            "steps": len(ms)}
 
 
 def record_inputs(arena, seed: int, steps: int):

@@ -27,6 +27,13 @@ def machine() -> dict:
             "numba": numba.__version__}
 
 
+def stats(seconds) -> dict:
+    """Median and p95 (ms) and the count of per-step times given in seconds."""
+    ms = 1e3 * np.asarray(seconds)
+    return {"median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95)),
+            "steps": len(ms)}
+
+
 def write_result(result: dict, out: str | Path) -> None:
     """Write the benchmark's JSON to ``out`` and print it."""
     out = Path(out)

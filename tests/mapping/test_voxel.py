@@ -102,7 +102,7 @@ def test_rendered_obstacles_land_in_the_inflated_map():
 def test_bad_configs_and_frames_are_one_clear_error():
     with pytest.raises(ConfigError, match="inflation_voxels"):
         MapConfig(inflation_voxels=(1, -1, 1))
-    with pytest.raises(ConfigError, match="unknown option"):
+    with pytest.raises(ConfigError, match="map has no option 'resolution'"):
         EGO_MAP.replace(resolution=0.2)
     with pytest.raises(ConfigError, match="lo < hi"):
         VoxelMap(HI, LO, camera())

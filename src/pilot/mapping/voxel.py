@@ -29,14 +29,14 @@ reads the arena: the map sees depth and odometry only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
 
 from pilot.errors import ConfigError
 from pilot.geometry.frames import R_BODY_OPTICAL
-from pilot.validation import field_vector
+from pilot.validation import coerce_options, field_vector
 
 
 def logit(p: float) -> float:
@@ -94,11 +94,9 @@ class MapConfig:
                               "p_min < p_occ < p_max < 1")
 
     def replace(self, **changes) -> MapConfig:
-        known = {f.name for f in fields(self)}
-        unknown = set(changes) - known
-        if unknown:
-            raise ConfigError(f"map: unknown option(s) {sorted(unknown)}; known: {sorted(known)}")
-        return MapConfig(**{**{f.name: getattr(self, f.name) for f in fields(self)}, **changes})
+        """A copy with ``changes`` (typed values or KEY=VALUE strings); an unknown key is
+        one ConfigError naming the known ones."""
+        return replace(self, **coerce_options(MapConfig, changes, "map"))
 
 
 #: EGO-Planner's ``advanced_param.xml`` in the harness: 0.099 m inflation → 1 voxel, the
@@ -222,37 +220,20 @@ class VoxelMap:
 
     def is_occupied(self, points_w: np.ndarray) -> np.ndarray:
         """bool[N]: the raw occupancy (log-odds above ``logit(p_occ)``); outside: True."""
-        idx = self.index(points_w)
-        inside = np.all((idx >= 0) & (idx < self.dims), axis=1)
-        out = np.ones(len(idx), dtype=bool)
-        i = idx[inside]
-        out[inside] = self.log_odds[i[:, 0], i[:, 1], i[:, 2]] > self.log_occ
-        return out
+        return self._log_odds_above(points_w, self.log_occ, outside=True)
 
     def is_known(self, points_w: np.ndarray) -> np.ndarray:
         """bool[N]: the voxel has been observed (hit or miss) and not forgotten."""
+        return self._log_odds_above(points_w, self.unknown + 1e-6, outside=False)
+
+    def _log_odds_above(self, points_w: np.ndarray, threshold: float,
+                        outside: bool) -> np.ndarray:
         idx = self.index(points_w)
         inside = np.all((idx >= 0) & (idx < self.dims), axis=1)
-        out = np.zeros(len(idx), dtype=bool)
+        out = np.full(len(idx), outside)
         i = idx[inside]
-        out[inside] = self.log_odds[i[:, 0], i[:, 1], i[:, 2]] > self.unknown + 1e-6
+        out[inside] = self.log_odds[i[:, 0], i[:, 1], i[:, 2]] > threshold
         return out
-
-
-@numba.njit(cache=True)
-def query(inflated, lo, resolution, points):
-    """uint8[N]: 1 where a world point's voxel is inflated or lies outside the grid."""
-    out = np.empty(points.shape[0], dtype=np.uint8)
-    nx, ny, nz = inflated.shape
-    for n in range(points.shape[0]):
-        ix = math.floor((points[n, 0] - lo[0]) / resolution)
-        iy = math.floor((points[n, 1] - lo[1]) / resolution)
-        iz = math.floor((points[n, 2] - lo[2]) / resolution)
-        if ix < 0 or iy < 0 or iz < 0 or ix >= nx or iy >= ny or iz >= nz:
-            out[n] = 1
-        else:
-            out[n] = inflated[ix, iy, iz]
-    return out
 
 
 @numba.njit(cache=True)
@@ -265,6 +246,15 @@ def query_one(inflated, lo, resolution, x, y, z):
     if ix < 0 or iy < 0 or iz < 0 or ix >= nx or iy >= ny or iz >= nz:
         return 1
     return inflated[ix, iy, iz]
+
+
+@numba.njit(cache=True)
+def query(inflated, lo, resolution, points):
+    """uint8[N]: 1 where a world point's voxel is inflated or lies outside the grid."""
+    out = np.empty(points.shape[0], dtype=np.uint8)
+    for n in range(points.shape[0]):
+        out[n] = query_one(inflated, lo, resolution, points[n, 0], points[n, 1], points[n, 2])
+    return out
 
 
 @numba.njit(cache=True)
