@@ -210,6 +210,23 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train_rl(args: argparse.Namespace) -> int:
+    require_torch("pilot train-rl")
+    from pilot.rollout.train_rl import RLConfig, train_rl
+
+    config = RLConfig(out=args.out, total_steps=args.steps, seed=args.seed, envs=args.envs,
+                      eval_every_steps=args.eval_every, eval_episodes=args.eval_episodes)
+    try:
+        record = train_rl(config, resume=args.resume, progress=not args.no_progress)
+    except KeyboardInterrupt as err:
+        return _interrupted(err, f"the last evaluation's state is kept in {config.out}; "
+                                 f"re-run with --resume to continue")
+    print(f"trained {record['steps']} steps in {record['wall_s']:.0f} s; held-out SR "
+          f"{record['success_rate']:.2f}, return {record['return']:.1f}; wrote "
+          f"{config.out}/best.safetensors")
+    return 0
+
+
 def _cmd_dagger(args: argparse.Namespace) -> int:
     require_torch("pilot dagger")
     from pilot.rollout.dagger import DaggerConfig, dagger
@@ -340,6 +357,19 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--resume", action="store_true", help="continue an interrupted run")
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=_cmd_train)
+
+    rl = sub.add_parser("train-rl", help="train the NavRL-style policy by PPO in the varied "
+                        "training scenes")
+    rl.add_argument("--out", required=True, help="run directory")
+    rl.add_argument("--steps", type=int, default=2_000_000, help="env steps in all")
+    rl.add_argument("--seed", type=int, default=0)
+    rl.add_argument("--envs", type=int, default=8, help="parallel envs (processes)")
+    rl.add_argument("--eval-every", type=int, default=100_000,
+                    help="env steps between held-out evaluations")
+    rl.add_argument("--eval-episodes", type=int, default=20)
+    rl.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    rl.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rl.set_defaults(func=_cmd_train_rl)
 
     da = sub.add_parser("dagger", help="DAgger: fly the student in training scenes, label "
                         "every state with the expert, retrain on the aggregate")

@@ -15,6 +15,9 @@ Quadrotor:
   as ``pilot-paper`` on its demonstrations (only the variant differs).
 
 Fixed-wing: ``pilot`` and ``pilot-s``, the paper protocol on the aircraft's expert.
+
+Baselines: ``navrl``, the NavRL-style PPO policy (``pilot train-rl``; its files are a
+:class:`~pilot.baselines.navrl.network.NavRLNetwork`, not a student).
 """
 
 from pathlib import Path
@@ -27,6 +30,7 @@ SHIPPED = {
                                                         "pilot-h15")},
     ("fixedwing", "pilot"): "pilot-fixedwing-cpu",
     ("fixedwing", "pilot-s"): "pilot-s-fixedwing-cpu",
+    ("quadrotor", "navrl"): "navrl-quadrotor-cpu",
 }
 
 

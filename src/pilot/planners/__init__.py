@@ -19,6 +19,7 @@ REGISTRY: dict[str, str] = {
     "pilot-h5": "pilot.planners.student:PilotH5",
     "pilot-h15": "pilot.planners.student:PilotH15",
     "ego": "pilot.baselines.ego.planner:EgoPlanner",
+    "navrl": "pilot.baselines.navrl.planner:NavRLPlanner",
 }
 
 

@@ -41,15 +41,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pilot.baselines.camera import camera_model
 from pilot.baselines.ego import bspline
 from pilot.baselines.ego.astar import AStar
 from pilot.baselines.ego.optimizer import ControlPoints, ReboundOptimizer, Weights, one_blas_thread
 from pilot.baselines.ego.paths import GlobalReference, polynomial_samples, previous_samples
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier
-from pilot.mapping.voxel import EGO_MAP, CameraModel, VoxelMap
+from pilot.mapping.voxel import EGO_MAP, VoxelMap
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
-from pilot.sensors.depth import DepthCamera
 
 GEN_NEW, REPLAN, EXEC, EMERGENCY, WAIT = "gen_new", "replan", "exec", "emergency", "wait"
 RETIME_STEP_S = 0.02
@@ -172,11 +172,7 @@ class EgoPlanner(Planner):
 
     # -- the map -------------------------------------------------------------------------
     def _build_map(self, depth_shape: tuple[int, int]) -> None:
-        camera = DepthCamera.for_platform(self.context.platform, height=depth_shape[0],
-                                          width=depth_shape[1])
-        k = camera.intrinsics
-        model = CameraModel(k.fx, k.fy, k.cx, k.cy, k.height, k.width,
-                            tuple(camera.translation_b), tuple(map(tuple, camera.rotation_bo)))
+        model = camera_model(self.context.platform, depth_shape)
         config = EGO_MAP.replace(inflation_voxels=(self.config.inflation_voxels,) * 3,
                                  updates_per_frame=self.config.updates_per_frame)
         bounds = self.context.bounds

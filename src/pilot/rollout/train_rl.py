@@ -1,0 +1,207 @@
+"""``pilot train-rl``: the NavRL-style policy trained by PPO (Stable-Baselines3) in
+:class:`pilot.sim.navrl_env.NavRLEnv` (torch and ``stable-baselines3``: ``pilot-uav[train]``).
+
+The library is Stable-Baselines3's ``PPO`` with NavRL's Beta policy
+(:mod:`pilot.baselines.navrl.ppo`); the settings are ``shared/baselines.md`` §4.9's 2-core
+scale-down of NavRL's ``ppo.yaml``: 8 envs × 256 steps an iteration, 4 epochs of 16
+minibatches (128), Adam 5 × 10⁻⁴, clip 0.1, γ = 0.94 (NavRL's 0.99 at 62.5 Hz, the same
+1.6 s horizon at 10 Hz), λ = 0.95, grad norm 5, entropy 10⁻³/3 and value 1/3 (NavRL's loss
+divided by its actor weight 3). What SB3 costs in fidelity: an MSE value loss (NavRL: Huber
+δ = 10, the max of clipped and unclipped), rewards normalised by a running return std
+(``VecNormalize``) instead of NavRL's ValueNorm of the targets, one Adam over all weights
+instead of three, and one grad-norm clip over all weights (NavRL clips actor and critic
+apart and not the trunk).
+
+Run directory ``out``:
+
+- ``last.zip`` + ``vecnormalize.pkl``: SB3's own resume state (pickles; kept in the run, never
+  shipped), written at every evaluation and at the end; ``--resume`` continues from them;
+- ``best.safetensors``: the network with the best held-out success rate (ties: the higher
+  return), ``model.safetensors`` the last one (both a
+  :class:`~pilot.baselines.navrl.network.NavRLNetwork`);
+- ``history.jsonl``: one line per evaluation (steps, wall time, held-out SR and return);
+- ``tb/``: TensorBoard (SB3's ``rollout/ep_rew_mean``, ``rollout/success_rate``,
+  ``train/entropy_loss``, ``train/approx_kl``, … and ``eval/success_rate``, ``eval/return``);
+- ``config.json``.
+
+Held-out evaluation: ``eval_episodes`` trials of the training family at seeds from
+:data:`HELD_OUT_SEED` (above any seed a training env draws), the Beta mean as the action,
+under the harness's rules (success at 0.5 m, its time limit).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pilot.errors import ConfigError
+from pilot.sim.navrl_env import NavRLEnv
+
+#: training envs draw trial seeds below 2³¹ − 1; the held-out ones start here
+HELD_OUT_SEED = 2**31
+
+
+@dataclass(frozen=True)
+class RLConfig:
+    """``pilot train-rl``'s settings (see the module docstring); ``total_steps`` counts env
+    steps (10 Hz decisions) over all envs."""
+
+    out: str
+    total_steps: int = 2_000_000
+    seed: int = 0
+    envs: int = 8
+    arena: str = "varied"
+    n_steps: int = 256
+    batch_size: int = 128
+    epochs: int = 4
+    learning_rate: float = 5e-4
+    clip_range: float = 0.1
+    gamma: float = 0.94
+    gae_lambda: float = 0.95
+    ent_coef: float = 1e-3 / 3
+    vf_coef: float = 1 / 3
+    max_grad_norm: float = 5.0
+    eval_every_steps: int = 100_000
+    eval_episodes: int = 20
+
+    def __post_init__(self) -> None:
+        for name in ("total_steps", "envs", "n_steps", "batch_size", "epochs",
+                     "eval_every_steps", "eval_episodes"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"train-rl: {name} must be a positive integer, got {value!r}")
+        if self.seed < 0:
+            raise ConfigError(f"train-rl: seed must be >= 0, got {self.seed}")
+
+
+def evaluate_policy(network, arena: str, episodes: int, seed: int = HELD_OUT_SEED
+                    ) -> dict[str, float]:
+    """Held-out success rate and mean return of a :class:`NavRLNetwork` (its Beta mean)."""
+    import torch
+
+    env = NavRLEnv(arena, training=False)
+    successes, returns = 0, []
+    for i in range(episodes):
+        observation, _ = env.reset(seed=seed + i)
+        total, done = 0.0, False
+        while not done:
+            with torch.no_grad():
+                action = network(torch.as_tensor(observation)[None]).numpy()[0]
+            observation, reward, terminated, truncated, info = env.step(action)
+            total += reward
+            done = terminated or truncated
+        successes += bool(info["is_success"])
+        returns.append(total)
+    return {"success_rate": successes / episodes, "return": float(np.mean(returns))}
+
+
+def _make_env(arena: str):
+    def build():
+        return NavRLEnv(arena, training=True)
+    return build
+
+
+def train_rl(config: RLConfig, resume: bool = False, progress: bool = True) -> dict:
+    """Train (or, with ``resume``, continue) a NavRL-style policy; returns the last
+    evaluation's record. See the module docstring for the run directory."""
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # the env workers: one thread each
+    import torch
+    from safetensors.torch import save_file
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor, VecNormalize
+    from tqdm import tqdm
+
+    from pilot.baselines.navrl.ppo import NavRLPolicy, network_from_policy
+
+    out = Path(config.out)
+    last = out / "last.zip"
+    if last.exists() and not resume:
+        raise ConfigError(f"{out} holds a training run; pass --resume to continue it or "
+                          f"choose another --out")
+    if resume and not last.exists():
+        raise ConfigError(f"--resume: {out} holds no run to continue (no last.zip)")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(asdict(config), indent=1) + "\n")
+
+    vec = SubprocVecEnv([_make_env(config.arena) for _ in range(config.envs)])
+    vec = VecMonitor(vec)
+    if resume:
+        vec = VecNormalize.load(str(out / "vecnormalize.pkl"), vec)
+        model = PPO.load(str(last), env=vec, device="cpu")
+    else:
+        vec = VecNormalize(vec, norm_obs=False, norm_reward=True, gamma=config.gamma)
+        vec.seed(config.seed)
+        model = PPO(NavRLPolicy, vec, learning_rate=config.learning_rate,
+                    n_steps=config.n_steps, batch_size=config.batch_size,
+                    n_epochs=config.epochs, gamma=config.gamma, gae_lambda=config.gae_lambda,
+                    clip_range=config.clip_range, ent_coef=config.ent_coef,
+                    vf_coef=config.vf_coef, max_grad_norm=config.max_grad_norm,
+                    tensorboard_log=str(out / "tb"), seed=config.seed, device="cpu", verbose=0)
+    history_path = out / "history.jsonl"
+    history = [json.loads(line) for line in history_path.read_text().splitlines()] \
+        if resume and history_path.exists() else []
+    best = max(((h["success_rate"], h["return"]) for h in history), default=(-1.0, -np.inf))
+    wall0 = history[-1]["wall_s"] if history else 0.0
+    started = time.perf_counter()
+
+    class Evaluate(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_eval = (model.num_timesteps // config.eval_every_steps + 1) \
+                * config.eval_every_steps
+            self.bar = tqdm(total=config.total_steps, initial=model.num_timesteps,
+                            unit="step", desc="train-rl", disable=not progress)
+
+        def _on_rollout_start(self) -> None:
+            torch.set_num_threads(1)  # the env workers hold the cores
+
+        def _on_rollout_end(self) -> None:
+            torch.set_num_threads(2)  # the update: the workers wait
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.training_env.num_envs)
+            if self.num_timesteps >= self.next_eval:
+                self.next_eval += config.eval_every_steps
+                self.evaluate()
+            return True
+
+        def evaluate(self) -> dict:
+            nonlocal best
+            network = network_from_policy(model.policy)
+            record = {"steps": int(self.num_timesteps),
+                      "wall_s": round(wall0 + time.perf_counter() - started, 1),
+                      **evaluate_policy(network, config.arena, config.eval_episodes)}
+            self.logger.record("eval/success_rate", record["success_rate"])
+            self.logger.record("eval/return", record["return"])
+            score = (record["success_rate"], record["return"])
+            if score > best:
+                best = score
+                save_file(network.state_dict(), str(out / "best.safetensors"))
+            history.append(record)
+            with history_path.open("a") as f:
+                f.write(json.dumps(record) + "\n")
+            model.save(str(last))
+            vec.save(str(out / "vecnormalize.pkl"))
+            self.bar.set_postfix(sr=f"{record['success_rate']:.2f}",
+                                 ret=f"{record['return']:.0f}")
+            return record
+
+    callback = Evaluate()
+    try:
+        remaining = config.total_steps - model.num_timesteps
+        if remaining > 0:
+            model.learn(total_timesteps=remaining, callback=callback,
+                        reset_num_timesteps=not resume, tb_log_name="ppo")
+        record = callback.evaluate() if not history or \
+            history[-1]["steps"] != model.num_timesteps else history[-1]
+    finally:
+        callback.bar.close()
+        vec.close()
+    save_file(network_from_policy(model.policy).state_dict(), str(out / "model.safetensors"))
+    return record
