@@ -335,6 +335,36 @@ def table_ego(root: Path = ROOT) -> str:
                    "failed replans / trial", "A* failures / trial"), rows)
 
 
+def _navrl_events(s: dict | None) -> list[str]:
+    """The failures and, per trial, the navrl planner's gated-off steps (straight at the
+    goal), shield solves and shield failures."""
+    if s is None or "events" not in s:
+        return ["-", "-", "-", "-"]
+    e, n, o = s["events"], s["trials"], s["outcomes"]
+    return [f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}",
+            *(f"{e.get(k, 0) / n:.1f}" for k in ("direct", "shield", "shield_failed"))]
+
+
+NAVRL_RUNS = (("navrl", "NavRL-style (ours)"),
+              ("navrl-inflate0", "NavRL-style, map inflation 0"),
+              ("navrl-inflate0-noshield", "NavRL-style, map inflation 0, no shield"),
+              ("ego", "EGO-style (ours, Python)"), PILOT_PAPER, (STUDENT, "pilot (shipped)"))
+
+
+def table_navrl(root: Path = ROOT) -> str:
+    """The NavRL-style baseline (``navrl``: NavRL's map inflation, and none, with and
+    without its shield) in the six
+    quadrotor arenas beside our EGO-style baseline and students and the paper's NavRL,
+    EGO-Planner and PILOT."""
+    rows = []
+    for a in QUADROTOR_ARENAS:
+        ours = [(label, load_summary(d, "quadrotor", a, root)) for d, label in NAVRL_RUNS]
+        rows += _paper_rows("quadrotor", a, ours, ("NavRL", "EGO-Planner", "PILOT"),
+                            interval=True, extra=_navrl_events)
+    return _table((*HEAD_CI, "collided / timed out / left", "gated-off steps / trial",
+                   "shield solves / trial", "shield failures / trial"), rows)
+
+
 def _stall(s: dict | None) -> list[str]:
     if s is None:
         return ["-", "-"]
@@ -557,16 +587,18 @@ def table_bench_latency(root: Path = ROOT) -> str:
 
 def table_bench_baselines(root: Path = ROOT) -> str:
     """The honest compute comparison (benchmarks/bench_baselines.py): each planner's step on
-    one ego flight, and the ego step's parts."""
+    one ego flight, and the ego and navrl steps' parts."""
     b = load_benchmark("bench_baselines", root)
     names = {"student_streaming_onnx": "student, streaming (onnxruntime)",
-             "ego": "EGO-style (map update included)", "expert_nearest": "expert, nearest",
+             "ego": "EGO-style (map update included)",
+             "navrl": "NavRL-style (map update and rays included)",
+             "expert_nearest": "expert, nearest",
              "expert_all": "expert, all (paper)"}
     rows = [[label, sig(b["planners"][k]["median_ms"]), sig(b["planners"][k]["p95_ms"]),
              sig(b["planners"][k]["median_ms"] / b["planners"]["student_streaming_onnx"][
                  "median_ms"])] for k, label in names.items()]
-    rows += [[f"ego: {part}", sig(v["median_ms"]), sig(v["p95_ms"]), "-"]
-             for part, v in b["ego_breakdown"].items()]
+    rows += [[f"{planner}: {part}", sig(v["median_ms"]), sig(v["p95_ms"]), "-"]
+             for planner in ("ego", "navrl") for part, v in b[f"{planner}_breakdown"].items()]
     return _table(("step", "median (ms)", "p95 (ms)", "× student"), rows)
 
 
@@ -652,6 +684,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "ablation_acceleration": table_ablation_acceleration,
     "fixedwing_students": table_fixedwing_students,
     "ego": table_ego,
+    "navrl": table_navrl,
     "straight": table_straight,
     "generalization": table_generalization,
     "limits": table_limits,

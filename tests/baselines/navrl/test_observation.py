@@ -58,7 +58,7 @@ def test_lidar_values_and_the_action_map():
                                [2, 2, 0], atol=1e-12)  # clipped to [0, 1]; y_g = −x_w
 
 
-def test_the_march_finds_a_wall_and_the_map_edge():
+def test_the_march_finds_a_wall_and_the_side_walls_not_the_ceiling():
     grid = np.zeros((100, 40, 30), dtype=np.uint8)
     grid[25, :, :] = 1  # occupied slab at x ∈ [2.5, 2.6)
     lo, res = np.zeros(3), 0.1
@@ -66,7 +66,8 @@ def test_the_march_finds_a_wall_and_the_map_edge():
     dirs = np.array([[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0], [0, 0, 1.0]])
     d = nav.march_rays(grid, lo, res, origin, dirs)
     # first sample inside the slab: 0.05 + 2.5 = 2.55 → i = 25
-    np.testing.assert_allclose(d, [2.5, 2.0, 0.1, 1.5])
+    # up: through the map's ceiling (z = 3 m) unhit, the training rays' rule
+    np.testing.assert_allclose(d, [2.5, 2.0, 0.1, nav.RAY_RANGE_M])
     d = nav.march_rays(np.zeros_like(grid), lo, res, np.array([5.0, 2.0, 1.5]),
                        np.array([[1.0, 0, 0]]))
     assert d[0] == nav.RAY_RANGE_M  # no hit within 3.9 m

@@ -80,9 +80,10 @@ def test_the_speed_is_clipped_and_the_gate_flies_straight_at_the_goal(weights):
     arena = make_arena("quadrotor", "narrow_gap", 1000)  # the walls stand far ahead
     episode = Episode(arena, 1000)
     observation = episode.reset()
-    planner = make("navrl", checkpoint=str(onnx))
+    planner = make("navrl", checkpoint=str(onnx), inflation_voxels=0)
     planner.reset(episode.context())
     plan = planner.plan(observation)
+    assert planner.map.config.inflation_voxels == (0, 0, 0)
     assert plan.info["events"] == ["direct"]
     to_goal = arena.goal - observation.position_w
     np.testing.assert_allclose(plan.velocity_command_w,
@@ -92,6 +93,8 @@ def test_the_speed_is_clipped_and_the_gate_flies_straight_at_the_goal(weights):
 def test_bad_options_and_files_are_one_clear_error(weights, tmp_path):
     with pytest.raises(ConfigError, match="action_limit"):
         make("navrl", checkpoint=str(weights[1]), action_limit="0")
+    with pytest.raises(ConfigError, match="inflation_voxels"):
+        make("navrl", checkpoint=str(weights[1]), inflation_voxels="-1")
     with pytest.raises(ConfigError, match="no option 'radius'"):
         make("navrl", radius="1")
     with pytest.raises(CheckpointError, match="does not exist"):

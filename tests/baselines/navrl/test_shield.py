@@ -36,6 +36,13 @@ def test_dbscan_separates_groups_and_drops_noise():
     assert clusters(np.zeros((0, 3)), 0.4, 2) == []
 
 
+def test_border_points_join_their_core_neighbour():
+    line = np.array([[0.3 * i, 0.0, 0.0] for i in range(5)] + [[5.0, 0.0, 0.0]])
+    # min_points 3: the ends have one neighbour (border), the middle three are core
+    (members,) = clusters(line, 0.35, 3)
+    np.testing.assert_array_equal(members, [0, 1, 2, 3, 4])
+
+
 def test_a_cluster_becomes_a_sphere_behind_its_face():
     (centre, radius), = obstacle_spheres(wall_hits(2.0), HERE, CONFIG)
     assert radius == pytest.approx(1.5 * 0.3)

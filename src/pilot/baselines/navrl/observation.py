@@ -104,18 +104,21 @@ def box_distances(origin_w: np.ndarray, directions_w: np.ndarray, lo_xy: np.ndar
 @numba.njit(cache=True)
 def march_rays(inflated, lo, resolution, origin, directions):
     """float[N] NavRL's deployed ray cast (``occupancyMap.cpp:castRay``): sample each ray at
-    i·0.1 m, i = 1…39, in the inflated map; the first occupied sample (or one outside the
-    map) is the hit at that distance; none: 4 m."""
+    i·0.1 m, i = 1…39, in the inflated map; the first occupied sample, or one beyond the
+    map's side walls (x, y), is the hit at that distance; none: 4 m. A ray that leaves the
+    map through its floor or ceiling stops there unhit (a departure from upstream, where
+    outside is occupied everywhere): the training rays meet no floor and no ceiling."""
     nx, ny, nz = inflated.shape
     out = np.full(directions.shape[0], RAY_RANGE_M)
     for n in range(directions.shape[0]):
         for i in range(1, MARCH_SAMPLES + 1):
             s = i * MARCH_STEP_M
+            iz = math.floor((origin[2] + s * directions[n, 2] - lo[2]) / resolution)
+            if iz < 0 or iz >= nz:
+                break
             ix = math.floor((origin[0] + s * directions[n, 0] - lo[0]) / resolution)
             iy = math.floor((origin[1] + s * directions[n, 1] - lo[1]) / resolution)
-            iz = math.floor((origin[2] + s * directions[n, 2] - lo[2]) / resolution)
-            if (ix < 0 or iy < 0 or iz < 0 or ix >= nx or iy >= ny or iz >= nz
-                    or inflated[ix, iy, iz]):
+            if ix < 0 or iy < 0 or ix >= nx or iy >= ny or inflated[ix, iy, iz]:
                 out[n] = s
                 break
     return out

@@ -4,15 +4,17 @@ march through a voxel map it builds from depth and odometry (``shared/baselines.
 Each ``plan`` call (10 Hz):
 
 1. integrate the newest depth frame into the :class:`~pilot.mapping.VoxelMap` (NavRL preset:
-   2-voxel inflation, 5 m local box). The map box is the arena's bounds in x and y (outside
-   is occupied, as upstream, and as the training rays see the side walls) and 1 m below /
-   1.5 m above the flight band in z, so that no ray of the +20° beam meets a map "ceiling"
-   it never saw in training;
+   2-voxel inflation, which ``inflation_voxels`` changes; 5 m local box) over the arena's
+   bounds: beyond its side walls is occupied (as upstream; the training rays see those
+   walls too), while a ray leaving through the flight band's floor or ceiling reads free
+   (the training rays meet neither);
 2. march the 144 rays (:func:`~pilot.baselines.navrl.observation.march_rays`) from the
    odometry position, in the goal frame fixed at the trial's first call;
 3. gating (``gating``): when no front ray reads a hit within 3.8 m, fly straight at the goal
    at ``action_limit``, as upstream; otherwise the policy's Beta mean → velocity;
-4. the safety shield (``shield``; :mod:`pilot.baselines.navrl.shield`) on the rays' hits;
+4. the safety shield (``shield``; :mod:`pilot.baselines.navrl.shield`) on the rays' hits,
+   its per-axis speed box the vehicle's max speed (upstream: a ball of √3 × the action
+   limit; the norm is clipped next anyway);
 5. upstream's slow-down to 0.5 m/s within 3 m of the goal only with ``slow_down`` (off by
    default: the harness declares success at 0.5 m, and 2.5 m at 0.5 m/s costs 5 s);
 6. the velocity, its norm clipped to the vehicle's max speed, as ``Plan(velocity_command_w)``
@@ -47,7 +49,6 @@ from pilot.mapping.voxel import NAVRL_MAP, VoxelMap
 from pilot.models import shipped_files
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 
-MAP_BELOW_M, MAP_ABOVE_M = 1.0, 1.5
 SLOW_DOWN = (0.3, 3.0, 0.5)  # within (lo, hi) m of the goal, fly at 0.5 m/s
 
 
@@ -59,6 +60,9 @@ class NavRLOptions:
         gating: fly straight at the goal when nothing is in front (upstream's rule).
         slow_down: upstream's 0.5 m/s within 3 m of the goal.
         action_limit: the action's per-axis speed scale (m/s; NavRL trains with 2).
+        inflation_voxels: the map's inflation (NavRL's preset: 2 voxels, its 0.3 m robot; 0
+            shows the rays the occupied voxels as they are, nearest to the exact rays the
+            policy trained on).
         threads: intra-op threads of the network.
     """
 
@@ -67,6 +71,7 @@ class NavRLOptions:
     gating: bool = True
     slow_down: bool = False
     action_limit: float = nav.ACTION_LIMIT_MPS
+    inflation_voxels: int = NAVRL_MAP.inflation_voxels[0]
     threads: int = 1
 
     def __post_init__(self) -> None:
@@ -74,6 +79,8 @@ class NavRLOptions:
             raise ConfigError(f"action_limit must be > 0 m/s, got {self.action_limit}")
         if self.threads < 1:
             raise ConfigError(f"threads must be ≥ 1, got {self.threads}")
+        if self.inflation_voxels < 0:
+            raise ConfigError(f"inflation_voxels must be ≥ 0, got {self.inflation_voxels}")
 
 
 class OnnxPolicy:
@@ -145,9 +152,9 @@ class NavRLPlanner(Planner):
 
     def _build_map(self, depth_shape: tuple[int, int]) -> None:
         bounds = self.context.bounds
-        lo = bounds.lo - np.array([0.0, 0.0, MAP_BELOW_M])
-        hi = bounds.hi + np.array([0.0, 0.0, MAP_ABOVE_M])
-        self.map = VoxelMap(lo, hi, camera_model(self.context.platform, depth_shape), NAVRL_MAP)
+        config = NAVRL_MAP.replace(inflation_voxels=(self.options.inflation_voxels,) * 3)
+        self.map = VoxelMap(bounds.lo, bounds.hi, camera_model(self.context.platform,
+                                                               depth_shape), config)
 
     def plan(self, observation: Observation, privileged=None) -> Plan:
         ctx, opt = self.context, self.options
@@ -177,7 +184,7 @@ class NavRLPlanner(Planner):
         if opt.shield:
             hit = distances < nav.RAY_RANGE_M
             result = shield(v, position, position + self._dirs_w[hit] * distances[hit, None],
-                            opt.action_limit, self.shield_config)
+                            ctx.max_speed, self.shield_config)
             v = result.velocity_w
             events += ["shield"] * result.active + ["shield_failed"] * result.failed
         distance = float(np.linalg.norm(ctx.goal_w - position))

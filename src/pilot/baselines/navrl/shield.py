@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import osqp
 from scipy import sparse
@@ -51,30 +52,49 @@ class ShieldConfig:
             raise ConfigError(f"invalid shield config {self}")
 
 
-def clusters(points: np.ndarray, radius: float, min_points: int) -> list[np.ndarray]:
-    """DBSCAN of float[N, 3] points: a list of int index arrays, noise left out."""
-    n = len(points)
-    if n == 0:
-        return []
-    distance = np.linalg.norm(points[:, None] - points[None], axis=-1)
-    neighbours = distance <= radius
-    core = neighbours.sum(axis=1) >= min_points
-    label = np.full(n, -1)
-    found = []
-    for seed in np.flatnonzero(core):
-        if label[seed] >= 0:
+@numba.njit(cache=True)
+def components(adjacency):
+    """int[K] connected-component labels (0, 1, … by first member) of a symmetric bool[K, K]
+    adjacency: a breadth-first search from each unlabelled node in index order."""
+    k = adjacency.shape[0]
+    label = np.full(k, -1)
+    queue = np.empty(k, dtype=np.int64)
+    count = 0
+    for start in range(k):
+        if label[start] >= 0:
             continue
-        label[seed] = len(found)
-        members, frontier = [seed], [seed]
-        while frontier:
-            i = frontier.pop()
-            for j in np.flatnonzero(neighbours[i] & (label < 0)):
-                label[j] = label[seed]
-                members.append(j)
-                if core[j]:
-                    frontier.append(j)
-        found.append(np.array(sorted(members)))
-    return found
+        label[start] = count
+        head, tail = 0, 1
+        queue[0] = start
+        while head < tail:
+            i = queue[head]
+            head += 1
+            for j in range(k):
+                if adjacency[i, j] and label[j] < 0:
+                    label[j] = count
+                    queue[tail] = j
+                    tail += 1
+        count += 1
+    return label
+
+
+def clusters(points: np.ndarray, radius: float, min_points: int) -> list[np.ndarray]:
+    """DBSCAN of float[N, 3] points: a list of int index arrays (each sorted, the list by
+    first member), noise left out. Core points (≥ ``min_points`` within ``radius``, itself
+    included) form the connected components; a border point joins its first core
+    neighbour's."""
+    if len(points) == 0:
+        return []
+    neighbours = np.linalg.norm(points[:, None] - points[None], axis=-1) <= radius
+    core = neighbours.sum(axis=1) >= min_points
+    label = np.full(len(points), -1)
+    if core.any():
+        core_label = components(neighbours[core][:, core])
+        label[core] = core_label
+        border = ~core & (neighbours[:, core].any(axis=1))
+        label[border] = core_label[np.argmax(neighbours[border][:, core], axis=1)]
+    found = [np.flatnonzero(label == c) for c in np.unique(label[label >= 0])]
+    return sorted(found, key=lambda members: members[0])
 
 
 def obstacle_spheres(hits_w: np.ndarray, position_w: np.ndarray, config: ShieldConfig
@@ -98,33 +118,39 @@ def vo_plane(relative_w: np.ndarray, v_pref: np.ndarray, radius: float, config: 
              ) -> tuple[np.ndarray, np.ndarray, bool]:
     """The velocity-obstacle plane of one static sphere at ``relative_w`` (centre − drone):
     (normal n float[3], point v_pref + u float[3], in_vo). v is safe where n·(v − point) ≥ 0."""
-    p, v, r, tau = relative_w, np.asarray(v_pref, float), float(radius), config.time_horizon_s
-    dist_sq = float(p @ p)
+    return _vo_plane(np.asarray(relative_w, float), np.asarray(v_pref, float), float(radius),
+                     config.time_horizon_s, config.inside_dt_s)
+
+
+@numba.njit(cache=True)
+def _vo_plane(p, v, r, tau, inside_dt):
+    dist_sq = p @ p
     if dist_sq <= r * r:  # inside: leave within Δt
-        w = v - p / config.inside_dt_s
-        wl = max(float(np.linalg.norm(w)), 1e-9)
+        w = v - p / inside_dt
+        wl = max(np.linalg.norm(w), 1e-9)
         n = w / wl
-        return n, v + (r / config.inside_dt_s - wl) * n, True
+        return n, v + (r / inside_dt - wl) * n, True
     w = v - p / tau
-    wl = float(np.linalg.norm(w))
-    dot = float(w @ p)
+    wl = np.linalg.norm(w)
+    dot = w @ p
     if dot < 0 and dot * dot > r * r * wl * wl:  # the cut-off sphere
         n = w / max(wl, 1e-9)
-        in_vo = float(np.linalg.norm(v * tau - p)) < r
-        return n, v + (r / tau - wl) * n, in_vo
-    side = v  # the cone's side; head-on (v ∥ p, no unique nearest side): turn left
-    if np.linalg.norm(np.cross(p, v)) <= 1e-9 * math.sqrt(dist_sq) * float(np.linalg.norm(v)):
-        left = np.cross([0.0, 0.0, 1.0], p)
-        left = left if np.linalg.norm(left) > 1e-9 else np.array([0.0, 1.0, 0.0])
+        return n, v + (r / tau - wl) * n, np.linalg.norm(v * tau - p) < r
+    side = v.copy()  # the cone's side; head-on (v ∥ p, no unique nearest side): turn left
+    if np.linalg.norm(np.cross(p, v)) <= 1e-9 * math.sqrt(dist_sq) * np.linalg.norm(v):
+        left = np.array([-p[1], p[0], 0.0])  # ẑ × p
+        if np.linalg.norm(left) <= 1e-9:
+            left = np.array([0.0, 1.0, 0.0])
         side = v + 1e-6 * left / np.linalg.norm(left)
-    a, b = dist_sq, float(p @ side)
-    c = float(side @ side) - float(np.cross(p, side) @ np.cross(p, side)) / (dist_sq - r * r)
+    cross = np.cross(p, side)
+    a, b = dist_sq, p @ side
+    c = side @ side - (cross @ cross) / (dist_sq - r * r)
     t = (b + math.sqrt(max(b * b - a * c, 0.0))) / a
     w = side - t * p
-    wl = max(float(np.linalg.norm(w)), 1e-9)
+    wl = max(np.linalg.norm(w), 1e-9)
     n = w / wl
-    speed = float(np.linalg.norm(v))
-    cos_angle = float(p @ v) / (math.sqrt(dist_sq) * speed) if speed > 1e-9 else -1.0
+    speed = np.linalg.norm(v)
+    cos_angle = (p @ v) / (math.sqrt(dist_sq) * speed) if speed > 1e-9 else -1.0
     in_vo = math.acos(min(max(cos_angle, -1.0), 1.0)) < math.asin(r / math.sqrt(dist_sq))
     return n, v + (r * t - wl) * n, in_vo
 
