@@ -7,8 +7,9 @@ re-time). That flight's recorded observations are then handed, step by step, to 
 shipped student's streaming runtime on onnxruntime (:class:`pilot.deploy.Runtime`, one
 frame encoded per step; what it is handed is what an onboard loop hands it), (b) the
 expert with ``obstacle_points=nearest`` (our default) and (c) ``all`` (the paper's
-formulation), each with the arena it needs. All on one thread, in one run, so the ratios
-compare one machine state; medians and p95 over the steps.
+formulation), each with the arena it needs, and (d) the ``navrl`` planner (its own map from
+the same observations, rays, policy on onnxruntime, shield). All on one thread, in one run,
+so the ratios compare one machine state; medians and p95 over the steps.
 
     python benchmarks/bench_baselines.py [--arena dense] [--seed 1001]
         [--out benchmarks/results/bench_baselines.json]
@@ -66,6 +67,22 @@ def replay_expert(arena, seed: int, observations, mode: str) -> list[float]:
     return times
 
 
+def replay_navrl(arena, seed: int, observations) -> tuple[list[float], dict]:
+    """The shipped navrl planner's steps on the recorded observations, and its parts."""
+    episode = Episode(arena, seed)
+    episode.reset()
+    planner = make("navrl")
+    planner.reset(episode.context())
+    times, parts = [], {k: [] for k in ("map_s", "rays_s", "policy_s", "shield_s")}
+    for observation in observations:
+        started = time.perf_counter()
+        plan = planner.plan(observation)
+        times.append(time.perf_counter() - started)
+        for key in parts:
+            parts[key].append(plan.info[key])
+    return times, parts
+
+
 def replay_student(observations) -> list[float]:
     runtime = Runtime(SHIPPED_ONNX)
     inputs = [(o.depth_m[-1], o.velocity_h, o.goal_h) for o in observations]
@@ -92,7 +109,10 @@ def main() -> None:
     student = replay_student(observations)
     nearest = replay_expert(arena, args.seed, observations, "nearest")
     every = replay_expert(arena, args.seed, observations, "all")
+    replay_navrl(arena, args.seed, observations[:5])  # compile the ray march first
+    navrl, navrl_parts = replay_navrl(arena, args.seed, observations)
     planners = {"student_streaming_onnx": step_stats(student), "ego": step_stats(ego_steps),
+                "navrl": step_stats(navrl),
                 "expert_nearest": step_stats(nearest), "expert_all": step_stats(every)}
     median = {k: v["median_ms"] for k, v in planners.items()}
     result = {
@@ -101,14 +121,16 @@ def main() -> None:
                    "events": events},
         "planners": planners,
         "ego_breakdown": {k.removesuffix("_s"): step_stats(v) for k, v in parts.items()},
+        "navrl_breakdown": {k.removesuffix("_s"): step_stats(v) for k, v in navrl_parts.items()},
         "ratios_of_medians": {
             "ego_over_student": median["ego"] / median["student_streaming_onnx"],
+            "navrl_over_student": median["navrl"] / median["student_streaming_onnx"],
             "expert_nearest_over_student": median["expert_nearest"]
             / median["student_streaming_onnx"],
             "expert_all_over_student": median["expert_all"] / median["student_streaming_onnx"],
             "expert_all_over_ego": median["expert_all"] / median["ego"]},
         "note": "ego: Python + numba (the paper's EGO-Planner is C++: 5.4-6.4 ms); one "
-                "thread each; the student and the experts replay the ego flight's "
+                "thread each; the student, the experts and navrl replay the ego flight's "
                 "observations"}
     write_result(result, args.out)
 

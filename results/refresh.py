@@ -51,6 +51,11 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "ego": (["--planner", "ego"], "quadrotor", QUADROTOR),
     "ego-inflate2": (["--planner", "ego", "--planner-option", "inflation_voxels=2"],
                      "quadrotor", QUADROTOR),
+    "navrl": (["--planner", "navrl"], "quadrotor", QUADROTOR),
+    "navrl-inflate0": (["--planner", "navrl", "--planner-option", "inflation_voxels=0"],
+                       "quadrotor", QUADROTOR),
+    "navrl-inflate0-noshield": (["--planner", "navrl", "--planner-option", "inflation_voxels=0",
+                                 "--planner-option", "shield=false"], "quadrotor", QUADROTOR),
     "straight": (["--planner", "straight"], "quadrotor", ("sparse",)),
 }
 

@@ -338,11 +338,13 @@ def table_ego(root: Path = ROOT) -> str:
 def _navrl_events(s: dict | None) -> list[str]:
     """The failures and, per trial, the navrl planner's gated-off steps (straight at the
     goal), shield solves and shield failures."""
+    keys = ("direct", "shield", "shield_failed")
     if s is None or "events" not in s:
         return ["-", "-", "-", "-"]
     e, n, o = s["events"], s["trials"], s["outcomes"]
-    return [f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}",
-            *(f"{e.get(k, 0) / n:.1f}" for k in ("direct", "shield", "shield_failed"))]
+    counts = [f"{e.get(k, 0) / n:.1f}" for k in keys] if s.get("planner") == "navrl" \
+        else ["-"] * len(keys)
+    return [f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}", *counts]
 
 
 NAVRL_RUNS = (("navrl", "NavRL-style (ours)"),
