@@ -38,7 +38,7 @@ def one_line_config_error(excinfo, *fragments: str) -> str:
 # --- the registry -----------------------------------------------------------------------
 def test_available_lists_the_registry_in_order():
     assert available() == tuple(REGISTRY)
-    assert set(available()) == {"straight", "expert", "ego", *STUDENTS}
+    assert set(available()) == {"straight", "expert", "ego", "navrl", *STUDENTS}
 
 
 @pytest.mark.parametrize("name", list(REGISTRY))

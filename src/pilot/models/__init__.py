@@ -16,8 +16,8 @@ Quadrotor:
 
 Fixed-wing: ``pilot`` and ``pilot-s``, the paper protocol on the aircraft's expert.
 
-Baselines: ``navrl``, the NavRL-style PPO policy (``pilot train-rl``; its files are a
-:class:`~pilot.baselines.navrl.network.NavRLNetwork`, not a student).
+:data:`SHIPPED_BASELINES`: ``navrl``, the NavRL-style PPO policy (``pilot train-rl``; its
+files hold a :class:`~pilot.baselines.navrl.network.NavRLNetwork`, not a student).
 """
 
 from pathlib import Path
@@ -30,14 +30,15 @@ SHIPPED = {
                                                         "pilot-h15")},
     ("fixedwing", "pilot"): "pilot-fixedwing-cpu",
     ("fixedwing", "pilot-s"): "pilot-s-fixedwing-cpu",
-    ("quadrotor", "navrl"): "navrl-quadrotor-cpu",
 }
+#: the shipped baseline policies, by (platform, planner name), files as the students'
+SHIPPED_BASELINES = {("quadrotor", "navrl"): "navrl-quadrotor-cpu"}
 
 
 def shipped_files(planner: str, platform: str = "quadrotor") -> dict[str, Path] | None:
     """``{"safetensors", "onnx", "json"}`` → the shipped files of ``planner`` for
     ``platform``; None when it has none."""
-    stem = SHIPPED.get((platform, planner))
+    stem = SHIPPED.get((platform, planner)) or SHIPPED_BASELINES.get((platform, planner))
     if stem is None:
         return None
     return {suffix: DIRECTORY / f"{stem}.{suffix}" for suffix in ("safetensors", "onnx", "json")}

@@ -90,6 +90,26 @@ def test_the_speed_is_clipped_and_the_gate_flies_straight_at_the_goal(weights):
                                to_goal / np.linalg.norm(to_goal) * nav.ACTION_LIMIT_MPS)
 
 
+def test_the_shipped_policy_flies_by_name_with_its_provenance():
+    import json
+
+    from pilot.models import SHIPPED_BASELINES, shipped_files
+
+    files = shipped_files("navrl")
+    assert SHIPPED_BASELINES[("quadrotor", "navrl")] == files["onnx"].stem
+    planner = make("navrl")
+    assert planner.policy.session is not None  # the shipped ONNX, on onnxruntime
+    provenance = json.loads(files["json"].read_text())
+    assert provenance["model"] == files["safetensors"].name
+    assert provenance["sha256"] and provenance["commands"][0].startswith("pilot train-rl")
+    assert provenance["kept"] in provenance["history"]
+    assert files["safetensors"].stat().st_size < 2e6
+    arena = make_arena("quadrotor", "sparse", 1000)
+    log = run_episode(planner, arena, 1000)
+    assert log.outcome in ("success", "timeout", "collision", "out_of_bounds")
+    assert len(log.position) > 20
+
+
 def test_bad_options_and_files_are_one_clear_error(weights, tmp_path):
     with pytest.raises(ConfigError, match="action_limit"):
         make("navrl", checkpoint=str(weights[1]), action_limit="0")
