@@ -119,7 +119,7 @@ def test_ray_executor_equals_the_process_pool(tmp_path):
 
 
 def test_cli_bad_input_is_one_line(tmp_path, capsys):
-    assert main(["evaluate", "--planner", "navrl", "--out", str(tmp_path / "x")]) == 2
+    assert main(["evaluate", "--planner", "rrt-star", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "choose one of: straight" in err[0]
     assert main(["evaluate", "--planner", "straight", "--arena", "forest", "--out",

@@ -125,8 +125,8 @@ def test_bad_setups_are_refused():
         episode.advance(Plan(velocity_command_w=np.array([np.nan, 0, 0])))
     with pytest.raises(ValueError, match="exactly one"):
         Plan()
-    with pytest.raises(ValueError, match="unknown planner 'navrl'; choose one of: straight"):
-        make("navrl")
+    with pytest.raises(ValueError, match="unknown planner 'rrt-star'; choose one of: straight"):
+        make("rrt-star")
     with pytest.raises(ValueError, match="no option"):
         make("straight", speed=2)
 
