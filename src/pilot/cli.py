@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from pilot.errors import ConfigError, PilotError, require_torch
+from pilot.rollout.train_rl import RLConfig
 from pilot.sim import EpisodeConfig
 from pilot.world import PLATFORMS, Arena, make_arena
 
@@ -212,7 +213,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _cmd_train_rl(args: argparse.Namespace) -> int:
     require_torch("pilot train-rl")
-    from pilot.rollout.train_rl import RLConfig, train_rl
+    from pilot.rollout.train_rl import train_rl
 
     config = RLConfig(out=args.out, total_steps=args.steps, seed=args.seed, envs=args.envs,
                       eval_every_steps=args.eval_every, eval_episodes=args.eval_episodes)
@@ -361,12 +362,12 @@ def build_parser() -> argparse.ArgumentParser:
     rl = sub.add_parser("train-rl", help="train the NavRL-style policy by PPO in the varied "
                         "training scenes")
     rl.add_argument("--out", required=True, help="run directory")
-    rl.add_argument("--steps", type=int, default=2_000_000, help="env steps in all")
-    rl.add_argument("--seed", type=int, default=0)
-    rl.add_argument("--envs", type=int, default=8, help="parallel envs (processes)")
-    rl.add_argument("--eval-every", type=int, default=100_000,
+    rl.add_argument("--steps", type=int, default=RLConfig.total_steps, help="env steps in all")
+    rl.add_argument("--seed", type=int, default=RLConfig.seed)
+    rl.add_argument("--envs", type=int, default=RLConfig.envs, help="parallel envs (processes)")
+    rl.add_argument("--eval-every", type=int, default=RLConfig.eval_every_steps,
                     help="env steps between held-out evaluations")
-    rl.add_argument("--eval-episodes", type=int, default=20)
+    rl.add_argument("--eval-episodes", type=int, default=RLConfig.eval_episodes)
     rl.add_argument("--resume", action="store_true", help="continue an interrupted run")
     rl.add_argument("--no-progress", action="store_true", help="no progress bar")
     rl.set_defaults(func=_cmd_train_rl)
