@@ -155,6 +155,33 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from pilot.eval.paper import PaperConfig, run
+    from pilot.eval.paper_report import render
+
+    only = tuple(p for p in (args.only or "").split(",") if p)
+    if args.source is not None:
+        written = render(args.source, only=only, out=args.out or args.source)
+        print(f"redrew {len(written)} files from {args.source} into {args.out or args.source}")
+        return 0
+    if args.out is None:
+        raise ConfigError("pilot paper: give --out DIR (or --from DIR to redraw a run)")
+    if args.quick and args.trials is not None:
+        raise ConfigError("pilot paper: --quick is 10 trials a cell; give it or --trials")
+    config = PaperConfig(
+        out=args.out, trials=10 if args.quick else (args.trials or 100), seed=args.seed,
+        only=only, planners=tuple(p for p in (args.planners or "").split(",") if p),
+        workers=args.workers, executor=args.executor, ray_address=args.ray_address,
+        resume=args.resume, overwrite=args.overwrite, progress=not args.no_progress)
+    try:
+        out = run(config)
+    except (KeyboardInterrupt, BrokenProcessPool) as err:
+        return _interrupted(err, f"finished cells and trials are kept in {args.out}; re-run "
+                                 f"with --resume to complete them")
+    print(f"wrote {out / 'report.md'}, {out / 'tables'} and {out / 'figures'}")
+    return 0
+
+
 def _cmd_collect(args: argparse.Namespace) -> int:
     from pilot.data.store import describe
     from pilot.rollout import CollectConfig, collect
@@ -320,6 +347,28 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--resume", action="store_true", help="complete an interrupted run")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.set_defaults(func=_cmd_evaluate)
+
+    pa = sub.add_parser("paper", help="the paper's tables and figures: fly the grid of its "
+                        "evaluation (or redraw a run with --from)")
+    pa.add_argument("--out", help="output directory (with --from: where to redraw; default "
+                    "the run itself)")
+    pa.add_argument("--from", dest="source", metavar="DIR", help="redraw the tables, figures "
+                    "and report of a run from its kept files, without flying")
+    pa.add_argument("--trials", type=int, help="trials a cell (default 100, the paper's)")
+    pa.add_argument("--quick", action="store_true", help="10 trials a cell")
+    pa.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
+    pa.add_argument("--only", help="comma-separated parts: table1..table6, mc_trajectory, "
+                    "traj_vel_acc_quad, traj_vel_acc_fix, statistical_data, traj_vx_vy")
+    pa.add_argument("--planners", help="comma-separated planner names added as rows of "
+                    "Table III")
+    pa.add_argument("--workers", type=int, default=2, help="processes per cell (results do "
+                    "not change)")
+    pa.add_argument("--executor", default="process", choices=["process", "ray"])
+    pa.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
+    pa.add_argument("--resume", action="store_true", help="complete an interrupted run")
+    pa.add_argument("--overwrite", action="store_true", help="replace an existing run")
+    pa.add_argument("--no-progress", action="store_true", help="no progress bars")
+    pa.set_defaults(func=_cmd_paper)
 
     co = sub.add_parser("collect", help="record expert demonstrations into a zarr dataset")
     co.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")

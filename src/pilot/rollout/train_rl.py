@@ -32,7 +32,6 @@ under the harness's rules (success at 0.5 m, its time limit).
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -102,6 +101,9 @@ def evaluate_policy(network, arena: str, episodes: int, seed: int = HELD_OUT_SEE
 
 def _make_env(arena: str):
     def build():
+        import numba
+
+        numba.set_num_threads(1)  # each env worker is one process: one thread each
         return NavRLEnv(arena, training=True)
     return build
 
@@ -109,7 +111,6 @@ def _make_env(arena: str):
 def train_rl(config: RLConfig, resume: bool = False, progress: bool = True) -> dict:
     """Train (or, with ``resume``, continue) a NavRL-style policy; returns the last
     evaluation's record. See the module docstring for the run directory."""
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # the env workers: one thread each
     import torch
     from safetensors.torch import save_file
     from stable_baselines3 import PPO
