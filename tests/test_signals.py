@@ -15,9 +15,10 @@ are sent anywhere in the run. OSQP catches a SIGINT that arrives during a solve 
 ``Solver interrupted`` on *stdout* (C stdio); the expert re-raises it as KeyboardInterrupt.
 That stdout line is accepted (stdout may hold nothing else); stderr is held to the one line.
 
-``PILOT_SIGNAL_REPEATS`` (default 16) is the number of SIGINT cases, cycling through
+``PILOT_SIGNAL_REPEATS`` (default 8) is the number of SIGINT cases, cycling through
 evaluate / collect with ``--workers`` 1 and 2; four SIGTERM cases (each pairing) always run:
-20 interrupts, about 2.5 minutes on a shared 2-core machine. The issue's check of 20 SIGINTs
+12 interrupts, about 2 minutes on a shared 2-core machine (8 to keep the default tier within
+its few minutes; each pairing still meets two timings). The issue's check of 20 SIGINTs
 is ``PILOT_SIGNAL_REPEATS=20 pytest -s tests/test_signals.py`` (``-s`` prints each case).
 """
 
@@ -41,7 +42,7 @@ from pilot.data import STEP_ARRAYS, DemoStore
 from pilot.data.store import META_ARRAYS
 from pilot.sim import EpisodeLog
 
-REPEATS = int(os.environ.get("PILOT_SIGNAL_REPEATS", "16"))
+REPEATS = int(os.environ.get("PILOT_SIGNAL_REPEATS", "8"))
 TRIALS, EPISODES = 4, 3
 PAIRINGS = [("evaluate", 1), ("collect", 1), ("evaluate", 2), ("collect", 2)]
 CASES = ([(*PAIRINGS[i % 4], "SIGINT", i) for i in range(REPEATS)]

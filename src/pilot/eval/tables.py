@@ -676,7 +676,25 @@ def table_zarr_arrays(root: Path = ROOT) -> str:
                    for k, (dtype, text) in STEP_ARRAYS.items()])
 
 
+PAPER_PARTS = ("table1", "table2", "table3", "table4", "table5", "table6")
+
+
+def _paper_part(name: str) -> Callable[[Path], str]:
+    """One table of the committed ``pilot paper`` run (``results/paper``), with the paper's
+    claims checked under it (:mod:`pilot.eval.paper_report`)."""
+    def table(root: Path = ROOT) -> str:
+        from pilot.eval.paper_report import claims_markdown, load_run, tables
+
+        run = load_run(Path(root) / "results" / "paper")
+        claims = claims_markdown(run, name)
+        return tables(run, [name])[name][0] + (
+            f"\nThe paper's claims, arena by arena:\n\n{claims}" if claims else "")
+    table.__doc__ = f"``results/paper/tables/{name}.md`` and its claims."
+    return table
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
+    **{f"paper_{name}": _paper_part(name) for name in PAPER_PARTS},
     "headline": table_headline,
     "expert": table_expert,
     "student": table_student,
