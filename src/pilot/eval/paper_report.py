@@ -325,26 +325,37 @@ def _legend(run: Run, cell: Cell, d: dict[str, Any]) -> str:
 
 
 def fig_mc_trajectory(run: Run, cells: Sequence[Cell], path: Path) -> Path | None:
-    from pilot.viz import plot_top_view, plt, save_figure
+    """Top views, two arenas a row, each with trial 0's path of every row (the outcomes in
+    the title); one legend."""
+    from pilot.viz import plot_top_view, plt
     from pilot.world import make_arena
 
     series = _series(run, cells)
     if not series:
         return None
     arenas = list(dict.fromkeys(c[2] for c, _ in series))
-    fig, axes = plt.subplots(len(arenas), 1, figsize=(9, 3.2 * len(arenas)), dpi=110,
-                             squeeze=False)
-    for ax, arena in zip(axes[:, 0], arenas, strict=True):
+    rows = (len(arenas) + 1) // 2
+    fig, axes = plt.subplots(rows, 2, figsize=(12, 3.6 * rows), dpi=110, squeeze=False)
+    for ax, arena in zip(axes.flat, arenas, strict=False):
         here = [(c, d) for c, d in series if c[2] == arena]
         plot_top_view(make_arena("quadrotor", arena, here[0][1]["seed"]), None, ax=ax)
         for cell, d in here:
             colour, ls = STYLE.get(cell[0], ("0.3", "-"))
             p = np.asarray(d["position"])
-            ax.plot(p[:, 0], p[:, 1], ls, color=colour, lw=1.4, label=_legend(run, cell, d))
-        ax.set_title(f"{arena_label('quadrotor', arena)}, seed {here[0][1]['seed']}",
-                     fontsize=9)
-        ax.legend(loc="upper right", fontsize=7)
-    return save_figure(fig, path)
+            ax.plot(p[:, 0], p[:, 1], ls, color=colour, lw=1.4, label=run.label(cell[0]))
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()  # one legend for the figure, below
+        outcomes = ", ".join(f"{run.label(c[0])} {d['outcome']}" for c, d in here)
+        ax.set_title(f"{arena_label('quadrotor', arena)}, seed {here[0][1]['seed']}: "
+                     f"{outcomes}", fontsize=8)
+    for ax in axes.flat[len(arenas):]:
+        ax.axis("off")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.savefig(path)
+    plt.close(fig)
+    return path
 
 
 def fig_profiles(run: Run, cells: Sequence[Cell], path: Path) -> Path | None:
