@@ -143,6 +143,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
                          **({"backend": args.backend} if args.backend else {})},
         checkpoint=args.checkpoint, executor=args.executor, ray_address=args.ray_address,
         overwrite=args.overwrite, resume=args.resume, progress=not args.no_progress,
+        record=args.record,
         episode=EpisodeConfig(vehicle=parse_options(args.vehicle_option, "--vehicle-option")))
     try:
         result = evaluate(config)
@@ -178,6 +179,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     except (KeyboardInterrupt, BrokenProcessPool) as err:
         return _interrupted(err, f"finished cells and trials are kept in {args.out}; re-run "
                                  f"with --resume to complete them")
+    render(out, only=only)
     print(f"wrote {out / 'report.md'}, {out / 'tables'} and {out / 'figures'}")
     return 0
 
@@ -345,6 +347,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
     ev.add_argument("--overwrite", action="store_true", help="replace existing results")
     ev.add_argument("--resume", action="store_true", help="complete an interrupted run")
+    ev.add_argument("--record", action="store_true", help="also write each trial as a ROS 2 "
+                    "bag, OUT/bags/<seed>.mcap (needs pilot-uav[ros2])")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.set_defaults(func=_cmd_evaluate)
 

@@ -20,6 +20,7 @@ TOY = dict(trials=1, only=("traj_vx_vy", "table1", "table2"), workers=1, progres
 def toy(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("paper") / "run"
     run(PaperConfig(out=str(out), **TOY))
+    render(out, only=TOY["only"])
     return out
 
 

@@ -28,6 +28,7 @@ An undefined value (no success) is ``None``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -127,3 +128,13 @@ def summarize(logs: Sequence[EpisodeLog]) -> dict:
                 logs, lambda log: log.under_speed_command_share),
             "outcomes": {o: sum(log.outcome == o for log in logs) for o in OUTCOMES},
             **({"events": dict(sorted(events.items()))} if events else {})}
+
+
+def wilson(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a success rate, in % (Wilson 1927)."""
+    if trials <= 0:
+        raise ValueError("an interval needs at least one trial")
+    p = successes / trials
+    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials**2)) / (1 + z * z / trials)
+    return 100 * max(centre - half, 0.0), 100 * min(centre + half, 1.0)

@@ -6,6 +6,7 @@ results are the same for any number of workers or executor. Output directory::
 
     config.json          the resolved evaluation config (checked on --resume)
     trials/<seed>.npz    each trial's arrays (EpisodeLog.save_npz), written atomically
+    bags/<seed>.mcap     with ``record``: each trial as a ROS 2 bag (pilot.deploy.ros2.bag)
     trials.jsonl         one line per finished trial (appended as trials finish)
     summary.json         the metrics (pilot.eval.metrics.summarize) and outcome counts
     table.md             the paper's table layout
@@ -36,7 +37,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pilot.errors import ConfigError
+from pilot.errors import ConfigError, require_ros2
 from pilot.eval.metrics import summarize
 from pilot.parallel import EXECUTORS, check_ray_address, map_unordered
 from pilot.planners import make as make_planner
@@ -46,7 +47,7 @@ from pilot.validation import check_choice, fingerprint
 from pilot.vehicles import make_vehicle
 from pilot.world import PLATFORMS, Arena, make_arena
 
-RESULT_FILES = ("config.json", "trials.jsonl", "trials", "summary.json", "table.md",
+RESULT_FILES = ("config.json", "trials.jsonl", "trials", "bags", "summary.json", "table.md",
                 "trajectories.png", "profiles.png")
 # settings that do not change the results, so a resumed run may differ in them
 RUN_ONLY = ("workers", "executor", "ray_address", "overwrite", "resume", "progress")
@@ -75,6 +76,7 @@ class EvaluateConfig:
     overwrite: bool = False
     resume: bool = False
     progress: bool = True
+    record: bool = False
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
 
     def __post_init__(self) -> None:
@@ -191,9 +193,19 @@ def planner_for(config: EvaluateConfig):
 
 
 def run_trial(config: EvaluateConfig, seed: int, saved: Arena | None) -> EpisodeLog:
-    """Fly one trial (in this process or a worker)."""
+    """Fly one trial (in this process or a worker); with ``record``, also write its bag
+    (the recorder returns the planner's plans untouched: the log is the same)."""
     arena = config.arena_for(seed, saved)
-    return run_episode(planner_for(config), arena, seed, config.platform, config.episode)
+    if not config.record:
+        return run_episode(planner_for(config), arena, seed, config.platform, config.episode)
+    from pilot.deploy.ros2.bag import FlightRecorder, write_bag
+
+    recorder = FlightRecorder(planner_for(config))
+    log = run_episode(recorder, arena, seed, config.platform, config.episode)
+    bags = Path(config.out) / "bags"
+    bags.mkdir(exist_ok=True)
+    write_bag(bags / f"{seed}.mcap", recorder.steps, list(arena.obstacles))
+    return log
 
 
 def _holds_trials(out: Path) -> bool:
@@ -290,6 +302,8 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
         raise ConfigError(f"{out}: cannot create the output directory, {above} is a file")
     if config.executor == "ray":
         check_ray_address(config.ray_address)  # an unreachable cluster: one line, now
+    if config.record:
+        require_ros2("--record")
     saved, arena_sha256 = (Arena.load_with_digest(config.arena) if config.arena_is_file
                            else (None, None))
     if saved is not None and saved.platform != config.platform:

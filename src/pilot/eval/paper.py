@@ -18,9 +18,10 @@ Output directory (``out``)::
     figures/<label>.png         the paper's figures from our runs
     report.md                   all of it, with the claims checked cell by cell
 
-``render(out)`` (``pilot paper --from DIR``) writes the tables, figures and report from the
-kept files only (``paper.json``, ``cells.json``, each cell's ``summary.json`` and
-``figure.json``), so a committed run redraws without flying, to the same table bytes.
+``pilot.eval.paper_report.render(out)`` (``pilot paper --from DIR``) writes the tables,
+figures and report from the kept files only (``paper.json``, ``cells.json``, each cell's
+``summary.json`` and ``figure.json``), so a committed run redraws without flying, to the
+same table bytes.
 
 Cell order: every part's cells, the slow rows (``mpc-all``, the paper's expert with every
 obstacle point, ~20× our default's step) last, so a partial run has the cheap tables first.
@@ -349,9 +350,10 @@ def _prepare(config: PaperConfig) -> dict[str, Any]:
 
 
 def run(config: PaperConfig) -> Path:
-    """Fly every missing cell of the parts asked for, then :func:`render`; returns ``out``.
-    Each cell is ``pilot.eval.montecarlo.evaluate`` (same seeds, same files); its wall time
-    is recorded in ``cells.json`` as it finishes."""
+    """Fly every missing cell of the parts asked for; returns ``out``, which
+    :func:`pilot.eval.paper_report.render` then draws (``pilot paper`` does both). Each
+    cell is ``pilot.eval.montecarlo.evaluate`` (same seeds, same files); its wall time is
+    recorded in ``cells.json`` as it finishes."""
     from tqdm import tqdm
 
     out = Path(config.out)
@@ -380,7 +382,4 @@ def run(config: PaperConfig) -> Path:
                     "load_average_at_start": [round(x, 2) for x in load]}
                 _write_json(walls_path, dict(sorted(walls.items())))
             bar.update()
-    from pilot.eval.paper_report import render
-
-    render(out, only=config.only)
     return out

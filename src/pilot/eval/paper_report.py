@@ -27,9 +27,10 @@ from typing import Any
 import numpy as np
 
 from pilot.errors import ConfigError
+from pilot.eval.metrics import wilson
 from pilot.eval.paper import PARTS, cell_dir
-from pilot.eval.report import ARENA_LABELS
-from pilot.eval.tables import PAPER, wilson
+from pilot.eval.paper_numbers import PAPER
+from pilot.eval.report import arena_label
 
 Cell = tuple[str, str, str]  # (row, platform, arena)
 
@@ -92,11 +93,6 @@ def interval(s: dict[str, Any]) -> tuple[float, float]:
 def sr_text(s: dict[str, Any]) -> str:
     lo, hi = interval(s)
     return f"{s['sr']:.0f} [{lo:.0f}, {hi:.0f}]"
-
-
-def arena_label(platform: str, arena: str) -> str:
-    label = ARENA_LABELS.get(arena, arena)
-    return label if platform == "quadrotor" else f"Fixed-wing {label}"
 
 
 def _markdown(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:

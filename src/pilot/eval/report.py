@@ -22,6 +22,12 @@ ARENA_LABELS = {"sparse": "Sparse", "moderate": "Moderate", "dense": "Dense",
                 "moderate-hard": "Moderate (hard)", "dense-hard": "Dense (hard)"}
 
 
+def arena_label(platform: str, arena: str) -> str:
+    """An arena as the docs name it (``Fixed-wing Dense`` for the aircraft's)."""
+    label = ARENA_LABELS.get(arena, arena)
+    return label if platform == "quadrotor" else f"Fixed-wing {label}"
+
+
 def _fmt(value: float | None, digits: int = 3) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
