@@ -184,6 +184,39 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_ros2(args: argparse.Namespace) -> int:
+    from pilot.errors import MissingDependencyError
+
+    try:
+        import cyclonedds  # noqa: F401
+    except ImportError:
+        raise MissingDependencyError("pilot ros2 needs cyclonedds, which the core install "
+                                     "leaves out: pip install 'pilot-uav[ros2]'") from None
+    from pilot.ros2.node import NodeConfig, PilotNode
+
+    config = NodeConfig.load(args.config, model=args.model, planner=args.planner,
+                             platform=args.platform, domain_id=args.domain_id)
+    if args.replay is not None:
+        from pilot.ros2.replay import replay
+
+        r = replay(args.replay, config)
+        print(f"replayed {r.frames} frames of {args.replay}: {r.plans} plans, holds "
+              f"{r.holds or 'none'}; node latency median {r.latency_ms_median:.2f} ms")
+        return 0
+    node = PilotNode(config)
+    node.attach()
+    print(f"pilot ros2: {config.planner} on domain {config.domain_id}, listening on "
+          f"{config.topics['depth']}, {config.topics['odometry']}, {config.topics['goal']} "
+          f"(Ctrl-C stops)", flush=True)
+    try:
+        while True:
+            if node.spin_once(1.0) and len(node.latency_s) % 100 == 0:
+                print(f"{len(node.latency_s)} frames; holds {dict(node.counts) or 'none'}",
+                      flush=True)
+    except KeyboardInterrupt as err:
+        return _interrupted(err, f"the node answered {len(node.latency_s)} frames")
+
+
 def _cmd_collect(args: argparse.Namespace) -> int:
     from pilot.data.store import describe
     from pilot.rollout import CollectConfig, collect
@@ -373,6 +406,17 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--overwrite", action="store_true", help="replace an existing run")
     pa.add_argument("--no-progress", action="store_true", help="no progress bars")
     pa.set_defaults(func=_cmd_paper)
+
+    ro = sub.add_parser("ros2", help="the student as a ROS 2 node over Cyclone DDS (no ROS "
+                        "install), or --replay a recorded flight through it")
+    ro.add_argument("--config", help="node config (YAML), e.g. configs/ros2.yaml")
+    ro.add_argument("--model", help="an ONNX student (default: the shipped one)")
+    ro.add_argument("--planner", help="the student's name (default pilot)")
+    ro.add_argument("--platform", help=f"one of {', '.join(PLATFORMS)}")
+    ro.add_argument("--domain-id", type=int, help="DDS domain (ROS_DOMAIN_ID)")
+    ro.add_argument("--replay", metavar="FILE.mcap", help="feed a bag's goal, odometry and "
+                    "depth (pilot evaluate --record) to the node over DDS")
+    ro.set_defaults(func=_cmd_ros2)
 
     co = sub.add_parser("collect", help="record expert demonstrations into a zarr dataset")
     co.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")

@@ -6,7 +6,7 @@ results are the same for any number of workers or executor. Output directory::
 
     config.json          the resolved evaluation config (checked on --resume)
     trials/<seed>.npz    each trial's arrays (EpisodeLog.save_npz), written atomically
-    bags/<seed>.mcap     with ``record``: each trial as a ROS 2 bag (pilot.deploy.ros2.bag)
+    bags/<seed>.mcap     with ``record``: each trial as a ROS 2 bag (pilot.ros2.bag)
     trials.jsonl         one line per finished trial (appended as trials finish)
     summary.json         the metrics (pilot.eval.metrics.summarize) and outcome counts
     table.md             the paper's table layout
@@ -198,13 +198,14 @@ def run_trial(config: EvaluateConfig, seed: int, saved: Arena | None) -> Episode
     arena = config.arena_for(seed, saved)
     if not config.record:
         return run_episode(planner_for(config), arena, seed, config.platform, config.episode)
-    from pilot.deploy.ros2.bag import FlightRecorder, write_bag
+    from pilot.ros2.bag import FlightRecorder, write_bag
 
     recorder = FlightRecorder(planner_for(config))
     log = run_episode(recorder, arena, seed, config.platform, config.episode)
     bags = Path(config.out) / "bags"
     bags.mkdir(exist_ok=True)
-    write_bag(bags / f"{seed}.mcap", recorder.steps, list(arena.obstacles))
+    write_bag(bags / f"{seed}.mcap", recorder.steps, list(arena.obstacles),
+              recorder.goal_w)
     return log
 
 

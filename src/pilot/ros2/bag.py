@@ -3,7 +3,7 @@
 :class:`FlightRecorder` wraps any planner and keeps, at each planning step, what the vehicle
 saw (the newest depth frame, odometry) and what it planned; :func:`write_bag` turns that,
 with the arena's obstacles, into an MCAP file that Foxglove and ``ros2 bag`` (Iron and
-later read a bare ``.mcap``) open, on the topics of :data:`pilot.deploy.ros2.messages.TOPICS`.
+later read a bare ``.mcap``) open, on the topics of :data:`pilot.ros2.messages.TOPICS`.
 Written to ``PATH.tmp`` and renamed, so a killed run leaves no half file under the name.
 Needs ``pilot-uav[ros2]`` (``mcap``, ``rosbags``).
 """
@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from pilot.deploy.ros2 import messages as M
+from pilot.ros2 import messages as M
 
 PATH_STEP_S = 0.1  # the planned trajectory's sampling on /pilot/trajectory
 
@@ -52,6 +52,7 @@ class FlightRecorder:
     def __init__(self, planner: Any) -> None:
         self.planner = planner
         self.steps: list[Step] = []
+        self.goal_w: np.ndarray | None = None
 
     @property
     def needs_privileged(self) -> bool:
@@ -62,7 +63,7 @@ class FlightRecorder:
         return getattr(self.planner, "name", type(self.planner).__name__)
 
     def reset(self, context: Any) -> None:
-        self.steps = []
+        self.steps, self.goal_w = [], np.array(context.goal_w, float)
         self.planner.reset(context)
 
     def plan(self, observation: Any, privileged: Any = None) -> Any:
@@ -86,7 +87,8 @@ class FlightRecorder:
         return plan
 
 
-def write_bag(path: str | Path, steps: list[Step], obstacles: list) -> Path:
+def write_bag(path: str | Path, steps: list[Step], obstacles: list, goal_w: np.ndarray
+              ) -> Path:
     """Write one flight's MCAP file (see the module docstring); returns its path."""
     from mcap.writer import Writer
 
@@ -113,12 +115,14 @@ def write_bag(path: str | Path, steps: list[Step], obstacles: list) -> Path:
         put("/tf_static", 0.0, M.tf_message([M.transform(0.0, M.BASE, M.OPTICAL, np.zeros(3),
                                                          M.OPTICAL_IN_BASE_XYZW)]))
         put("/pilot/obstacles", 0.0, M.obstacle_markers(obstacles))
+        put("/goal_pose", 0.0, M.pose_stamped(0.0, goal_w))
         for s in steps:
             t = s.time_s
-            put("/camera/depth/image_rect_raw", t, M.image(t, s.depth_m))
+            # odometry first: a reader in log-time order has the pose before the frame
             put("/odom", t, M.odometry(t, s.position_w, s.rotation_wb, s.velocity_b))
             put("/tf", t, M.tf_message([M.transform(t, M.MAP, M.BASE, s.position_w,
                                                     M.quaternion_xyzw(s.rotation_wb))]))
+            put("/camera/depth/image_rect_raw", t, M.image(t, s.depth_m))
             put("/pilot/trajectory", t, M.path(t, s.path_w))
             put("/pilot/control_points", t, M.path(t, s.control_points_w))
         writer.finish()

@@ -21,7 +21,9 @@ What each topic carries (:data:`TOPICS`):
   ``map``, segment by segment (pose ``i·(m+1) + j`` is control point j of segment i; the
   segment duration is the horizon over the segment count; orientation identity);
 - ``/pilot/obstacles`` ``visualization_msgs/msg/MarkerArray``: the arena's obstacles
-  (``CYLINDER`` along its axis, ``CUBE`` yawed), once at t = 0.
+  (``CYLINDER`` along its axis, ``CUBE`` yawed), once at t = 0;
+- ``/goal_pose`` ``geometry_msgs/msg/PoseStamped``: the goal in ``map``, once at t = 0 (what
+  ``pilot ros2 --replay`` gives the node as its goal).
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ TOPICS = {
     "/pilot/trajectory": "nav_msgs/msg/Path",
     "/pilot/control_points": "nav_msgs/msg/Path",
     "/pilot/obstacles": "visualization_msgs/msg/MarkerArray",
+    "/goal_pose": "geometry_msgs/msg/PoseStamped",
 }
 MAP, BASE, OPTICAL = "map", "base_link", "camera_depth_optical_frame"
 #: base_link → optical frame (x, y, z, w): optical z along body x, x along −y, y along −z
@@ -135,6 +138,10 @@ def transform(t_s: float, parent: str, child: str, translation, rotation_xyzw):
 
 def tf_message(transforms: list) -> Any:
     return _t("tf2_msgs/msg/TFMessage")(transforms=transforms)
+
+
+def pose_stamped(t_s: float, position_w):
+    return _t("geometry_msgs/msg/PoseStamped")(header=header(t_s, MAP), pose=_pose(position_w))
 
 
 def path(t_s: float, positions_w: np.ndarray):

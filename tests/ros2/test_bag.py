@@ -9,9 +9,9 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from pilot.cli import main
-from pilot.deploy.ros2 import messages as M
 from pilot.errors import MissingDependencyError, require_ros2
 from pilot.eval.montecarlo import EvaluateConfig, evaluate
+from pilot.ros2 import messages as M
 from pilot.world import make_arena
 
 
@@ -49,7 +49,8 @@ def test_the_bag_holds_each_planning_step_on_every_topic(recorded):
     _, log, path = recorded
     counts = Counter(topic for topic, _ in _decoded(path))
     steps = len(log.plan_index)
-    assert counts == {**{t: steps for t in M.TOPICS}, "/tf_static": 1, "/pilot/obstacles": 1}
+    assert counts == {**{t: steps for t in M.TOPICS}, "/tf_static": 1, "/pilot/obstacles": 1,
+                      "/goal_pose": 1}
 
 
 def test_odometry_and_depth_decode_to_what_the_vehicle_had(recorded):

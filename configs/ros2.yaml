@@ -1,0 +1,19 @@
+# pilot ros2 --config configs/ros2.yaml: every key is optional (these are the defaults).
+# See docs/deployment.md ("ROS 2") for the wiring to a RealSense, an odometry source and PX4.
+model: null            # an ONNX student; null: the shipped `planner` for `platform`
+planner: pilot
+platform: quadrotor
+limits: true           # project each plan into the vehicle's limits, as in simulation
+domain_id: 0           # ROS_DOMAIN_ID
+topics:
+  depth: /camera/depth/image_rect_raw        # sensor_msgs/Image, 16UC1 mm or 32FC1 m
+  odometry: /odom                            # nav_msgs/Odometry (pose in map, twist in base_link)
+  goal: /goal_pose                           # geometry_msgs/PoseStamped (in map)
+  trajectory: /pilot/trajectory              # nav_msgs/Path, every 0.1 s over the horizon
+  control_points: /pilot/control_points      # nav_msgs/Path, the Bézier control points
+  setpoint: /fmu/in/trajectory_setpoint      # px4_msgs/TrajectorySetpoint (NED)
+map_frame: map
+camera_rotation_xyzw: [-0.5, 0.5, -0.5, 0.5]  # the optical frame in base_link (the model's)
+odometry_timeout_s: 0.2   # older odometry at a frame's stamp: hold
+depth_scale_16uc1: 0.001  # metres per 16UC1 unit (RealSense: millimetres)
+setpoint_lookahead_s: 0.1

@@ -1,0 +1,188 @@
+"""ROS 2's message types on Cyclone DDS, without ROS: the IDL structs that ``rmw_cyclonedds``
+puts on the wire for the standard messages (``<pkg>::msg::dds_::<Type>_``, final
+extensibility, CDR), and ROS 2's topic naming (``rt/`` + the topic name).
+
+Only the types the node speaks: ``sensor_msgs/Image``, ``nav_msgs/Odometry``,
+``geometry_msgs/PoseStamped``, ``nav_msgs/Path`` and PX4's ``px4_msgs/TrajectorySetpoint``
+(what PX4's offboard mode takes over its micro-XRCE-DDS bridge: NED metres, m/s, m/s²,
+rad). Field for field the ``.msg`` definitions (ROS 2 Humble; px4_msgs of PX4 v1.14). No
+``from __future__ import annotations`` here: Cyclone resolves the field types at run time.
+"""
+
+
+from dataclasses import dataclass, field
+
+import cyclonedds.idl.annotations as annotate
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.types import array, float32, float64, int32, sequence, uint8, uint32, uint64
+
+
+def topic_name(ros_topic: str) -> str:
+    """The DDS topic of a ROS 2 topic (``/odom`` → ``rt/odom``)."""
+    return "rt/" + ros_topic.lstrip("/")
+
+
+@dataclass
+@annotate.final
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@dataclass
+@annotate.final
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time = field(default_factory=Time)
+    frame_id: str = ""
+
+
+@dataclass
+@annotate.final
+class Image(IdlStruct, typename="sensor_msgs::msg::dds_::Image_"):
+    header: Header = field(default_factory=Header)
+    height: uint32 = 0
+    width: uint32 = 0
+    encoding: str = ""
+    is_bigendian: uint8 = 0
+    step: uint32 = 0
+    data: sequence[uint8] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+@annotate.final
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+@annotate.final
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+    w: float64 = 1.0
+
+
+@dataclass
+@annotate.final
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point = field(default_factory=Point)
+    orientation: Quaternion = field(default_factory=Quaternion)
+
+
+@dataclass
+@annotate.final
+class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    header: Header = field(default_factory=Header)
+    pose: Pose = field(default_factory=Pose)
+
+
+@dataclass
+@annotate.final
+class PoseWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
+    pose: Pose = field(default_factory=Pose)
+    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@dataclass
+@annotate.final
+class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
+    linear: Vector3 = field(default_factory=Vector3)
+    angular: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass
+@annotate.final
+class TwistWithCovariance(IdlStruct,
+                          typename="geometry_msgs::msg::dds_::TwistWithCovariance_"):
+    twist: Twist = field(default_factory=Twist)
+    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@dataclass
+@annotate.final
+class Odometry(IdlStruct, typename="nav_msgs::msg::dds_::Odometry_"):
+    header: Header = field(default_factory=Header)
+    child_frame_id: str = ""
+    pose: PoseWithCovariance = field(default_factory=PoseWithCovariance)
+    twist: TwistWithCovariance = field(default_factory=TwistWithCovariance)
+
+
+@dataclass
+@annotate.final
+class Path(IdlStruct, typename="nav_msgs::msg::dds_::Path_"):
+    header: Header = field(default_factory=Header)
+    poses: sequence[PoseStamped] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class TrajectorySetpoint(IdlStruct, typename="px4_msgs::msg::dds_::TrajectorySetpoint_"):
+    timestamp: uint64 = 0  # µs
+    position: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)  # NED, m
+    velocity: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)  # NED, m/s
+    acceleration: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)  # m/s²
+    jerk: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)  # m/s³
+    yaw: float32 = 0.0  # rad, from north, clockwise
+    yawspeed: float32 = 0.0  # rad/s
+
+
+def stamp_s(time: Time) -> float:
+    return time.sec + 1e-9 * time.nanosec
+
+
+def to_time(t_s: float) -> Time:
+    ns = round(t_s * 1e9)
+    return Time(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def path_cdr(stamp: Time, frame_id: str, positions) -> bytes:
+    """A ``nav_msgs/Path`` of poses at ``positions`` (float[N, 3], identity orientation,
+    each stamped as the path) in CDR (XCDR1, little-endian, with its encapsulation): the
+    bytes ``Path(...).serialize()`` gives, ~20× faster (``struct``, no per-field
+    interpretation)."""
+    import struct
+
+    name = frame_id.encode() + b"\0"
+    out = bytearray(b"\x00\x01\x00\x00")
+
+    def align(n: int) -> None:
+        out.extend(b"\0" * (-(len(out) - 4) % n))
+
+    def header() -> None:
+        align(4)
+        out.extend(struct.pack("<iII", stamp.sec, stamp.nanosec, len(name)))
+        out.extend(name)
+
+    header()
+    align(4)
+    out.extend(struct.pack("<I", len(positions)))
+    for p in positions:
+        header()
+        align(8)
+        out.extend(struct.pack("<7d", float(p[0]), float(p[1]), float(p[2]), 0.0, 0.0, 0.0,
+                               1.0))
+    return bytes(out)
+
+
+class SerializedPath(Path):
+    """A ``Path`` whose CDR is made by :func:`path_cdr` (what the node writes)."""
+
+    def __init__(self, stamp: Time, frame_id: str, positions) -> None:
+        super().__init__(Header(stamp, frame_id), [])
+        self._cdr = path_cdr(stamp, frame_id, positions)
+
+    def serialize(self, buffer=None, endianness=None, use_version_2=None) -> bytes:
+        if use_version_2:
+            raise ValueError("SerializedPath holds XCDR1 (ROS 2's representation) only")
+        return self._cdr

@@ -1,0 +1,334 @@
+"""``pilot ros2``: the student as a ROS 2-compatible node over Cyclone DDS (no ROS install).
+
+It speaks ROS 2's own types and topic naming (:mod:`.dds`), so ``rmw_cyclonedds`` nodes on
+the same domain talk to it. Per depth frame (the planning rate is the camera's):
+
+1. take the newest odometry and goal; build the student's observation: the depth image in
+   metres (``32FC1``, or ``16UC1`` millimetres × ``depth_scale_16uc1``), resampled to the
+   model's resolution by nearest pixel centres; the pose and the body-frame twist from
+   ``nav_msgs/Odometry`` (REP 105: pose in ``map``, twist in ``base_link``); the goal from
+   the last ``geometry_msgs/PoseStamped`` (in ``map``);
+2. plan with :class:`pilot.planners.student.StudentPlanner` — ``pilot.deploy.Runtime``
+   (onnxruntime) plus, with ``limits``, the same dynamic-limits projection as in simulation —
+   so the node's plan is the simulator's on the same inputs;
+3. publish the plan as ``nav_msgs/Path`` (every 0.1 s over the horizon, ``map``), its Bézier
+   control points as a second ``nav_msgs/Path`` (pose i·(m+1)+j: point j of segment i), and
+   a PX4 ``TrajectorySetpoint`` ``setpoint_lookahead_s`` ahead on the plan (NED: north = our
+   y, east = our x, down = −z; yaw toward the planned position 1 s ahead, as in simulation).
+
+Inputs that cannot be planned from — no goal yet, no odometry within
+``odometry_timeout_s`` of the frame's stamp (stamps, not wall clock: a replayed bag behaves
+as the flight did), an image of another encoding, non-finite odometry, or one the runtime
+refuses — are counted (``counts``), logged (the first of each kind, then every 100th) and
+answered with a hold: a setpoint at the last known position, zero velocity and
+acceleration. NaN depth pixels are read as no return and counted by the runtime, as in
+simulation. The model expects its camera at the body origin, along the body's x; the YAML's
+``camera_rotation_xyzw`` must be that (the optical frame in ``base_link``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections import Counter
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pilot.errors import ConfigError, PilotError
+from pilot.ros2 import dds
+from pilot.validation import read_config
+
+LOG = logging.getLogger("pilot.ros2")
+TOPICS = {"depth": "/camera/depth/image_rect_raw", "odometry": "/odom", "goal": "/goal_pose",
+          "trajectory": "/pilot/trajectory", "control_points": "/pilot/control_points",
+          "setpoint": "/fmu/in/trajectory_setpoint"}
+OPTICAL_IN_BASE_XYZW = (-0.5, 0.5, -0.5, 0.5)
+PATH_STEP_S = 0.1
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """The node's settings (one YAML file; every key optional).
+
+    Attributes:
+        model: an ONNX export of a student; None: the shipped ``planner`` for ``platform``.
+        planner, platform: the student (``pilot``, ``pilot-paper``, ``pilot-s``, …) and
+            its platform.
+        limits: project the plan into the vehicle's limits, as in simulation.
+        domain_id: the DDS domain (ROS_DOMAIN_ID).
+        topics: ROS topic names by role (:data:`TOPICS`).
+        map_frame: the frame of the published plans and of the goal.
+        camera_rotation_xyzw: the optical frame in ``base_link`` (must be the model's).
+        odometry_timeout_s: odometry older than this at a frame's stamp is stale (a hold).
+        depth_scale_16uc1: metres per unit of a ``16UC1`` image (RealSense: 0.001).
+        setpoint_lookahead_s: where on the plan the setpoint is taken (s after the frame).
+    """
+
+    model: str | None = None
+    planner: str = "pilot"
+    platform: str = "quadrotor"
+    limits: bool = True
+    domain_id: int = 0
+    topics: dict[str, str] = field(default_factory=lambda: dict(TOPICS))
+    map_frame: str = "map"
+    camera_rotation_xyzw: tuple[float, ...] = OPTICAL_IN_BASE_XYZW
+    odometry_timeout_s: float = 0.2
+    depth_scale_16uc1: float = 0.001
+    setpoint_lookahead_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        unknown = set(self.topics) - set(TOPICS)
+        if unknown:
+            raise ConfigError(f"ros2 config: unknown topic role {sorted(unknown)[0]!r} "
+                              f"(known: {', '.join(TOPICS)})")
+        object.__setattr__(self, "topics", {**TOPICS, **self.topics})
+        q = np.asarray(self.camera_rotation_xyzw, float)
+        if q.shape != (4,) or abs(abs(float(q @ np.asarray(OPTICAL_IN_BASE_XYZW))) - 1) > 1e-3:
+            raise ConfigError(f"ros2 config: camera_rotation_xyzw {q.tolist()} is not the "
+                              f"model's camera (optical frame along base_link x: "
+                              f"{list(OPTICAL_IN_BASE_XYZW)})")
+        for name in ("odometry_timeout_s", "depth_scale_16uc1"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"ros2 config: {name} must be a positive number, got "
+                                  f"{value!r}")
+
+    @classmethod
+    def load(cls, path: str | Path | None, **overrides: Any) -> NodeConfig:
+        """The YAML file's settings (None: the defaults), ``overrides`` that are not None
+        applied."""
+        names = {f.name for f in fields(cls)}
+        data = (read_config(path, "ros2 config", names, overrides) if path is not None
+                else {k: v for k, v in overrides.items() if v is not None})
+        if "camera_rotation_xyzw" in data:
+            data["camera_rotation_xyzw"] = tuple(data["camera_rotation_xyzw"])
+        try:
+            return cls(**data)
+        except TypeError as err:
+            raise ConfigError(f"{path}: {err}") from None
+
+
+def rotation_from_xyzw(q) -> np.ndarray:
+    """float[3, 3] of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def depth_metres(image: dds.Image, shape: tuple[int, int], scale_16uc1: float) -> np.ndarray:
+    """float32[h, w] metres from a ``32FC1`` or ``16UC1`` image, nearest-resampled to
+    ``shape``; PilotError for another encoding or a size that does not match its data."""
+    kinds = {"32FC1": "f4", "16UC1": "u2"}
+    if image.encoding not in kinds:
+        raise PilotError(f"depth encoding {image.encoding!r} (expected 32FC1 or 16UC1)")
+    dtype = np.dtype(kinds[image.encoding]).newbyteorder(">" if image.is_bigendian else "<")
+    raw = np.frombuffer(bytes(image.data), dtype=dtype)
+    if raw.size != image.height * image.width or image.step != image.width * dtype.itemsize:
+        raise PilotError(f"depth image {image.height}×{image.width} (step {image.step}) "
+                         f"holds {len(image.data)} bytes")
+    depth = raw.reshape(image.height, image.width)
+    if (image.height, image.width) != tuple(shape):
+        rows = ((np.arange(shape[0]) + 0.5) * image.height / shape[0]).astype(int)
+        cols = ((np.arange(shape[1]) + 0.5) * image.width / shape[1]).astype(int)
+        depth = depth[np.ix_(rows, cols)]
+    out = depth.astype(np.float32)
+    return out * np.float32(scale_16uc1) if image.encoding == "16UC1" else out
+
+
+def _vec(v) -> np.ndarray:
+    return np.array([v.x, v.y, v.z], float)
+
+
+class PilotNode:
+    """The planning core of ``pilot ros2``: :meth:`plan` maps the latest messages to the
+    node's outputs (no DDS), :meth:`attach` and :meth:`spin_once` move them over DDS."""
+
+    def __init__(self, config: NodeConfig) -> None:
+        from pilot.geometry.bezier import BezierBasis
+        from pilot.planners import make
+
+        self.config = config
+        options = {"limits": config.limits}
+        if config.model is not None:
+            options["checkpoint"] = config.model
+        self.planner = make(config.planner, **options)
+        c = self.planner.config
+        if c["platform"] != config.platform:
+            raise ConfigError(f"{config.model}: a {c['platform']} model, not "
+                              f"{config.platform}")
+        self.basis = BezierBasis(c["degree"], c["segments"], c["segment_duration_s"],
+                                 c["plan_dim"])
+        self.shape = (c["depth_height"], c["depth_width"])
+        # the published samples of a plan, as maps from its stacked control points
+        b = self.basis
+        self._path_map = b.sampling_matrix(np.arange(0.0, b.horizon + 1e-9, PATH_STEP_S))
+        lookahead = np.array([min(config.setpoint_lookahead_s, b.horizon)])
+        self._setpoint_maps = [b.sampling_matrix(lookahead, d) for d in (0, 1, 2)]
+        self._ahead_map = b.sampling_matrix(np.array([min(1.0, b.horizon)]))
+        self.odometry: dds.Odometry | None = None
+        self.goal_w: np.ndarray | None = None
+        self.counts: Counter[str] = Counter()
+        self.latency_s: list[float] = []
+        self._writers: dict[str, Any] = {}
+
+    # -- planning (no DDS) --------------------------------------------------------------------
+
+    def set_goal(self, goal: dds.PoseStamped) -> None:
+        """A new goal (in ``map``) starts a new flight: the planner's history is reset."""
+        from pilot.planners.base import EpisodeContext
+        from pilot.vehicles import make_vehicle
+        from pilot.world import Bounds
+
+        goal_w = _vec(goal.pose.position)
+        if self.goal_w is not None and np.array_equal(goal_w, self.goal_w):
+            return
+        vehicle = make_vehicle(self.config.platform)
+        big = (-1e4, 1e4)  # the planner keeps no bounds of its own onboard
+        self.planner.reset(EpisodeContext(
+            platform=self.config.platform, goal_w=goal_w, bounds=Bounds(big, big, big),
+            basis=self.basis, max_speed=vehicle.max_speed,
+            max_acceleration=vehicle.max_acceleration,
+            min_speed=getattr(vehicle.config, "min_speed", 0.0), planning_period_s=0.1,
+            vehicle_radius_m=0.0, rng=np.random.default_rng(0)))
+        self.goal_w = goal_w
+
+    def observation(self, image: dds.Image):
+        """The student's observation at ``image``'s stamp, or PilotError saying why not."""
+        from pilot.planners.base import Observation
+
+        if self.goal_w is None:
+            raise PilotError("no goal yet")
+        odom, t = self.odometry, dds.stamp_s(image.header.stamp)
+        if odom is None or t - dds.stamp_s(odom.header.stamp) > self.config.odometry_timeout_s:
+            raise PilotError("no odometry within "
+                             f"{self.config.odometry_timeout_s:g} s of the frame")
+        p = _vec(odom.pose.pose.position)
+        o = odom.pose.pose.orientation
+        r_wb = rotation_from_xyzw([o.x, o.y, o.z, o.w])
+        v_b = _vec(odom.twist.twist.linear)
+        if not (np.isfinite(p).all() and np.isfinite(r_wb).all() and np.isfinite(v_b).all()):
+            raise PilotError("non-finite odometry")
+        depth = depth_metres(image, self.shape, self.config.depth_scale_16uc1)
+        return Observation(t, depth[None], v_b, np.zeros(3), r_wb.T @ (self.goal_w - p), p,
+                           r_wb)
+
+    def plan(self, image: dds.Image) -> tuple[Any, dds.TrajectorySetpoint, dds.Path | None,
+                                              dds.Path | None]:
+        """(outcome, setpoint, trajectory path, control-point path) for one frame; outcome
+        is the plan, or the reason for a hold (paths None)."""
+        try:
+            observation = self.observation(image)
+            plan = self.planner.plan(observation)
+        except PilotError as err:
+            return self._hold(str(err), image)
+        stamp, frame, n = image.header.stamp, self.config.map_frame, self.basis.dim
+        u = plan.trajectory.control_points.reshape(-1)
+        altitude = observation.position_w[2]
+        path = dds.SerializedPath(stamp, frame,
+                                  _lift((self._path_map @ u).reshape(-1, n), altitude))
+        points = dds.SerializedPath(stamp, frame, _lift(u.reshape(-1, n), altitude))
+        return plan, self._setpoint(u, observation, stamp), path, points
+
+    def _hold(self, why: str, image: dds.Image):
+        first = self.counts[why] == 0
+        self.counts[why] += 1
+        if first or self.counts[why] % 100 == 0:
+            LOG.warning("hold (%s), %d so far", why, self.counts[why])
+        p = (_vec(self.odometry.pose.pose.position) if self.odometry is not None
+             else np.zeros(3))
+        setpoint = dds.TrajectorySetpoint(
+            timestamp=round(dds.stamp_s(image.header.stamp) * 1e6),
+            position=_ned(p).tolist(), yaw=float("nan"))
+        return why, setpoint, None, None
+
+    def _setpoint(self, u: np.ndarray, observation, stamp) -> dds.TrajectorySetpoint:
+        """The plan's state ``setpoint_lookahead_s`` ahead, in NED; yaw toward the planned
+        position 1 s ahead."""
+        p, v, a = (m @ u for m in self._setpoint_maps)
+        if self.basis.dim == 2:  # the fixed-wing's plan is horizontal, at its altitude
+            p, v, a = np.append(p, observation.position_w[2]), np.append(v, 0), np.append(a, 0)
+        ahead = self._ahead_map @ u - observation.position_w[:self.basis.dim]
+        yaw_enu = math.atan2(ahead[1], ahead[0])
+        return dds.TrajectorySetpoint(
+            timestamp=round(dds.stamp_s(stamp) * 1e6), position=_ned(p).tolist(),
+            velocity=_ned(v).tolist(), acceleration=_ned(a).tolist(),
+            yaw=float(math.remainder(math.pi / 2 - yaw_enu, 2 * math.pi)),
+            yawspeed=float("nan"))
+
+    # -- DDS ---------------------------------------------------------------------------------
+
+    def attach(self, participant=None) -> None:
+        """Create this node's readers and writers (on ``participant``, or a new one on the
+        configured domain)."""
+        from cyclonedds.core import Policy, Qos
+        from cyclonedds.domain import DomainParticipant
+        from cyclonedds.pub import DataWriter
+        from cyclonedds.sub import DataReader
+        from cyclonedds.topic import Topic
+        from cyclonedds.util import duration
+
+        self.participant = participant or DomainParticipant(self.config.domain_id)
+        sensor = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(1))
+        reliable = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)),
+                       Policy.History.KeepLast(1))
+        t = self.config.topics
+
+        def topic(role: str, kind):
+            return Topic(self.participant, dds.topic_name(t[role]), kind)
+
+        self._depth = DataReader(self.participant, topic("depth", dds.Image), qos=sensor)
+        self._odom = DataReader(self.participant, topic("odometry", dds.Odometry), qos=sensor)
+        self._goal = DataReader(self.participant, topic("goal", dds.PoseStamped), qos=reliable)
+        self._writers = {
+            "trajectory": DataWriter(self.participant, topic("trajectory", dds.Path),
+                                     qos=reliable),
+            "control_points": DataWriter(self.participant, topic("control_points", dds.Path),
+                                         qos=reliable),
+            "setpoint": DataWriter(self.participant,
+                                   topic("setpoint", dds.TrajectorySetpoint), qos=sensor)}
+
+    def take_inputs(self) -> int:
+        """Take the goal and odometry that arrived; returns how many messages."""
+        goals, odometry = self._goal.take(N=16), self._odom.take()
+        for goal in goals:
+            self.set_goal(goal)
+        if odometry:
+            self.odometry = odometry[-1]
+        return len(goals) + len(odometry)
+
+    def spin_once(self, timeout_s: float = 1.0) -> bool:
+        """Wait up to ``timeout_s`` for a depth frame and answer it; False if none came."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            images = self._depth.take()
+            if images:
+                break
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.0005)
+        arrived = time.perf_counter()
+        self.take_inputs()
+        _, setpoint, path, points = self.plan(images[-1])
+        if path is not None:
+            self._writers["trajectory"].write(path)
+            self._writers["control_points"].write(points)
+        self._writers["setpoint"].write(setpoint)
+        self.latency_s.append(time.perf_counter() - arrived)
+        return True
+
+
+def _lift(points: np.ndarray, altitude: float) -> np.ndarray:
+    p = np.asarray(points, float)
+    if p.shape[-1] == 3:
+        return p
+    return np.concatenate([p, np.full((*p.shape[:-1], 1), altitude)], axis=-1)
+
+
+def _ned(v: np.ndarray) -> np.ndarray:
+    """Our map frame (x forward taken as east, y as north, z up) to PX4's NED."""
+    return np.array([v[1], v[0], -v[2]], float)

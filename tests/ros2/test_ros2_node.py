@@ -1,0 +1,221 @@
+"""pilot ros2: the node's messages are ROS 2's on the wire, a recorded flight replayed over
+DDS on loopback gives the simulator's plans, and bad inputs are counted holds."""
+
+import os
+
+os.environ["CYCLONEDDS_URI"] = (  # all traffic on loopback, before any participant exists
+    "<CycloneDDS><Domain><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto"
+    "</ParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain>"
+    "</CycloneDDS>")
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from pilot.cli import main
+from pilot.errors import ConfigError
+from pilot.eval.montecarlo import EvaluateConfig, evaluate
+from pilot.planners import make
+from pilot.planners.base import Observation
+from pilot.ros2 import dds
+from pilot.ros2 import messages as M
+from pilot.ros2.node import NodeConfig, PilotNode, depth_metres
+from pilot.ros2.replay import bag_inputs, replay
+
+DOMAIN = 37  # away from a developer's ROS 2 default of 0
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ros2") / "rec"
+    evaluate(EvaluateConfig(planner="pilot", arena="dense", trials=1, seed=1000, out=str(out),
+                            progress=False, record=True))
+    return out / "bags" / "1000.mcap"
+
+
+def _expected(bag, limits: bool):
+    """The student's plans on the bag's inputs, decoded here with rosbags and scipy (not the
+    node's code): control points float[N, 3] per frame, in map."""
+    from mcap.reader import make_reader
+
+    store, goal, odom, plans = M.typestore(), None, None, []
+    planner = make("pilot", limits=limits)
+    node_for_context = PilotNode(NodeConfig(limits=limits))
+    with open(bag, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            m = store.deserialize_cdr(message.data, schema.name)
+            if channel.topic == "/goal_pose":
+                goal = np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z])
+                node_for_context.set_goal(dds.PoseStamped(pose=dds.Pose(dds.Point(*goal))))
+                planner.reset(node_for_context.planner.context)
+            elif channel.topic == "/odom":
+                odom = m
+            elif channel.topic == "/camera/depth/image_rect_raw":
+                q = odom.pose.pose.orientation
+                r_wb = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+                p = np.array([odom.pose.pose.position.x, odom.pose.pose.position.y,
+                              odom.pose.pose.position.z])
+                v = odom.twist.twist.linear
+                depth = np.frombuffer(m.data.tobytes(), "<f4").reshape(m.height, m.width)
+                t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                o = Observation(t, depth[None], np.array([v.x, v.y, v.z]), np.zeros(3),
+                                r_wb.T @ (goal - p), p, r_wb)
+                plans.append(planner.plan(o).trajectory.control_points.reshape(-1, 3))
+    return plans
+
+
+def _points(path: dds.Path) -> np.ndarray:
+    return np.array([[s.pose.position.x, s.pose.position.y, s.pose.position.z]
+                     for s in path.poses])
+
+
+@pytest.mark.parametrize("limits", [True, False])
+def test_a_replayed_flight_over_loopback_gives_the_simulators_plans(bag, limits):
+    result = replay(bag, NodeConfig(domain_id=DOMAIN, limits=limits))
+    expected = _expected(bag, limits)
+    assert result.frames == result.plans == len(expected) > 50 and result.holds == {}
+    assert len(result.outputs) == len(expected)
+    for got, want in zip(result.outputs, expected, strict=True):
+        np.testing.assert_allclose(_points(got), want, atol=1e-6)
+
+
+def test_without_limits_the_node_publishes_the_runtime_step_in_the_map_frame(bag):
+    from pilot.deploy import Runtime
+    from pilot.models import shipped_files
+
+    node = PilotNode(NodeConfig(limits=False))
+    runtime = Runtime(shipped_files("pilot")["onnx"])
+    for role, message in bag_inputs(bag)[:40]:
+        if role == "goal":
+            node.set_goal(message)
+            runtime.reset()
+        elif role == "odometry":
+            node.odometry = message
+        else:
+            o = node.observation(message)
+            out = runtime.step(o.depth_m[-1], o.velocity_h, o.goal_h)
+            _, _, _, points = node.plan(message)
+            want = (out @ o.rotation_wh.T + o.position_w).reshape(-1, 3)
+            np.testing.assert_allclose(_decode_path(points), want, atol=1e-9)
+
+
+def _decode_path(path) -> np.ndarray:
+    return _points(dds.Path.deserialize(path.serialize()))
+
+
+def _rosbags(name: str, **fields):
+    return M.typestore().types[name](**fields)
+
+
+def test_the_dds_structs_serialize_as_the_standard_definitions():
+    """Byte for byte the CDR of rosbags' ROS 2 Humble messages (what rmw_cyclonedds puts on
+    the wire for the same definitions)."""
+    t = 12.25
+    image = dds.Image(dds.Header(dds.to_time(t), M.OPTICAL), 2, 3, "32FC1", 0, 12,
+                      bytes(range(24)))
+    theirs = M.image(t, np.frombuffer(bytes(range(24)), "<f4").reshape(2, 3))
+    assert image.serialize() == M.serialize(theirs)
+    rotation = Rotation.from_euler("xyz", [0.1, -0.2, 0.7]).as_matrix()
+    q = M.quaternion_xyzw(rotation)
+    odom = dds.Odometry(dds.Header(dds.to_time(t), M.MAP), M.BASE, dds.PoseWithCovariance(
+        dds.Pose(dds.Point(1.0, 2.0, 3.0), dds.Quaternion(*q))), dds.TwistWithCovariance(
+        dds.Twist(dds.Vector3(0.5, -0.1, 0.2))))
+    assert odom.serialize() == M.serialize(M.odometry(t, [1, 2, 3], rotation, [0.5, -0.1, 0.2]))
+    positions = np.array([[0.0, 1.0, 2.0], [3.0, 4.0, 5.5]])
+    assert dds.SerializedPath(dds.to_time(t), M.MAP, positions).serialize() == \
+        M.serialize(M.path(t, positions))
+    goal = dds.PoseStamped(dds.Header(dds.to_time(t), M.MAP), dds.Pose(dds.Point(20, 0, 1.5)))
+    assert goal.serialize() == M.serialize(M.pose_stamped(t, [20, 0, 1.5]))
+
+
+def test_the_setpoint_is_px4s_trajectory_setpoint():
+    from rosbags.typesys import get_types_from_msg
+
+    msg = ("uint64 timestamp\nfloat32[3] position\nfloat32[3] velocity\n"
+           "float32[3] acceleration\nfloat32[3] jerk\nfloat32 yaw\nfloat32 yawspeed\n")
+    store = M.typestore()
+    name = "px4_msgs/msg/TrajectorySetpoint"
+    if name not in store.types:
+        store.register(get_types_from_msg(msg, name))
+    ours = dds.TrajectorySetpoint(timestamp=123, position=[1, 2, 3], velocity=[4, 5, 6],
+                                  yaw=0.5, yawspeed=float("nan"))
+    f32 = np.array
+    theirs = store.types[name](timestamp=123, position=f32([1, 2, 3], np.float32),
+                               velocity=f32([4, 5, 6], np.float32),
+                               acceleration=np.zeros(3, np.float32),
+                               jerk=np.zeros(3, np.float32), yaw=0.5, yawspeed=float("nan"))
+    assert ours.serialize() == bytes(store.serialize_cdr(theirs, name))
+
+
+def _image(t=1.0, encoding="32FC1", shape=(64, 112), value=3.0):
+    dtype = {"32FC1": "<f4", "16UC1": "<u2"}[encoding]
+    data = np.full(shape, value, dtype=dtype)
+    return dds.Image(dds.Header(dds.to_time(t), M.OPTICAL), shape[0], shape[1], encoding, 0,
+                     shape[1] * data.itemsize, data.tobytes())
+
+
+def _odom(t=1.0, p=(0.0, 0.0, 1.5), q=(0.0, 0.0, 0.0, 1.0)):
+    return dds.Odometry(dds.Header(dds.to_time(t), M.MAP), M.BASE,
+                        dds.PoseWithCovariance(dds.Pose(dds.Point(*p), dds.Quaternion(*q))))
+
+
+def test_inputs_that_cannot_be_planned_from_are_counted_holds():
+    node = PilotNode(NodeConfig())
+    why, setpoint, path, _ = node.plan(_image())
+    assert why == "no goal yet" and path is None
+    node.set_goal(dds.PoseStamped(pose=dds.Pose(dds.Point(20.0, 0.0, 1.5))))
+    node.odometry = _odom(t=0.5, p=(1.0, 2.0, 1.5))
+    why, setpoint, path, _ = node.plan(_image(t=1.0))
+    assert why.startswith("no odometry within 0.2 s") and path is None
+    assert list(setpoint.position) == pytest.approx([2.0, 1.0, -1.5])  # NED: hold here
+    assert list(setpoint.velocity) == [0.0, 0.0, 0.0]
+    node.odometry = _odom(t=1.0)
+    assert node.plan(_image(encoding="32FC1"))[2] is not None
+    assert node.plan(_image(t=1.05, encoding="16UC1", value=3000))[2] is not None
+    bad = _image(t=1.1)
+    bad.encoding = "rgb8"
+    assert node.plan(bad)[0].startswith("depth encoding 'rgb8'")
+    node.odometry = _odom(t=1.1, p=(float("nan"), 0.0, 1.5))
+    assert node.plan(_image(t=1.1))[0] == "non-finite odometry"
+    assert sum(node.counts.values()) == 4
+
+
+def test_a_16uc1_realsense_frame_is_millimetres_resampled_to_the_model():
+    frame = np.arange(480 * 848, dtype=np.uint16).reshape(480, 848) % 7000
+    image = dds.Image(dds.Header(), 480, 848, "16UC1", 0, 848 * 2, frame.tobytes())
+    depth = depth_metres(image, (64, 112), 0.001)
+    rows = ((np.arange(64) + 0.5) * 480 / 64).astype(int)
+    cols = ((np.arange(112) + 0.5) * 848 / 112).astype(int)
+    np.testing.assert_allclose(depth, frame[np.ix_(rows, cols)] * 0.001, rtol=1e-6)
+    assert depth.dtype == np.float32
+
+
+def test_a_nan_depth_pixel_is_read_as_no_return_and_counted():
+    node = PilotNode(NodeConfig())
+    node.set_goal(dds.PoseStamped(pose=dds.Pose(dds.Point(20.0, 0.0, 1.5))))
+    node.odometry = _odom()
+    image = _image(value=float("nan"))
+    assert node.plan(image)[2] is not None
+    assert node.planner.network.last_nonfinite_pixels == 64 * 112
+
+
+def test_the_config_is_checked(tmp_path):
+    with pytest.raises(ConfigError, match="camera_rotation_xyzw"):
+        NodeConfig(camera_rotation_xyzw=(0.0, 0.0, 0.0, 1.0))
+    with pytest.raises(ConfigError, match="unknown topic role 'lidar'"):
+        NodeConfig(topics={"lidar": "/scan"})
+    path = tmp_path / "ros2.yaml"
+    path.write_text("odometry_timout_s: 0.5\n")
+    with pytest.raises(ConfigError, match="odometry_timout_s"):
+        NodeConfig.load(path)
+    assert NodeConfig.load("configs/ros2.yaml") == NodeConfig()
+
+
+def test_replaying_what_is_no_bag_is_one_line(capsys, tmp_path):
+    (tmp_path / "x.mcap").write_bytes(b"not an mcap file")
+    assert main(["ros2", "--replay", str(tmp_path / "x.mcap")]) == 2
+    err = capsys.readouterr().err
+    assert "not a readable MCAP flight" in err and err.count("\n") == 1
+    assert main(["ros2", "--replay", str(tmp_path / "missing.mcap")]) == 2
+    assert "no such bag" in capsys.readouterr().err
