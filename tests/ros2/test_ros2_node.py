@@ -219,3 +219,21 @@ def test_replaying_what_is_no_bag_is_one_line(capsys, tmp_path):
     assert "not a readable MCAP flight" in err and err.count("\n") == 1
     assert main(["ros2", "--replay", str(tmp_path / "missing.mcap")]) == 2
     assert "no such bag" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("frame, encoding, shape, itemsize", [
+    ("camera_depth_optical_frame", "16UC1", (480, 848), 2), ("c", "32FC1", (64, 112), 4),
+    ("", "16UC1", (3, 5), 2)])
+def test_the_fast_image_reader_equals_cyclonedds_generic_one(frame, encoding, shape, itemsize):
+    from cyclonedds.idl import IdlStruct
+
+    rng = np.random.default_rng(1)
+    data = rng.integers(0, 256, shape[0] * shape[1] * itemsize, dtype=np.uint8).tobytes()
+    image = dds.Image(dds.Header(dds.Time(-3, 999_999_999), frame), shape[0], shape[1],
+                      encoding, 0, shape[1] * itemsize, data)
+    raw = image.serialize()
+    fast, generic = dds.Image.deserialize(raw), IdlStruct.deserialize.__func__(dds.Image, raw)
+    assert fast.data == bytes(generic.data) == data
+    assert (fast.header, fast.height, fast.width, fast.encoding, fast.is_bigendian,
+            fast.step) == (generic.header, generic.height, generic.width, generic.encoding,
+                           generic.is_bigendian, generic.step)

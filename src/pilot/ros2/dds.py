@@ -47,6 +47,43 @@ class Image(IdlStruct, typename="sensor_msgs::msg::dds_::Image_"):
     step: uint32 = 0
     data: sequence[uint8] = field(default_factory=list)
 
+    @classmethod
+    def deserialize(cls, data: bytes, has_header: bool = True, use_version_2=None) -> "Image":
+        """Little-endian CDR (what ROS 2 sends) read with ``struct``, ``data`` kept as
+        ``bytes`` (cyclonedds' generic reader builds a list of ints: 16 ms for a 848×480
+        ``16UC1`` frame, against ~0.05 ms here); anything else goes to the generic one."""
+        import struct
+
+        if not has_header or use_version_2 or data[:2] != b"\x00\x01":
+            return super().deserialize(data, has_header=has_header,
+                                       use_version_2=use_version_2)
+        view, at = memoryview(data)[4:], 0
+
+        def u32() -> int:
+            nonlocal at
+            at += -at % 4
+            (value,) = struct.unpack_from("<I", view, at)
+            at += 4
+            return value
+
+        def string() -> str:
+            nonlocal at
+            n = u32()
+            text = bytes(view[at:at + n - 1]).decode()
+            at += n
+            return text
+
+        sec, nanosec = u32(), u32()
+        frame = string()
+        height, width = u32(), u32()
+        encoding = string()
+        bigendian = view[at]
+        at += 1
+        step, size = u32(), u32()
+        return cls(Header(Time(struct.unpack("<i", struct.pack("<I", sec))[0], nanosec),
+                          frame), height, width, encoding, bigendian, step,
+                   bytes(view[at:at + size]))
+
 
 @dataclass
 @annotate.final

@@ -92,6 +92,7 @@ class ReplayResult:
     holds: dict[str, int]
     latency_ms_median: float
     outputs: list[dds.Path] = field(default_factory=list)
+    latency_s: list[float] = field(default_factory=list)  # per frame, arrival → published
 
 
 def replay(path: str | Path, config: NodeConfig, timeout_s: float = 5.0) -> ReplayResult:
@@ -140,7 +141,7 @@ def replay(path: str | Path, config: NodeConfig, timeout_s: float = 5.0) -> Repl
         time.sleep(0.005)
     latency = float(np.median(node.latency_s)) * 1e3 if node.latency_s else float("nan")
     return ReplayResult(frames, frames - sum(node.counts.values()), dict(node.counts),
-                        latency, outputs)
+                        latency, outputs, list(node.latency_s))
 
 
 def _wait_matched(writers, reader, timeout_s: float) -> None:
