@@ -85,6 +85,7 @@ def main() -> None:
         evaluate(EvaluateConfig(planner="pilot", arena="dense", trials=1, seed=1000,
                                 out=f"{tmp}/rec", progress=False, record=True))
         bag = Path(tmp) / "rec" / "bags" / "1000.mcap"
+        runtime_steps_ms(bag), replay(bag, NodeConfig(domain_id=38))  # warm-up, discarded
         runtime_ms = runtime_steps_ms(bag)
         runs = {f"limits_{'on' if limits else 'off'}": timed_replay(bag, limits, runtime_ms)
                 for limits in (False, True)}

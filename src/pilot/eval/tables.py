@@ -512,6 +512,30 @@ def table_bench_baselines(root: Path = ROOT) -> str:
     return _table(("step", "median (ms)", "p95 (ms)", "× student"), rows)
 
 
+def table_bench_ros2(root: Path = ROOT) -> str:
+    """What the ROS 2 node adds to the student's step (benchmarks/bench_ros2.py)."""
+    d = load_benchmark("bench_ros2", root)
+    rows = [[f"`limits={'true' if key == 'limits_on' else 'false'}`", str(r["frames"]),
+             sig(r["latency_ms_median"]), sig(r["latency_ms_p95"]),
+             sig(d["runtime_step_ms_median"]), f"**{sig(r['added_to_runtime_step_ms_median'])}**"]
+            for key, r in d["runs"].items()]
+    rows += [[f"decoding one {name} image (before arrival)", "-", sig(ms), "-", "-", "-"]
+             for name, ms in d["image_decode_ms_median"].items()]
+    return _table(("node setting", "frames", "arrival → published, median (ms)", "p95 (ms)",
+                   "`Runtime.step` alone, median (ms)", "added (ms)"), rows)
+
+
+def table_ros2_topics(root: Path = ROOT) -> str:
+    """The node's topics (:data:`pilot.ros2.node.TOPIC_SPECS`, the defaults of
+    :data:`pilot.ros2.node.TOPICS`)."""
+    from pilot.ros2.node import TOPIC_SPECS, TOPICS
+
+    rows = [[("in: " if role in ("depth", "odometry", "goal") else "out: ") +
+             role.replace("_", " "), f"`{TOPICS[role]}`", *TOPIC_SPECS[role]]
+            for role in TOPICS]
+    return _table(("role", "topic (default)", "type", "QoS", "frame"), rows)
+
+
 def table_bench_startup(root: Path = ROOT) -> str:
     d = load_benchmark("bench_startup", root)
     rows = [[f"`{statement}`", f"{r['s_median']:.2f}", str(r["pilot_modules"]),
@@ -627,6 +651,8 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "bench_train": table_bench_train,
     "bench_latency": table_bench_latency,
     "bench_startup": table_bench_startup,
+    "bench_ros2": table_bench_ros2,
+    "ros2_topics": table_ros2_topics,
     "bench_baselines": table_bench_baselines,
     "bench_startup_step": table_bench_startup_step,
     "arenas": table_arenas,

@@ -46,6 +46,19 @@ LOG = logging.getLogger("pilot.ros2")
 TOPICS = {"depth": "/camera/depth/image_rect_raw", "odometry": "/odom", "goal": "/goal_pose",
           "trajectory": "/pilot/trajectory", "control_points": "/pilot/control_points",
           "setpoint": "/fmu/in/trajectory_setpoint"}
+#: role → (type, QoS, frame) of each topic, as the node reads and writes it
+TOPIC_SPECS = {
+    "depth": ("`sensor_msgs/msg/Image`, `16UC1` mm or `32FC1` m", "best effort, depth 1",
+              "`camera_depth_optical_frame`"),
+    "odometry": ("`nav_msgs/msg/Odometry`", "best effort, depth 1",
+                 "pose in `map`, twist in `base_link` (REP 105)"),
+    "goal": ("`geometry_msgs/msg/PoseStamped`", "reliable", "`map`"),
+    "trajectory": ("`nav_msgs/msg/Path`, every 0.1 s over the plan", "reliable", "`map`"),
+    "control_points": ("`nav_msgs/msg/Path`: pose i·(m+1) + j is Bézier point j of "
+                       "segment i", "reliable", "`map`"),
+    "setpoint": ("`px4_msgs/msg/TrajectorySetpoint` (position, velocity, acceleration, yaw)",
+                 "best effort", "PX4's NED"),
+}
 OPTICAL_IN_BASE_XYZW = (-0.5, 0.5, -0.5, 0.5)
 PATH_STEP_S = 0.1
 

@@ -20,8 +20,7 @@ from pilot.errors import ConfigError
 from pilot.ros2 import dds
 from pilot.ros2.node import NodeConfig, PilotNode
 
-INPUT_TOPICS = {"/goal_pose": "goal", "/odom": "odometry",
-                "/camera/depth/image_rect_raw": "depth"}
+INPUT_ROLES = ("goal", "odometry", "depth")
 
 
 def _time(t) -> dds.Time:
@@ -60,8 +59,13 @@ def to_dds(role: str, m: Any) -> Any:
     return dds.PoseStamped(_header(m.header), _pose(m.pose))
 
 
-def bag_inputs(path: str | Path) -> list[tuple[str, Any]]:
-    """(role, DDS message) of a bag's goal, odometry and depth, in log-time order."""
+def bag_inputs(path: str | Path, topics: dict[str, str] | None = None
+               ) -> list[tuple[str, Any]]:
+    """(role, DDS message) of a bag's goal, odometry and depth, in log-time order, read on
+    ``topics`` (role → topic; default the node's: :data:`pilot.ros2.node.TOPICS`)."""
+    from pilot.ros2.node import TOPICS
+
+    by_topic = {(topics or TOPICS)[role]: role for role in INPUT_ROLES}
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
 
@@ -71,8 +75,8 @@ def bag_inputs(path: str | Path) -> list[tuple[str, Any]]:
     try:
         with open(path, "rb") as f:
             for schema, channel, message in make_reader(f).iter_messages(
-                    topics=list(INPUT_TOPICS), log_time_order=True):
-                role = INPUT_TOPICS[channel.topic]
+                    topics=list(by_topic), log_time_order=True):
+                role = by_topic[channel.topic]
                 out.append((role, to_dds(role, store.deserialize_cdr(message.data,
                                                                      schema.name))))
     except FileNotFoundError:
@@ -80,8 +84,9 @@ def bag_inputs(path: str | Path) -> list[tuple[str, Any]]:
     except (McapError, OSError, ValueError, KeyError) as err:
         raise ConfigError(f"{path}: not a readable MCAP flight ({type(err).__name__}: "
                           f"{err})") from None
+    depth = next(t for t, r in by_topic.items() if r == "depth")
     if not any(role == "depth" for role, _ in out):
-        raise ConfigError(f"{path}: holds no depth images on /camera/depth/image_rect_raw")
+        raise ConfigError(f"{path}: holds no depth images on {depth}")
     return out
 
 
@@ -105,7 +110,7 @@ def replay(path: str | Path, config: NodeConfig, timeout_s: float = 5.0) -> Repl
     from cyclonedds.topic import Topic
     from cyclonedds.util import duration
 
-    inputs = bag_inputs(path)
+    inputs = bag_inputs(path, config.topics)
     node = PilotNode(config)
     participant = DomainParticipant(config.domain_id)
     node.attach(participant)
