@@ -237,3 +237,54 @@ def test_the_fast_image_reader_equals_cyclonedds_generic_one(frame, encoding, sh
     assert (fast.header, fast.height, fast.width, fast.encoding, fast.is_bigendian,
             fast.step) == (generic.header, generic.height, generic.width, generic.encoding,
                            generic.is_bigendian, generic.step)
+
+
+def test_the_node_answers_a_ros2_publisher_and_stops_on_ctrl_c(bag):
+    """``pilot ros2`` in its own process: a participant here publishes a flight's goal,
+    odometry and depth; the node's control points come back; SIGINT ends it with 130."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from cyclonedds.util import duration
+
+    node = subprocess.Popen([sys.executable, "-m", "pilot.cli", "ros2", "--domain-id", "39"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ))
+    try:
+        bench = DomainParticipant(39)
+        qos = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(seconds=1)),
+                  Policy.History.KeepAll)
+        kinds = {"/goal_pose": dds.PoseStamped, "/odom": dds.Odometry,
+                 "/camera/depth/image_rect_raw": dds.Image}
+        writers = {t: DataWriter(bench, Topic(bench, dds.topic_name(t), k), qos=qos)
+                   for t, k in kinds.items()}
+        reader = DataReader(bench, Topic(bench, "rt/pilot/control_points", dds.Path), qos=qos)
+        deadline = time.monotonic() + 60
+        while not (all(w.get_matched_subscriptions() for w in writers.values())
+                   and reader.get_matched_publications()):
+            assert time.monotonic() < deadline and node.poll() is None, node.stderr.read()
+            time.sleep(0.05)
+        topic = {"goal": "/goal_pose", "odometry": "/odom",
+                 "depth": "/camera/depth/image_rect_raw"}
+        got = []
+        for role, message in bag_inputs(bag)[:9]:  # the goal, then 4 (odometry, frame) pairs
+            writers[topic[role]].write(message)
+            time.sleep(0.3)
+            got += reader.take(N=8)
+        deadline = time.monotonic() + 10
+        while len(got) < 4 and time.monotonic() < deadline:
+            got += reader.take(N=8)
+            time.sleep(0.05)
+        assert len(got) == 4 and all(len(p.poses) == 18 for p in got)
+    finally:
+        node.send_signal(signal.SIGINT)
+        _, err = node.communicate(timeout=30)
+    assert node.returncode == 130, err
+    assert err.strip().count("\n") == 0 and "interrupted" in err
