@@ -12,6 +12,8 @@ topics:
   trajectory: /pilot/trajectory              # nav_msgs/Path, every 0.1 s over the horizon
   control_points: /pilot/control_points      # nav_msgs/Path, the Bézier control points
   setpoint: /fmu/in/trajectory_setpoint      # px4_msgs/TrajectorySetpoint (NED)
+sensor_reliability: best_effort  # depth, odometry and setpoint QoS (ROS 2's sensor data)
+sensor_depth: 1
 map_frame: map
 camera_rotation_xyzw: [-0.5, 0.5, -0.5, 0.5]  # the optical frame in base_link (the model's)
 odometry_timeout_s: 0.2   # older odometry at a frame's stamp: hold

@@ -40,7 +40,7 @@ import numpy as np
 
 from pilot.errors import ConfigError, PilotError
 from pilot.ros2 import dds
-from pilot.validation import read_config
+from pilot.validation import check_choice, read_config
 
 LOG = logging.getLogger("pilot.ros2")
 TOPICS = {"depth": "/camera/depth/image_rect_raw", "odometry": "/odom", "goal": "/goal_pose",
@@ -74,6 +74,9 @@ class NodeConfig:
         limits: project the plan into the vehicle's limits, as in simulation.
         domain_id: the DDS domain (ROS_DOMAIN_ID).
         topics: ROS topic names by role (:data:`TOPICS`).
+        sensor_reliability, sensor_depth: the QoS of the depth and odometry subscriptions
+            and of the setpoint (ROS 2's sensor-data profile: ``best_effort``, depth 1);
+            the goal and the plans are ``reliable``, depth 1.
         map_frame: the frame of the published plans and of the goal.
         camera_rotation_xyzw: the optical frame in ``base_link`` (must be the model's).
         odometry_timeout_s: odometry older than this at a frame's stamp is stale (a hold).
@@ -87,6 +90,8 @@ class NodeConfig:
     limits: bool = True
     domain_id: int = 0
     topics: dict[str, str] = field(default_factory=lambda: dict(TOPICS))
+    sensor_reliability: str = "best_effort"
+    sensor_depth: int = 1
     map_frame: str = "map"
     camera_rotation_xyzw: tuple[float, ...] = OPTICAL_IN_BASE_XYZW
     odometry_timeout_s: float = 0.2
@@ -99,6 +104,12 @@ class NodeConfig:
             raise ConfigError(f"ros2 config: unknown topic role {sorted(unknown)[0]!r} "
                               f"(known: {', '.join(TOPICS)})")
         object.__setattr__(self, "topics", {**TOPICS, **self.topics})
+        check_choice(self.sensor_reliability, ("best_effort", "reliable"),
+                     "ros2 sensor_reliability")
+        if isinstance(self.sensor_depth, bool) or not isinstance(self.sensor_depth, int) or \
+                self.sensor_depth < 1:
+            raise ConfigError(f"ros2 config: sensor_depth must be a positive integer, got "
+                              f"{self.sensor_depth!r}")
         q = np.asarray(self.camera_rotation_xyzw, float)
         if q.shape != (4,) or abs(abs(float(q @ np.asarray(OPTICAL_IN_BASE_XYZW))) - 1) > 1e-3:
             raise ConfigError(f"ros2 config: camera_rotation_xyzw {q.tolist()} is not the "
@@ -286,9 +297,11 @@ class PilotNode:
         from cyclonedds.util import duration
 
         self.participant = participant or DomainParticipant(self.config.domain_id)
-        sensor = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(1))
-        reliable = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)),
-                       Policy.History.KeepLast(1))
+        reliable_policy = Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100))
+        sensor = Qos(reliable_policy if self.config.sensor_reliability == "reliable"
+                     else Policy.Reliability.BestEffort,
+                     Policy.History.KeepLast(self.config.sensor_depth))
+        reliable = Qos(reliable_policy, Policy.History.KeepLast(1))
         t = self.config.topics
 
         def topic(role: str, kind):
