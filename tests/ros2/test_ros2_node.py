@@ -206,7 +206,7 @@ def test_the_config_is_checked(tmp_path):
     with pytest.raises(ConfigError, match="unknown topic role 'lidar'"):
         NodeConfig(topics={"lidar": "/scan"})
     path = tmp_path / "ros2.yaml"
-    with pytest.raises(ConfigError, match="unknown ros2 sensor_reliability .fast."):
+    with pytest.raises(ConfigError, match="unknown ros2 sensor_reliability 'fast'"):
         NodeConfig(sensor_reliability="fast")
     path.write_text("odometry_timout_s: 0.5\n")
     with pytest.raises(ConfigError, match="odometry_timout_s"):
