@@ -19,3 +19,4 @@ camera_rotation_xyzw: [-0.5, 0.5, -0.5, 0.5]  # the optical frame in base_link (
 odometry_timeout_s: 0.2   # older odometry at a frame's stamp: hold
 depth_scale_16uc1: 0.001  # metres per 16UC1 unit (RealSense: millimetres)
 setpoint_lookahead_s: 0.1
+planning_period_s: 0.1    # plan at the model's 10 Hz; frames in between are dropped

@@ -290,3 +290,12 @@ def test_the_node_answers_a_ros2_publisher_and_stops_on_ctrl_c(bag):
         _, err = node.communicate(timeout=30)
     assert node.returncode == 130, err
     assert err.strip().count("\n") == 0 and "interrupted" in err
+
+
+def test_a_30_fps_camera_is_planned_on_at_10_hz():
+    node = PilotNode(NodeConfig())
+    stamps = np.arange(0, 1.0, 1 / 30)
+    planned = [t for t in stamps if node.due(float(t))]
+    np.testing.assert_allclose(np.diff(planned), 0.1, atol=1 / 30 + 1e-9)
+    assert len(planned) == 10
+    assert node.due(0.0)  # the clock went back: a new recording, planned at once

@@ -82,6 +82,9 @@ class NodeConfig:
         odometry_timeout_s: odometry older than this at a frame's stamp is stale (a hold).
         depth_scale_16uc1: metres per unit of a ``16UC1`` image (RealSense: 0.001).
         setpoint_lookahead_s: where on the plan the setpoint is taken (s after the frame).
+        planning_period_s: the node plans on the first frame at least this long (by stamp)
+            after the last one it planned on, and drops those in between (``skipped``): the
+            student's history of k frames spans k × 0.1 s in training.
     """
 
     model: str | None = None
@@ -97,6 +100,7 @@ class NodeConfig:
     odometry_timeout_s: float = 0.2
     depth_scale_16uc1: float = 0.001
     setpoint_lookahead_s: float = 0.1
+    planning_period_s: float = 0.1
 
     def __post_init__(self) -> None:
         unknown = set(self.topics) - set(TOPICS)
@@ -115,7 +119,7 @@ class NodeConfig:
             raise ConfigError(f"ros2 config: camera_rotation_xyzw {q.tolist()} is not the "
                               f"model's camera (optical frame along base_link x: "
                               f"{list(OPTICAL_IN_BASE_XYZW)})")
-        for name in ("odometry_timeout_s", "depth_scale_16uc1"):
+        for name in ("odometry_timeout_s", "depth_scale_16uc1", "planning_period_s"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"ros2 config: {name} must be a positive number, got "
@@ -197,6 +201,8 @@ class PilotNode:
         self.odometry: dds.Odometry | None = None
         self.goal_w: np.ndarray | None = None
         self.counts: Counter[str] = Counter()
+        self.skipped = 0  # frames within the planning period of the last planned one
+        self._last_planned_s: float | None = None
         self.latency_s: list[float] = []
         self._writers: dict[str, Any] = {}
 
@@ -211,6 +217,7 @@ class PilotNode:
         goal_w = _vec(goal.pose.position)
         if self.goal_w is not None and np.array_equal(goal_w, self.goal_w):
             return
+        self._last_planned_s = None
         vehicle = make_vehicle(self.config.platform)
         big = (-1e4, 1e4)  # the planner keeps no bounds of its own onboard
         self.planner.reset(EpisodeContext(
@@ -318,6 +325,15 @@ class PilotNode:
             "setpoint": DataWriter(self.participant,
                                    topic("setpoint", dds.TrajectorySetpoint), qos=sensor)}
 
+    def due(self, t_s: float) -> bool:
+        """Whether a frame stamped ``t_s`` is planned on (``planning_period_s`` since the last
+        planned one, or the clock went back: a new recording); if so it becomes the last."""
+        last = self._last_planned_s
+        if last is not None and 0.0 <= t_s - last < self.config.planning_period_s - 1e-3:
+            return False
+        self._last_planned_s = t_s
+        return True
+
     def take_inputs(self) -> int:
         """Take the goal and odometry that arrived; returns how many messages."""
         goals, odometry = self._goal.take(N=16), self._odom.take()
@@ -339,6 +355,9 @@ class PilotNode:
             time.sleep(0.0005)
         arrived = time.perf_counter()
         self.take_inputs()
+        if not self.due(dds.stamp_s(images[-1].header.stamp)):
+            self.skipped += 1
+            return True
         _, setpoint, path, points = self.plan(images[-1])
         if path is not None:
             self._writers["trajectory"].write(path)
