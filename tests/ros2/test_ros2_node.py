@@ -34,14 +34,18 @@ def bag(tmp_path_factory):
     return out / "bags" / "1000.mcap"
 
 
-def _expected(bag, limits: bool):
+def _expected(bag, limits: bool, platform: str = "quadrotor"):
     """The student's plans on the bag's inputs, decoded here with rosbags and scipy (not the
-    node's code): control points float[N, 3] per frame, in map."""
+    node's code): control points float[N, 3] per frame, in map (a 2-D plan at the
+    vehicle's altitude)."""
     from mcap.reader import make_reader
 
+    from pilot.models import shipped_files
+
     store, goal, odom, plans = M.typestore(), None, None, []
-    planner = make("pilot", limits=limits)
-    node_for_context = PilotNode(NodeConfig(limits=limits))
+    planner = make("pilot", limits=limits,
+                   checkpoint=str(shipped_files("pilot", platform)["onnx"]))
+    node_for_context = PilotNode(NodeConfig(limits=limits, platform=platform))
     with open(bag, "rb") as f:
         for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
             m = store.deserialize_cdr(message.data, schema.name)
@@ -61,7 +65,11 @@ def _expected(bag, limits: bool):
                 t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
                 o = Observation(t, depth[None], np.array([v.x, v.y, v.z]), np.zeros(3),
                                 r_wb.T @ (goal - p), p, r_wb)
-                plans.append(planner.plan(o).trajectory.control_points.reshape(-1, 3))
+                points = planner.plan(o).trajectory.control_points
+                points = points.reshape(-1, points.shape[-1])
+                if points.shape[1] == 2:
+                    points = np.column_stack([points, np.full(len(points), p[2])])
+                plans.append(points)
     return plans
 
 
@@ -76,6 +84,18 @@ def test_a_replayed_flight_over_loopback_gives_the_simulators_plans(bag, limits)
     expected = _expected(bag, limits)
     assert result.frames == result.plans == len(expected) > 50 and result.holds == {}
     assert len(result.outputs) == len(expected)
+    for got, want in zip(result.outputs, expected, strict=True):
+        np.testing.assert_allclose(_points(got), want, atol=1e-6)
+
+
+def test_a_fixed_wing_flight_replays_to_the_simulators_plans(tmp_path):
+    out = tmp_path / "fw"
+    evaluate(EvaluateConfig(planner="pilot", platform="fixedwing", arena="sparse", trials=1,
+                            seed=1000, out=str(out), progress=False, record=True))
+    bag = out / "bags" / "1000.mcap"
+    result = replay(bag, NodeConfig(domain_id=DOMAIN, platform="fixedwing"))
+    expected = _expected(bag, True, "fixedwing")
+    assert result.frames == result.plans == len(result.outputs) == len(expected) > 50
     for got, want in zip(result.outputs, expected, strict=True):
         np.testing.assert_allclose(_points(got), want, atol=1e-6)
 

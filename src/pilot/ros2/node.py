@@ -178,13 +178,20 @@ class PilotNode:
 
     def __init__(self, config: NodeConfig) -> None:
         from pilot.geometry.bezier import BezierBasis
+        from pilot.models import SHIPPED, shipped_files
         from pilot.planners import make
 
+        students = {name for _, name in SHIPPED}
+
         self.config = config
-        options = {"limits": config.limits}
-        if config.model is not None:
-            options["checkpoint"] = config.model
-        self.planner = make(config.planner, **options)
+        model = config.model
+        if model is None:  # the shipped model of this platform
+            files = shipped_files(config.planner, config.platform)
+            if files is None or config.planner not in students:
+                raise ConfigError(f"ros2: no shipped student {config.planner!r} for the "
+                                  f"{config.platform}; give one with --model FILE.onnx")
+            model = str(files["onnx"])
+        self.planner = make(config.planner, checkpoint=model, limits=config.limits)
         c = self.planner.config
         if c["platform"] != config.platform:
             raise ConfigError(f"{config.model}: a {c['platform']} model, not "
