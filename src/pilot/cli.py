@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pilot.errors import ConfigError, PilotError, require_torch
+from pilot.errors import ConfigError, PilotError, require_ros2, require_torch
 from pilot.rollout.train_rl import RLConfig
 from pilot.sim import EpisodeConfig
 from pilot.world import PLATFORMS, Arena, make_arena
@@ -185,13 +185,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 
 def _cmd_ros2(args: argparse.Namespace) -> int:
-    from pilot.errors import MissingDependencyError
-
-    try:
-        import cyclonedds  # noqa: F401
-    except ImportError:
-        raise MissingDependencyError("pilot ros2 needs cyclonedds, which the core install "
-                                     "leaves out: pip install 'pilot-uav[ros2]'") from None
+    require_ros2("pilot ros2")
     from pilot.ros2.node import NodeConfig, PilotNode
 
     config = NodeConfig.load(args.config, model=args.model, planner=args.planner,

@@ -53,11 +53,12 @@ def require_torch(what: str):
 
 
 def require_ros2(what: str) -> None:
-    """Check that the ``[ros2]`` extra (mcap, rosbags) is installed, or
+    """Check that the ``[ros2]`` extra (cyclonedds, mcap, rosbags) is installed, or
     :class:`MissingDependencyError` naming ``what`` needs it."""
     import importlib.util
 
-    missing = [m for m in ("mcap", "rosbags") if importlib.util.find_spec(m) is None]
+    missing = [m for m in ("cyclonedds", "mcap", "rosbags")
+               if importlib.util.find_spec(m) is None]
     if missing:
         raise MissingDependencyError(f"{what} needs {', '.join(missing)}, which the core "
                                      f"install leaves out: pip install 'pilot-uav[ros2]'")

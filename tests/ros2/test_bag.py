@@ -137,3 +137,14 @@ def test_without_the_extra_record_is_one_line(monkeypatch, capsys, tmp_path):
                  "--record", "--out", str(tmp_path / "x")]) == 2
     assert "needs rosbags" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_without_the_extra_pilot_ros2_is_one_line(monkeypatch, capsys):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "cyclonedds" else real(name, *a))
+    assert main(["ros2", "--replay", "x.mcap"]) == 2
+    err = capsys.readouterr().err
+    assert "pilot ros2 needs cyclonedds" in err and "pilot-uav[ros2]" in err
