@@ -3,7 +3,8 @@
 model: null            # an ONNX student; null: the shipped `planner` for `platform`
 planner: pilot
 platform: quadrotor
-limits: true           # project each plan into the vehicle's limits, as in simulation
+limits: false          # true: also project each plan into the limits, as the simulated
+                       # student does by default (~0.6 ms more a frame)
 domain_id: 0           # ROS_DOMAIN_ID
 topics:
   depth: /camera/depth/image_rect_raw        # sensor_msgs/Image, 16UC1 mm or 32FC1 m

@@ -9,8 +9,8 @@ the same domain talk to it. Per depth frame (the planning rate is the camera's):
    ``nav_msgs/Odometry`` (REP 105: pose in ``map``, twist in ``base_link``); the goal from
    the last ``geometry_msgs/PoseStamped`` (in ``map``);
 2. plan with :class:`pilot.planners.student.StudentPlanner` — ``pilot.deploy.Runtime``
-   (onnxruntime) plus, with ``limits``, the same dynamic-limits projection as in simulation —
-   so the node's plan is the simulator's on the same inputs;
+   (onnxruntime) and, with ``limits: true``, the same dynamic-limits projection as the
+   simulated student's default — so the node's plan is the simulator's on the same inputs;
 3. publish the plan as ``nav_msgs/Path`` (every 0.1 s over the horizon, ``map``), its Bézier
    control points as a second ``nav_msgs/Path`` (pose i·(m+1)+j: point j of segment i), and
    a PX4 ``TrajectorySetpoint`` ``setpoint_lookahead_s`` ahead on the plan (NED: north = our
@@ -71,7 +71,9 @@ class NodeConfig:
         model: an ONNX export of a student; None: the shipped ``planner`` for ``platform``.
         planner, platform: the student (``pilot``, ``pilot-paper``, ``pilot-s``, …) and
             its platform.
-        limits: project the plan into the vehicle's limits, as in simulation.
+        limits: also project each plan into the vehicle's limits, as the simulated
+            student does by default (off: the node's plan is ``Runtime.step``'s, in the map
+            frame; on: ~0.6 ms more a frame, a small QP — docs/deployment.md).
         domain_id: the DDS domain (ROS_DOMAIN_ID).
         topics: ROS topic names by role (:data:`TOPICS`).
         sensor_reliability, sensor_depth: the QoS of the depth and odometry subscriptions
@@ -90,7 +92,7 @@ class NodeConfig:
     model: str | None = None
     planner: str = "pilot"
     platform: str = "quadrotor"
-    limits: bool = True
+    limits: bool = False
     domain_id: int = 0
     topics: dict[str, str] = field(default_factory=lambda: dict(TOPICS))
     sensor_reliability: str = "best_effort"
