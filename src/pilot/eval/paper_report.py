@@ -453,11 +453,12 @@ def tables(run: Run, parts: Sequence[str]) -> dict[str, tuple[str, str]]:
 
 
 def _walls(run: Run) -> str:
-    rows = [[f"`{k}`", f"{v['wall_s']:.0f}", v["started_utc"]]
-            for k, v in sorted(run.walls.items())]
+    rows = [[f"`{k}`", f"{v['wall_s']:.0f}", v["started_utc"],
+             f"{v['load_average_at_start'][0]:.2f}"] for k, v in sorted(run.walls.items())]
     total = sum(v["wall_s"] for v in run.walls.values())
-    rows.append(["total", f"{total:.0f} ({total / 60:.1f} min)", ""])
-    return _markdown(("cell", "wall (s)", "started (UTC)"), rows)
+    rows.append(["total", f"{total:.0f} ({total / 60:.1f} min)", "", ""])
+    return _markdown(("cell", "wall (s)", "started (UTC)", "load average (1 min) at start"),
+                     rows)
 
 
 def report_markdown(run: Run, parts: Sequence[str], rendered: dict[str, tuple[str, str]],
