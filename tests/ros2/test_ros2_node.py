@@ -94,7 +94,7 @@ def test_a_fixed_wing_flight_replays_to_the_simulators_plans(tmp_path):
                             seed=1000, out=str(out), progress=False, record=True))
     bag = out / "bags" / "1000.mcap"
     result = replay(bag, NodeConfig(domain_id=DOMAIN, platform="fixedwing"))
-    expected = _expected(bag, True, "fixedwing")
+    expected = _expected(bag, False, "fixedwing")  # the node's default: no projection
     assert result.frames == result.plans == len(result.outputs) == len(expected) > 50
     for got, want in zip(result.outputs, expected, strict=True):
         np.testing.assert_allclose(_points(got), want, atol=1e-6)
