@@ -233,7 +233,8 @@ class PilotNode:
             platform=self.config.platform, goal_w=goal_w, bounds=Bounds(big, big, big),
             basis=self.basis, max_speed=vehicle.max_speed,
             max_acceleration=vehicle.max_acceleration,
-            min_speed=getattr(vehicle.config, "min_speed", 0.0), planning_period_s=0.1,
+            min_speed=getattr(vehicle.config, "min_speed", 0.0),
+            planning_period_s=self.config.planning_period_s,
             vehicle_radius_m=0.0, rng=np.random.default_rng(0)))
         self.goal_w = goal_w
 
