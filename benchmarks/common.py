@@ -10,15 +10,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+from pilot.eval.paper import cpu_model
 
 
 def machine() -> dict:

@@ -17,6 +17,8 @@ import sys
 import time
 from pathlib import Path
 
+from pilot.eval.paper import cpu_model
+
 ROOT = Path(__file__).resolve().parents[1]
 QUADROTOR = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap")
 FIXEDWING = ("sparse", "moderate", "dense")
@@ -60,14 +62,6 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
 }
 
 
-def cpu() -> str:
-    """The machine's CPU model (the runs of this project moved between Intel and AMD VMs)."""
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            return line.split(":", 1)[1].strip()
-    return "unknown"
-
-
 def refresh(label: str, arenas: tuple[str, ...], workers: int = 2) -> None:
     args, platform, default = RUNS[label]
     directory = label.removesuffix("-fixedwing")
@@ -88,7 +82,7 @@ def refresh(label: str, arenas: tuple[str, ...], workers: int = 2) -> None:
         path = ROOT / "results" / "machine.json"
         machine = json.loads(path.read_text())
         machine["runs"][f"{directory}/{platform}_{arena}"] = {
-            "wall_s": round(wall, 1), "commit": commit, "cpu": cpu(),
+            "wall_s": round(wall, 1), "commit": commit, "cpu": cpu_model(),
             "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
             "load_average_at_start": [round(x, 2) for x in load]}
         path.write_text(json.dumps(machine, indent=1) + "\n")

@@ -199,7 +199,8 @@ def _version(package: str) -> str | None:
         return None
 
 
-def _cpu() -> str:
+def cpu_model() -> str:
+    """The CPU's model name (/proc/cpuinfo), as every recorded run names its machine."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
@@ -221,7 +222,7 @@ def _commit() -> str | None:
 
 def machine() -> dict[str, Any]:
     """The machine and the versions a run used."""
-    return {"cpu": _cpu(), "cores": os.cpu_count(), "python": _platform.python_version(),
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "python": _platform.python_version(),
             "system": f"{_platform.system()} {_platform.release()}", "commit": _commit(),
             "versions": {p: _version(p) for p in ("pilot-uav", "numpy", "scipy", "osqp",
                                                   "onnxruntime", "numba", "torch")}}

@@ -19,8 +19,6 @@ import numpy as np
 
 from pilot.ros2 import messages as M
 
-PATH_STEP_S = 0.1  # the planned trajectory's sampling on /pilot/trajectory
-
 
 @dataclass
 class Step:
@@ -36,13 +34,6 @@ class Step:
     velocity_b: np.ndarray
     path_w: np.ndarray
     control_points_w: np.ndarray
-
-
-def _lift(points: np.ndarray, altitude: float) -> np.ndarray:
-    """2-D plans (the fixed-wing) at the vehicle's altitude."""
-    if points.shape[-1] == 3:
-        return points
-    return np.concatenate([points, np.full((*points.shape[:-1], 1), altitude)], axis=-1)
 
 
 class FlightRecorder:
@@ -71,13 +62,13 @@ class FlightRecorder:
         altitude = float(observation.position_w[2])
         if plan.trajectory is not None:
             trajectory = plan.trajectory
-            times = np.arange(0.0, trajectory.horizon + 1e-9, PATH_STEP_S)
-            path = _lift(trajectory.position(times), altitude)
-            points = _lift(trajectory.control_points.reshape(-1, trajectory.basis.dim),
+            times = np.arange(0.0, trajectory.horizon + 1e-9, M.PATH_STEP_S)
+            path = M.lift(trajectory.position(times), altitude)
+            points = M.lift(trajectory.control_points.reshape(-1, trajectory.basis.dim),
                            altitude)
         else:
-            v = _lift(np.asarray(plan.velocity_command_w, float)[None], 0.0)[0]
-            path = observation.position_w + np.arange(0.0, 1.0 + 1e-9, PATH_STEP_S)[:, None] * v
+            v = M.lift(np.asarray(plan.velocity_command_w, float)[None], 0.0)[0]
+            path = observation.position_w + np.arange(0.0, 1.0 + 1e-9, M.PATH_STEP_S)[:, None] * v
             points = np.zeros((0, 3))
         self.steps.append(Step(float(observation.time_s),
                                np.array(observation.depth_m[-1], dtype=np.float32),

@@ -47,6 +47,16 @@ TOPICS = {
 MAP, BASE, OPTICAL = "map", "base_link", "camera_depth_optical_frame"
 #: base_link → optical frame (x, y, z, w): optical z along body x, x along −y, y along −z
 OPTICAL_IN_BASE_XYZW = (-0.5, 0.5, -0.5, 0.5)
+PATH_STEP_S = 0.1  # the planned trajectory's sampling on /pilot/trajectory (s)
+
+
+def lift(points: np.ndarray, altitude: float) -> np.ndarray:
+    """float[..., 3] points: 3-D ones as they are, 2-D ones (the fixed-wing's horizontal
+    plans) at ``altitude`` (m)."""
+    p = np.asarray(points, float)
+    if p.shape[-1] == 3:
+        return p
+    return np.concatenate([p, np.full((*p.shape[:-1], 1), altitude)], axis=-1)
 
 
 @cache

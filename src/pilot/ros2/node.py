@@ -40,6 +40,7 @@ import numpy as np
 
 from pilot.errors import ConfigError, PilotError
 from pilot.ros2 import dds
+from pilot.ros2.messages import OPTICAL_IN_BASE_XYZW, PATH_STEP_S, lift
 from pilot.validation import check_choice, read_config
 
 LOG = logging.getLogger("pilot.ros2")
@@ -59,8 +60,6 @@ TOPIC_SPECS = {
     "setpoint": ("`px4_msgs/msg/TrajectorySetpoint` (position, velocity, acceleration, yaw)",
                  "best effort", "PX4's NED"),
 }
-OPTICAL_IN_BASE_XYZW = (-0.5, 0.5, -0.5, 0.5)
-PATH_STEP_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -271,8 +270,8 @@ class PilotNode:
         u = plan.trajectory.control_points.reshape(-1)
         altitude = observation.position_w[2]
         path = dds.SerializedPath(stamp, frame,
-                                  _lift((self._path_map @ u).reshape(-1, n), altitude))
-        points = dds.SerializedPath(stamp, frame, _lift(u.reshape(-1, n), altitude))
+                                  lift((self._path_map @ u).reshape(-1, n), altitude))
+        points = dds.SerializedPath(stamp, frame, lift(u.reshape(-1, n), altitude))
         return plan, self._setpoint(u, observation, stamp), path, points
 
     def _hold(self, why: str, image: dds.Image):
@@ -375,13 +374,6 @@ class PilotNode:
         self._writers["setpoint"].write(setpoint)
         self.latency_s.append(time.perf_counter() - arrived)
         return True
-
-
-def _lift(points: np.ndarray, altitude: float) -> np.ndarray:
-    p = np.asarray(points, float)
-    if p.shape[-1] == 3:
-        return p
-    return np.concatenate([p, np.full((*p.shape[:-1], 1), altitude)], axis=-1)
 
 
 def _ned(v: np.ndarray) -> np.ndarray:
