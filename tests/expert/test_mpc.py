@@ -125,7 +125,7 @@ def test_all_mode_drops_only_halfspaces_that_cannot_bind():
         observation = episode.advance(straight.plan(observation))
     tight = {"obstacle_points": "all", "eps": 1e-7, "max_iter": 50000}
     pruned, full = make("expert", **tight), make("expert", **tight)
-    full._can_bind = lambda p0, p_bar, points: np.ones((len(p_bar), len(points)), bool)
+    full._can_bind = lambda p0, v0, p_bar, points: np.ones((len(p_bar), len(points)), bool)
     plans = []
     for planner in (pruned, full):
         planner.reset(episode.context())

@@ -202,7 +202,7 @@ class MPCExpert(Planner):
             targets = np.clip(ahead, self.bounds_lo, self.bounds_hi) - p0
             goal = targets[-1] + p0
         p_bar = self._linearisation_points(p0, v0, goal, previous)
-        normals, offsets = self._halfspaces(p0, p_bar)
+        normals, offsets = self._halfspaces(p0, v0, p_bar)
         v1 = v0 + a0 * basis.segment_duration / (basis.degree - 1)
         headings = self._headings(v1) if self.min_speed > 0 else None
         qp = self._qp
@@ -317,7 +317,7 @@ class MPCExpert(Planner):
             duals[start:start + size] = np.pad(shifted, (0, size - len(shifted)))
         return y
 
-    def _halfspaces(self, p0: np.ndarray, p_bar: np.ndarray):
+    def _halfspaces(self, p0: np.ndarray, v0: np.ndarray, p_bar: np.ndarray):
         """Normals float[H, K, n] and offsets float[H, K] of the obstacle half-spaces."""
         cfg, n, H = self.config, self.dim, len(self.sample_times)
         if self.tree is None:
@@ -335,7 +335,7 @@ class MPCExpert(Planner):
         else:
             in_range = self.cloud[np.array(
                 self.tree.query_ball_point(p0, cfg.perception_range_m), dtype=np.int64)]
-            used = self._can_bind(p0, p_bar, in_range)  # [H, k]
+            used = self._can_bind(p0, v0, p_bar, in_range)  # [H, k]
             counts = used.sum(axis=1)
             k = int(counts.max(initial=0))
             if self._qp is None or np.any(counts > self._qp.capacity):
@@ -357,19 +357,27 @@ class MPCExpert(Planner):
         offsets[:, :k] = np.where(used & (distance[..., 0] > 1e-9), rhs, -np.inf)
         return normals, offsets
 
-    def _can_bind(self, p0: np.ndarray, p_bar: np.ndarray, points: np.ndarray) -> np.ndarray:
+    def _can_bind(self, p0: np.ndarray, v0: np.ndarray, p_bar: np.ndarray,
+                  points: np.ndarray) -> np.ndarray:
         """bool[H, k]: which points' half-spaces (eq. 17 about p̄_i) some reachable sample
         position could violate. Every velocity control point lies in the velocity polytope,
         inside ‖v‖ ≤ v_max (v0 and v1 are projected into it), so sample i stays within
-        v_max·t_i of p0; a half-space that the whole ball satisfies with clearance d_s never
-        binds, its slack is 0 at the optimum, and dropping it leaves the QP's solution
-        unchanged (2 % + 5 cm of margin for OSQP's tolerance). The ``all`` mode keeps the
-        rest — every point in range that can matter."""
+        v_max·t_i of p0; every acceleration control point lies inside ‖a‖ ≤ a_max (a0 is
+        projected too), so it also stays within a_max·t_i²/2 of p0 + v0·t_i. A half-space
+        that either ball satisfies with clearance d_s never binds, its slack is 0 at the
+        optimum, and dropping it leaves the QP's solution unchanged (2 % + 5 cm of margin for
+        OSQP's tolerance). The ``all`` mode keeps the rest — every point in range that can
+        matter."""
+        ctx, t = self.context, self.sample_times
         delta = p_bar[:, None, :] - points  # [H, k, n]
-        distance = np.linalg.norm(delta, axis=-1)
-        along = np.einsum("hkn,kn->hk", delta, p0 - points) / np.maximum(distance, 1e-9)
-        reach = 1.02 * self.context.max_speed * self.sample_times + 0.05  # [H] (m)
-        return along < self.config.safety_distance_m + reach[:, None]
+        unit = delta / np.maximum(np.linalg.norm(delta, axis=-1, keepdims=True), 1e-9)
+        margin = self.config.safety_distance_m + 0.05
+        by_speed = np.einsum("hkn,kn->hk", unit, p0 - points) < (
+            margin + 1.02 * ctx.max_speed * t)[:, None]
+        coasting = p0 + t[:, None] * v0  # [H, n]
+        by_acceleration = np.einsum("hkn,hkn->hk", unit, coasting[:, None, :] - points) < (
+            margin + 1.02 * 0.5 * ctx.max_acceleration * t**2)[:, None]
+        return by_speed & by_acceleration
 
     def _headings(self, v1: np.ndarray) -> np.ndarray:
         """The heading along which ‖v‖ ≥ v_min is linearised, for each free velocity point:

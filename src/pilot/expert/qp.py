@@ -131,11 +131,11 @@ class ExpertQP:
             s_i = self.S[i * n:(i + 1) * n]
             support = np.flatnonzero(np.abs(s_i).sum(axis=0))
             self._obs_support.append(support)
-            for k in range(self.capacity[i]):
-                r = row + self.slot_start[i] + k
-                obs_rows.append(np.full(len(support) + 1, r))
-                obs_cols.append(np.append(support, nu + self.slot_start[i] + k))
-                obs_values.append(np.append(typical @ s_i[:, support], 1.0))
+            slot = self.slot_start[i] + np.arange(self.capacity[i])  # [K_i]
+            obs_rows.append(np.repeat(row + slot, len(support) + 1))
+            obs_cols.append(np.column_stack([np.broadcast_to(support, (len(slot), len(support))),
+                                             nu + slot]).ravel())
+            obs_values.append(np.tile(np.append(typical @ s_i[:, support], 1.0), len(slot)))
         add("obs", np.concatenate(obs_rows), np.concatenate(obs_cols),
             np.concatenate(obs_values))
         add("slack", row + np.arange(self.ns), nu + np.arange(self.ns), np.ones(self.ns))

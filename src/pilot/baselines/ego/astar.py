@@ -57,16 +57,25 @@ class AStar:
 
 
 @numba.njit(cache=True)
-def _free(inflated, lo, res, centre, step, half, ix, iy, iz):
-    return query_one(inflated, lo, res, (ix - half) * step + centre[0],
-                     (iy - half) * step + centre[1], (iz - half) * step + centre[2]) == 0
+def _voxel_indices(lo, res, centre, step, half, pool, size, out):
+    """Each pool node's voxel index along one axis (-1: outside the grid): the index
+    ``query_one`` computes for the node's world coordinate, tabulated once per search."""
+    for i in range(pool):
+        v = math.floor(((i - half) * step + centre - lo) / res)
+        out[i] = v if 0 <= v < size else -1
 
 
 @numba.njit(cache=True)
 def _heuristic(ax, ay, az, bx, by, bz):
-    d = np.sort(np.array([abs(ax - bx), abs(ay - by), abs(az - bz)], dtype=np.float64))
-    return TIE_BREAKER * (math.sqrt(3.0) * d[0] + math.sqrt(2.0) * (d[1] - d[0])
-                          + (d[2] - d[1]))
+    """EGO's diagonal heuristic × the tie breaker, grid units."""
+    d0, d1, d2 = abs(ax - bx), abs(ay - by), abs(az - bz)
+    if d0 > d1:
+        d0, d1 = d1, d0
+    if d1 > d2:
+        d1, d2 = d2, d1
+    if d0 > d1:
+        d0, d1 = d1, d0
+    return TIE_BREAKER * (math.sqrt(3.0) * d0 + math.sqrt(2.0) * (d1 - d0) + (d2 - d1))
 
 
 @numba.njit(cache=True)
@@ -136,6 +145,12 @@ def _astar(inflated, lo, res, start, end, step, pool, max_expansions, stamp, g, 
     for c in (sx, sy, sz, ex, ey, ez):
         if c < 1 or c >= pool - 1:
             return 0, 0  # "ran out of pool"
+    vx = np.empty(pool, dtype=np.int64)
+    vy = np.empty(pool, dtype=np.int64)
+    vz = np.empty(pool, dtype=np.int64)
+    _voxel_indices(lo[0], res, centre[0], step, half, pool, inflated.shape[0], vx)
+    _voxel_indices(lo[1], res, centre[1], step, half, pool, inflated.shape[1], vy)
+    _voxel_indices(lo[2], res, centre[2], step, half, pool, inflated.shape[2], vz)
     start_id = (sx * pool + sy) * pool + sz
     end_id = (ex * pool + ey) * pool + ez
     seen[start_id] = stamp
@@ -181,7 +196,8 @@ def _astar(inflated, lo, res, start, end, step, pool, max_expansions, stamp, g, 
                     nb = (nx * pool + ny) * pool + nz
                     if closed[nb] == stamp:
                         continue
-                    if not _free(inflated, lo, res, centre, step, half, nx, ny, nz):
+                    if vx[nx] < 0 or vy[ny] < 0 or vz[nz] < 0 \
+                            or inflated[vx[nx], vy[ny], vz[nz]] != 0:
                         continue
                     tentative = g[node] + math.sqrt(dx * dx + dy * dy + dz * dz)
                     if seen[nb] != stamp:
