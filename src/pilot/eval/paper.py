@@ -47,6 +47,7 @@ import numpy as np
 from pilot.errors import ConfigError
 from pilot.eval.metrics import control_changes, heading_ratios
 from pilot.eval.montecarlo import EvaluateConfig, evaluate
+from pilot.parallel import shared_pool
 from pilot.sim.log import EpisodeLog
 
 QUADROTOR_ARENAS = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap")
@@ -364,7 +365,7 @@ def run(config: PaperConfig) -> Path:
     walls = _read_json(walls_path, "cell wall times") if walls_path.exists() else {}
     cells = config.cells()
     with tqdm(total=len(cells), desc="pilot paper", unit="cell",
-              disable=not config.progress) as bar:
+              disable=not config.progress) as bar, shared_pool(config.workers, config.executor):
         for cell in cells:
             row, platform, arena = cell
             directory = cell_dir(out, cell)
