@@ -236,8 +236,14 @@ def _events(s: dict | None) -> list[str]:
 
 
 EGO_RUNS = (("ego", "EGO-style (ours, Python)"),
-            ("ego-inflate2", "EGO-style, 2-voxel inflation"), PILOT_PAPER,
+            ("ego-inflate2", "EGO-style, 2-voxel inflation"),
+            ("ego-pool200", "EGO-style, A* pool 200 (±10 m)"),
+            ("ego-cap200k", "EGO-style, A* cap 200 000 expansions"), PILOT_PAPER,
             (STUDENT, "pilot (shipped)"))
+
+
+#: runs flown in some arenas only (the A* pool test is a Narrow Gap question)
+EGO_ARENAS = {"ego-pool200": ("narrow_gap",), "ego-cap200k": ("narrow_gap",)}
 
 
 def table_ego(root: Path = ROOT) -> str:
@@ -246,7 +252,8 @@ def table_ego(root: Path = ROOT) -> str:
     the paper's EGO-Planner (C++) and PILOT."""
     rows = []
     for a in QUADROTOR_ARENAS:
-        ours = [(label, load_summary(d, "quadrotor", a, root)) for d, label in EGO_RUNS]
+        ours = [(label, load_summary(d, "quadrotor", a, root)) for d, label in EGO_RUNS
+                if a in EGO_ARENAS.get(d, (a,))]
         rows += _paper_rows("quadrotor", a, ours, ("EGO-Planner", "PILOT"), interval=True,
                             extra=_events)
     return _table((*HEAD_CI, "collided / timed out / left", "emergency stops / trial",
