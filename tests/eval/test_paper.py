@@ -60,6 +60,17 @@ def test_a_toy_run_writes_the_parts_it_was_asked_for(toy):
     assert figure["seed"] == 1000 and len(figure["t"]) == len(figure["velocity"]) > 10
 
 
+def test_two_workers_in_one_shared_pool_fly_the_same_cells(toy, tmp_path):
+    """The cells share one pool of two workers (``shared_pool``); each cell's trials equal
+    the one-worker run's, timing aside."""
+    run(PaperConfig(out=str(tmp_path / "two"), **{**TOY, "workers": 2}))
+    for cell in (("pilot-paper", "quadrotor", "dense"), ("pilot-a", "quadrotor", "dense")):
+        lines = [[{k: v for k, v in json.loads(line).items() if k != "mean_compute_ms"}
+                  for line in (cell_dir(out, cell) / "trials.jsonl").read_text().splitlines()]
+                 for out in (toy, tmp_path / "two")]
+        assert lines[0] == lines[1] and len(lines[0]) == 1
+
+
 def test_redrawing_from_the_kept_files_gives_the_same_table_bytes(toy, tmp_path):
     render(toy, out=tmp_path / "a")
     render(toy, out=tmp_path / "b")
