@@ -53,6 +53,8 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "ego": (["--planner", "ego"], "quadrotor", QUADROTOR),
     "ego-inflate2": (["--planner", "ego", "--planner-option", "inflation_voxels=2"],
                      "quadrotor", QUADROTOR),
+    "ego-strict": (["--planner", "ego", "--planner-option", "strict_limits=true"], "quadrotor",
+                   QUADROTOR),
     "ego-pool200": (["--planner", "ego", "--planner-option", "astar_pool=200"], "quadrotor",
                     ("narrow_gap",)),
     "ego-cap200k": (["--planner", "ego", "--planner-option", "astar_max_expansions=200000"],

@@ -237,6 +237,7 @@ def _events(s: dict | None) -> list[str]:
 
 EGO_RUNS = (("ego", "EGO-style (ours, Python)"),
             ("ego-inflate2", "EGO-style, 2-voxel inflation"),
+            ("ego-strict", "EGO-style, norm limits (strict_limits)"),
             ("ego-pool200", "EGO-style, A* pool 200 (±10 m)"),
             ("ego-cap200k", "EGO-style, A* cap 200 000 expansions"), PILOT_PAPER,
             (STUDENT, "pilot (shipped)"))
