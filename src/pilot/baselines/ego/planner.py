@@ -71,12 +71,12 @@ class EgoConfig:
         fsm_ticks: FSM ticks per ``plan`` call (100 Hz upstream ÷ 10 Hz planning).
         replans_per_call: ``rebound_replan`` attempts one call may make before the FSM rests
             until the next call: the deterministic stand-in for upstream's real time, where
-            each attempt takes milliseconds (a failing one, with A* exhausting its pool, tens)
-            while the vehicle flies on, so 0.1 s holds a few, not the 30 of 10 ticks × 3 inits.
+            each attempt takes milliseconds (a failing one, its A* at the cap, tens) while
+            the vehicle flies on, so 0.1 s holds a few, not the 30 of 10 ticks × 3 inits.
         astar_pool, astar_max_expansions: the A* node pool (a side) and the expansion cap
-            that replaces upstream's 0.2 s timer (50 000 ≈ 50 ms here; a search that fails
-            in front of a wall wider than the camera sees exhausts the pool otherwise, and
-            the rebound loop repeats it up to 20 times).
+            that replaces upstream's 0.2 s timer (50 000 ≈ 12 ms here; a search that fails
+            in front of a wall wider than the camera sees stops at the cap, and the rebound
+            loop repeats it up to 20 times).
         inflation_voxels, updates_per_frame: the map (EGO preset otherwise).
         start_from_odometry: start each replan from odometry instead of the current spline.
     """
