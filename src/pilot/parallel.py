@@ -137,10 +137,11 @@ def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 
     """Yield ``fn(*job)`` for every job, in the order they finish.
 
     ``executor="process"`` with ``workers == 1`` runs in this process; with more, a spawn
-    pool of ``workers`` processes. ``"ray"`` submits every job to Ray (a local instance, or
-    the cluster at ``ray_address``), which schedules them on its own cores. Close the
-    iterator (``contextlib.closing``) to cancel what has not started; a pool's running jobs
-    are then stopped too (its workers terminated), as on an interrupt or an error.
+    pool of ``workers`` processes (inside :func:`shared_pool`, its pool). ``"ray"`` submits
+    every job to Ray (a local instance, or the cluster at ``ray_address``), which schedules
+    them on its own cores. Close the iterator (``contextlib.closing``) to cancel what has
+    not started; a pool's running jobs are then stopped too (its workers terminated), as on
+    an interrupt or an error.
     """
     global _SHARED
     check_choice(executor, EXECUTORS, "executor")
