@@ -55,6 +55,8 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
                      "quadrotor", QUADROTOR),
     "ego-strict": (["--planner", "ego", "--planner-option", "strict_limits=true"], "quadrotor",
                    QUADROTOR),
+    "ego-radius25": (["--planner", "ego", "--vehicle-option", "radius_m=0.25"], "quadrotor",
+                     QUADROTOR[:5]),
     "ego-pool200": (["--planner", "ego", "--planner-option", "astar_pool=200"], "quadrotor",
                     ("narrow_gap",)),
     "ego-cap200k": (["--planner", "ego", "--planner-option", "astar_max_expansions=200000"],

@@ -238,13 +238,16 @@ def _events(s: dict | None) -> list[str]:
 EGO_RUNS = (("ego", "EGO-style (ours, Python)"),
             ("ego-inflate2", "EGO-style, 2-voxel inflation"),
             ("ego-strict", "EGO-style, norm limits (strict_limits)"),
+            ("ego-radius25", "EGO-style, vehicle radius 0.25 m"),
             ("ego-pool200", "EGO-style, A* pool 200 (±10 m)"),
             ("ego-cap200k", "EGO-style, A* cap 200 000 expansions"), PILOT_PAPER,
             (STUDENT, "pilot (shipped)"))
 
 
-#: runs flown in some arenas only (the A* pool test is a Narrow Gap question)
-EGO_ARENAS = {"ego-pool200": ("narrow_gap",), "ego-cap200k": ("narrow_gap",)}
+#: runs flown in some arenas only (the A* tests are Narrow Gap questions; the radius one asks
+#: about the arenas where ours beats the paper's EGO)
+EGO_ARENAS = {"ego-pool200": ("narrow_gap",), "ego-cap200k": ("narrow_gap",),
+              "ego-radius25": QUADROTOR_ARENAS[:5]}
 
 
 def table_ego(root: Path = ROOT) -> str:
