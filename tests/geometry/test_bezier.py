@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.optimize import linprog
@@ -104,11 +104,14 @@ def test_derivative_map_gives_the_hodograph_control_points():
 
 
 def in_convex_hull(point: np.ndarray, vertices: np.ndarray) -> bool:
-    """LP feasibility: point = Σ λ_i v_i with λ ≥ 0, Σ λ = 1."""
+    """LP feasibility: |point − Σ λ_i v_i| ≤ tol per axis with λ ≥ 0, Σ λ = 1; tol is
+    1e-9 of the coordinates' scale, for the rounding of evaluating the curve (a flat hull,
+    e.g. collinear control points, has no interior to absorb it)."""
     k = len(vertices)
-    a_eq = np.vstack([vertices.T, np.ones(k)])
-    res = linprog(np.zeros(k), A_eq=a_eq, b_eq=np.append(point, 1.0), bounds=(0, None),
-                  method="highs")
+    tol = 1e-9 * (1.0 + np.abs(vertices).max() + np.abs(point).max())
+    res = linprog(np.zeros(k), A_ub=np.vstack([vertices.T, -vertices.T]),
+                  b_ub=np.concatenate([point + tol, tol - point]),
+                  A_eq=np.ones((1, k)), b_eq=[1.0], bounds=(0, None), method="highs")
     return res.status == 0
 
 
@@ -118,6 +121,8 @@ def in_convex_hull(point: np.ndarray, vertices: np.ndarray) -> bool:
     t=st.floats(0.0, 1.0),
     order=st.sampled_from([0, 1, 2]),
 )
+@example(points=np.array([[[-1.0, 3, 3]] + [[3.0, 3, 3]] * 5, [[3.0, 3, 3]] * 6]), t=1e-9,
+         order=0)  # a flat hull: the curve's value off it by rounding only
 def test_convex_hull_property(points, t, order):
     """The curve and its derivatives lie in the hull of their segment's (difference)
     control points — what lets the expert bound v and a by bounding A_d U."""
