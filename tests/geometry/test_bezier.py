@@ -3,7 +3,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from scipy.optimize import linprog
+from scipy.optimize import nnls
 
 from pilot.geometry.bezier import (
     BezierBasis,
@@ -104,15 +104,16 @@ def test_derivative_map_gives_the_hodograph_control_points():
 
 
 def in_convex_hull(point: np.ndarray, vertices: np.ndarray) -> bool:
-    """LP feasibility: |point − Σ λ_i v_i| ≤ tol per axis with λ ≥ 0, Σ λ = 1; tol is
-    1e-9 of the coordinates' scale, for the rounding of evaluating the curve (a flat hull,
-    e.g. collinear control points, has no interior to absorb it)."""
-    k = len(vertices)
-    tol = 1e-9 * (1.0 + np.abs(vertices).max() + np.abs(point).max())
-    res = linprog(np.zeros(k), A_ub=np.vstack([vertices.T, -vertices.T]),
-                  b_ub=np.concatenate([point + tol, tol - point]),
-                  A_eq=np.ones((1, k)), b_eq=[1.0], bounds=(0, None), method="highs")
-    return res.status == 0
+    """Whether ``point`` is within 1e-7 of the coordinates' scale of the hull: the nearest
+    convex combination Σ λ_i v_i (λ ≥ 0, Σ λ = 1, the sum held by a heavily weighted row) by
+    non-negative least squares, which a flat hull (collinear control points, where the
+    curve's value is off the hull by rounding only) does not trouble as an LP does."""
+    scale = 1.0 + np.abs(vertices).max() + np.abs(point).max()
+    weight = 1e3 * scale
+    a = np.vstack([vertices.T, np.full(len(vertices), weight)])
+    lam, _ = nnls(a, np.append(point, weight))
+    return bool(np.abs(vertices.T @ lam - point).max() <= 1e-7 * scale
+                and abs(lam.sum() - 1.0) <= 1e-7)
 
 
 @settings(max_examples=40, deadline=None)
@@ -122,7 +123,9 @@ def in_convex_hull(point: np.ndarray, vertices: np.ndarray) -> bool:
     order=st.sampled_from([0, 1, 2]),
 )
 @example(points=np.array([[[-1.0, 3, 3]] + [[3.0, 3, 3]] * 5, [[3.0, 3, 3]] * 6]), t=1e-9,
-         order=0)  # a flat hull: the curve's value off it by rounding only
+         order=0)  # flat hulls: the curve's value off them by rounding only
+@example(points=np.array([[[0.0, -6, 6]] + [[6.0, 6, 6]] * 5, [[6.0, 6, 6]] * 6]), t=1e-9,
+         order=0)
 def test_convex_hull_property(points, t, order):
     """The curve and its derivatives lie in the hull of their segment's (difference)
     control points — what lets the expert bound v and a by bounding A_d U."""
