@@ -74,7 +74,7 @@ class EgoConfig:
             each attempt takes milliseconds (a failing one, its A* at the cap, tens) while
             the vehicle flies on, so 0.1 s holds a few, not the 30 of 10 ticks × 3 inits.
         astar_pool, astar_max_expansions: the A* node pool (a side) and the expansion cap
-            that replaces upstream's 0.2 s timer (50 000 ≈ 12 ms here; a search that fails
+            that replaces upstream's 0.2 s timer (50 000 ≈ 15 ms here; a search that fails
             in front of a wall wider than the camera sees stops at the cap, and the rebound
             loop repeats it up to 20 times).
         inflation_voxels, updates_per_frame: the map (EGO preset otherwise).
