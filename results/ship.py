@@ -2,9 +2,10 @@
 --protocol "…" [--wall-s S] [--collect-wall-s S]``.
 
 Copies ``RUN/model.safetensors`` to ``src/pilot/models/STEM.safetensors``, exports
-``STEM.onnx`` from it (``pilot export``) and writes ``STEM.json``: the file's sha256, the
-variant and preset, the commands that made it (the collection given, then ``pilot train
---config`` of the run's own config file), the dataset (episodes, steps, seeds, success
+``STEM.onnx`` from it (``pilot export``, then ``python -m pilot.deploy.share``: the export
+reads its weights from the checkpoint, one copy of them) and writes ``STEM.json``: the
+file's sha256, the variant and preset, the commands that made it (the collection given, then
+``pilot train --config`` of the run's own config file), the dataset (episodes, steps, seeds, success
 share, from the store itself), the training (epochs, seed, wall time, threads, the last
 validation row) and the machine. ``pilot.models.SHIPPED`` names the stems the planners fly.
 """
@@ -23,6 +24,7 @@ import numpy as np
 
 from pilot.data.schema import OUTCOMES
 from pilot.data.store import DemoStore
+from pilot.deploy.share import share_weights
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "src" / "pilot" / "models"
@@ -64,6 +66,7 @@ def main() -> None:
     shutil.copy(run / "model.safetensors", model)
     subprocess.run(["pilot", "export", "--checkpoint", str(model), "--out", str(onnx)],
                    check=True, cwd=ROOT)
+    share_weights(onnx)
     train, policy = resolved["train"], resolved["policy"]
     relative = lambda p: str(p.relative_to(ROOT))  # noqa: E731
     provenance = {
@@ -73,7 +76,8 @@ def main() -> None:
         "commands": [args.collect, f"pilot train --config {args.config}",
                      f"python results/ship.py {args.run} {args.stem} --config {args.config} …",
                      f"(cp {args.run}/model.safetensors {relative(model)}; pilot export "
-                     f"--checkpoint {relative(model)} --out {relative(onnx)})"],
+                     f"--checkpoint {relative(model)} --out {relative(onnx)})",
+                     f"python -m pilot.deploy.share {relative(onnx)}"],
         "dataset": {**dataset_facts(train["dataset"], args.collect_seed),
                     "collect_wall_s": args.collect_wall_s},
         "training": {"epochs": history[-1]["epoch"], "seed": train["seed"],

@@ -19,6 +19,7 @@ from pathlib import Path
 from ship import MODELS, ROOT, cpu
 
 from pilot.baselines.navrl.network import export_onnx, load_network
+from pilot.deploy.share import share_weights
 
 
 def training_scalars(run: Path) -> dict[str, list[tuple[int, float]]]:
@@ -79,6 +80,7 @@ def main() -> None:
     model, onnx = MODELS / f"{args.stem}.safetensors", MODELS / f"{args.stem}.onnx"
     shutil.copyfile(run / "best.safetensors", model)
     export_onnx(load_network(model), onnx)
+    share_weights(onnx)
     flags = (f"--steps {config['total_steps']} --envs {config['envs']} --seed "
              f"{config['seed']} --eval-every {config['eval_every_steps']} --eval-episodes "
              f"{config['eval_episodes']}")
@@ -89,7 +91,8 @@ def main() -> None:
         "protocol": "NavRL-style PPO (Stable-Baselines3, Beta policy) on exact ray casts in "
                     "the varied training scenes; best held-out success rate kept",
         "commands": [f"pilot train-rl --out {args.run} {flags}",
-                     f"python results/ship_navrl.py {args.run}"],
+                     f"python results/ship_navrl.py {args.run}",
+                     f"(in it) python -m pilot.deploy.share src/pilot/models/{onnx.name}"],
         "training": {**config, "wall_s": history[-1]["wall_s"],
                      "steps_per_s": round(history[-1]["steps"] / history[-1]["wall_s"], 1)},
         "kept": best,

@@ -131,3 +131,17 @@ def test_other_settings_are_refused_and_a_bad_config_is_one_line(small_store, st
                    f"planner: straight\n")
     assert main(["dagger", "--config", str(bad)]) == 2
     assert "labeller is the privileged expert" in capsys.readouterr().err
+
+
+def test_a_pilot_s_student_is_flown_and_retrained_as_pilot_s(small_store, tmp_path):
+    """The planner that flies the rounds is the init checkpoint's variant (PILOT-S has no
+    TCN; the ``pilot`` planner would refuse its export)."""
+    yaml = tmp_path / "tiny-s.yaml"
+    yaml.write_text(TINY_YAML.replace("variant: pilot,", "variant: pilot-s,"))
+    init = train(TrainConfig.load(yaml, dataset=str(small_store), out=str(tmp_path / "init")),
+                 progress=False)
+    result = dagger(config(small_store, (str(init.checkpoint), str(yaml)), tmp_path / "run",
+                           episodes=1, eval_episodes=1))
+    assert result.rounds[0]["episodes"] == 1 and result.rounds[0]["sr_held_out"] is not None
+    model, _ = load_checkpoint(tmp_path / "run" / "round-1" / "model.safetensors")
+    assert model.config.variant == "pilot-s"

@@ -117,7 +117,10 @@ class Runtime:
             self.session = ort.InferenceSession(str(self.path), options,
                                                 providers=["CPUExecutionProvider"])
         except Exception as err:  # onnxruntime raises its own exception types
-            raise RuntimeInputError(f"{self.path}: not a loadable ONNX model ({err})") from None
+            hint = ("; its weights are in the file it names, which must sit beside it "
+                    "(pilot.deploy.share)") if "External data" in str(err) else ""
+            raise RuntimeInputError(f"{self.path}: not a loadable ONNX model ({err}){hint}"
+                                    ) from None
         meta = self.session.get_modelmeta().custom_metadata_map
         check_format(self.path, meta, ONNX_FORMAT, ONNX_SCHEMA_VERSION, "pilot ONNX export",
                      RuntimeInputError)

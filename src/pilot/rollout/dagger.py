@@ -179,6 +179,18 @@ def _sha256(path: Path) -> str:
         raise ConfigError(f"{path}: cannot read ({err.strerror or err})") from None
 
 
+def _variant(config: DaggerConfig) -> str:
+    """The student's variant (``pilot``, ``pilot-s``, …), read from ``init``: every round
+    trains the same one, and the planner of that name flies it."""
+    from pilot.policy.checkpoint import read_metadata
+
+    try:
+        return json.loads(read_metadata(config.init)["policy_config"])["variant"]
+    except (KeyError, ValueError, TypeError) as err:
+        raise ConfigError(f"{config.init}: no policy variant in the checkpoint ({err})"
+                          ) from None
+
+
 def _train_config(config: DaggerConfig, round_: int):
     """The training config of round ``round_``: the aggregate, warm-started from the round
     before, the expert's stores filtered as the training config says, DAgger's not."""
@@ -194,14 +206,16 @@ def _train_config(config: DaggerConfig, round_: int):
         init=previous, success_only=[base.success_only] * len(config.data) + [False])
 
 
-def dagger_episode(config: DaggerConfig, index: int, student: str) -> Demonstration:
-    """Fly episode ``index`` with the ONNX student ``student`` mixed with the expert, each
-    step labelled by the expert (in this process or a worker)."""
+def dagger_episode(config: DaggerConfig, index: int, student: str, variant: str
+                   ) -> Demonstration:
+    """Fly episode ``index`` with the ONNX student ``student`` (a ``variant`` model, the
+    planner of that name) mixed with the expert, each step labelled by the expert (in this
+    process or a worker)."""
     seed = config.seed + index
     beta = config.beta_of(index // config.episodes + 1)
     arena = make_arena(config.platform, config.arena, seed)
     expert = cached_planner(config.planner, config.planner_options)
-    pupil = cached_planner("pilot", {"checkpoint": student})
+    pupil = cached_planner(variant, {"checkpoint": student})
     episode = Episode(arena, seed, config=config.episode)
     observation = episode.reset()
     expert.reset(episode.context())
@@ -219,11 +233,11 @@ def dagger_episode(config: DaggerConfig, index: int, student: str) -> Demonstrat
     return recorder.demonstration(arena, expert_s)
 
 
-def held_out_episode(config: DaggerConfig, index: int, student: str) -> str:
-    """The outcome of the ONNX student alone in held-out scene ``index``."""
+def held_out_episode(config: DaggerConfig, index: int, student: str, variant: str) -> str:
+    """The outcome of the ONNX ``variant`` student alone in held-out scene ``index``."""
     seed = config.eval_seed + index
     arena = make_arena(config.platform, config.arena, seed)
-    return run_episode(cached_planner("pilot", {"checkpoint": student}), arena, seed,
+    return run_episode(cached_planner(variant, {"checkpoint": student}), arena, seed,
                        config=config.episode).outcome
 
 
@@ -273,7 +287,7 @@ def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: st
     if done < first:
         raise ConfigError(f"{out / 'dagger.zarr'} holds {done} episodes, fewer than the "
                           f"{first} of the rounds before {round_}; use another --out")
-    jobs = [(config, i, student) for i in range(done, last)]
+    jobs = [(config, i, student, _variant(config)) for i in range(done, last)]
     results = map_unordered(dagger_episode, jobs, config.workers, config.executor,
                             config.ray_address)
     with closing(results), open(out / "dagger.log", "a") as log, \
@@ -296,7 +310,7 @@ def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: st
 def _held_out_sr(config: DaggerConfig, student: str) -> float | None:
     if config.eval_episodes == 0:
         return None
-    jobs = [(config, j, student) for j in range(config.eval_episodes)]
+    jobs = [(config, j, student, _variant(config)) for j in range(config.eval_episodes)]
     with closing(map_unordered(held_out_episode, jobs, config.workers, config.executor,
                                config.ray_address)) as results:
         outcomes = list(results)
