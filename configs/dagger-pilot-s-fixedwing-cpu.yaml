@@ -16,3 +16,6 @@ learning_rate: 0.00025
 beta: 0.5            # the expert flies beta**r of round r's steps
 seed: 100000         # episode i: scene and sensor noise of seed 100000 + i
 eval_episodes: 20    # held-out scenes per round, seeds 900000 + j
+select: last         # chosen before any round was flown in the evaluation arenas: the
+                     # held-out SR of round 0 (95 % PILOT, 100 % PILOT-S in 20 scenes)
+                     # cannot rank rounds
