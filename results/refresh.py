@@ -31,6 +31,12 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "expert-fixedwing": (["--planner", "expert"], "fixedwing", FIXEDWING + FIXEDWING_HARD),
     "pilot-fixedwing": (["--planner", "pilot"], "fixedwing", FIXEDWING),
     "pilot-s-fixedwing": (["--planner", "pilot-s"], "fixedwing", FIXEDWING),
+    # the fixed-wing DAgger rounds (configs/dagger-pilot{,-s}-fixedwing-cpu.yaml; round 0
+    # is the shipped model, its rows pilot-fixedwing and pilot-s-fixedwing)
+    **{f"{v}-fwdagger-r{r}-fixedwing": (["--planner", v, "--checkpoint",
+                                         f"runs/dagger-{v}-fixedwing-cpu/round-{r}/model.onnx"],
+                                        "fixedwing", FIXEDWING)
+       for v in ("pilot", "pilot-s") for r in (1, 2, 3)},
     "pilot-s": (["--planner", "pilot-s"], "quadrotor", QUADROTOR),
     "pilot-a": (["--planner", "pilot-a"], "quadrotor", SEVERAL),
     "pilot-h5": (["--planner", "pilot-h5"], "quadrotor", SEVERAL),

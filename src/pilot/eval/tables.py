@@ -335,6 +335,21 @@ def table_generalization(root: Path = ROOT) -> str:
     return _table(("Evaluation arenas", *(label for _, label in STORY), "paper PILOT"), rows)
 
 
+def table_fixedwing_dagger(root: Path = ROOT) -> str:
+    """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S after each DAgger
+    round (round 0: the shipped paper-protocol model) in the three calibrated arenas."""
+    runs = [(v, r) for v in ("pilot", "pilot-s") for r in range(4)]
+    rows = []
+    for a in FIXEDWING_ARENAS:
+        cells = [sr_interval(load_summary(v if r == 0 else f"{v}-fwdagger-r{r}", "fixedwing",
+                                          a, root)) for v, r in runs]
+        rows.append([arena_label("fixedwing", a), *cells,
+                     f"{PAPER['fixedwing'][a]['PILOT'][0]:.0f}"])
+    head = [f"{'PILOT' if v == 'pilot' else 'PILOT-S'}, "
+            + ("shipped (no DAgger)" if r == 0 else f"round {r}") for v, r in runs]
+    return _table(("Evaluation arenas", *head, "paper PILOT"), rows)
+
+
 def _pct(x: float | None) -> str:
     return "-" if x is None else f"{x:.2f}"
 
@@ -358,10 +373,10 @@ def table_limits(root: Path = ROOT) -> str:
 
 
 def table_dagger_rounds(root: Path = ROOT) -> str:
-    """Each DAgger round of the two committed runs (``results/dagger/<run>.jsonl``, copies
-    of the runs' ``rounds.jsonl``)."""
+    """Each DAgger round of the committed runs (``results/dagger/<run>.jsonl``, copies of
+    the runs' ``rounds.jsonl``): the quadrotor's two, the fixed-wing PILOT's and PILOT-S's."""
     rows = []
-    for run in ("paper", "varied"):
+    for run in ("paper", "varied", "fixedwing-pilot", "fixedwing-pilot-s"):
         path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
         for line in path.read_text().splitlines():
             r = json.loads(line)
@@ -650,6 +665,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "navrl": table_navrl,
     "straight": table_straight,
     "generalization": table_generalization,
+    "fixedwing_dagger": table_fixedwing_dagger,
     "limits": table_limits,
     "dagger_rounds": table_dagger_rounds,
     "pipeline": table_pipeline,
