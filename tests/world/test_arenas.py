@@ -23,7 +23,15 @@ def test_start_goal_and_keep_out(platform, name):
     lay = LAYOUTS[platform]
     for seed in range(5):
         arena = make_arena(platform, name, seed)
-        assert arena.start[0] == lay.start_x and arena.goal[0] == lay.goal_x
+        approach = ARENAS[platform][name].approach
+        if approach is None:
+            assert arena.start[0] == lay.start_x
+        else:  # a late approach: nearer the goal, heading up to yaw_max off its bearing
+            x_lo, x_hi, yaw_max = approach
+            assert x_lo <= arena.start[0] <= x_hi
+            bearing = math.atan2(*(arena.goal - arena.start)[1::-1])
+            assert abs(arena.start_heading - bearing) <= yaw_max
+        assert arena.goal[0] == lay.goal_x
         assert abs(arena.start[1]) <= lay.endpoint_y and abs(arena.goal[1]) <= lay.endpoint_y
         assert arena.start[2] == arena.goal[2] == lay.altitude
         assert np.all(arena.sdf(np.stack([arena.start, arena.goal])) >= lay.keep_out)

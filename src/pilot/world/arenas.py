@@ -209,6 +209,9 @@ class ArenaSpec:
     density: tuple[float, float]  # obstacles per m², drawn uniformly when lo < hi
     radius: tuple[float, float] | None = None  # cylinder radii (m); None: the layout's
     stream: str | None = None  # the name that seeds the arena's stream; None: its own
+    #: a training family of late approaches: (x_lo, x_hi, yaw_max) puts the start at
+    #: x ~ U[x_lo, x_hi] m, heading the goal's bearing ± U[0, yaw_max] rad; None: the layout's
+    approach: tuple[float, float, float] | None = None
 
 
 ARENAS: dict[str, dict[str, ArenaSpec]] = {
@@ -234,6 +237,10 @@ ARENAS: dict[str, dict[str, ArenaSpec]] = {
         "moderate-hard": ArenaSpec(vertical_cylinder, (1 / 125, 1 / 125), stream="moderate"),
         "dense-hard": ArenaSpec(vertical_cylinder, (1 / 50, 1 / 50), stream="dense"),
         "train": ArenaSpec(vertical_cylinder, (1 / 400, 1 / 250)),
+        # the train arenas' obstacles, the aircraft starting 20–70 m before the goal up to
+        # 90° off its bearing: final approaches with the goal to the side (issue 16)
+        "train-approach": ArenaSpec(vertical_cylinder, (1 / 400, 1 / 250),
+                                    approach=(30.0, 80.0, math.radians(90.0))),
     },
 }
 
@@ -286,10 +293,16 @@ def build_arena(platform: str, name: str, seed: int, spec: ArenaSpec) -> Arena:
                      start_yaw=yaw, start_speed=rng.uniform(*VARIED["start_speed_mps"]))
     start = np.array([lay.start_x, rng.uniform(-lay.endpoint_y, lay.endpoint_y), lay.altitude])
     goal = np.array([lay.goal_x, rng.uniform(-lay.endpoint_y, lay.endpoint_y), lay.altitude])
+    yaw = None
+    if spec.approach is not None:
+        x_lo, x_hi, yaw_max = spec.approach
+        start[0] = rng.uniform(x_lo, x_hi)
+        yaw = math.atan2(goal[1] - start[1], goal[0] - start[0]) + rng.uniform(-yaw_max,
+                                                                                yaw_max)
     if spec.draw == "walls":
         obstacles = _walls(rng, lay)
     else:
         density = rng.uniform(*spec.density)
         count = round(density * lay.region_area)
         obstacles = _scatter(rng, lay, start, goal, count, spec.draw)
-    return Arena(platform, name, int(seed), start, goal, lay.bounds, obstacles)
+    return Arena(platform, name, int(seed), start, goal, lay.bounds, obstacles, start_yaw=yaw)
