@@ -37,6 +37,10 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
                                          f"runs/dagger-{v}-fixedwing-cpu/round-{r}/model.onnx"],
                                         "fixedwing", FIXEDWING)
        for v in ("pilot", "pilot-s") for r in (1, 2, 3)},
+    # fine-tuned on late approaches (configs/pilot{,-s}-fixedwing-approach-cpu.yaml)
+    **{f"{v}-approach-fixedwing": (["--planner", v, "--checkpoint",
+                                    f"runs/{v}-fixedwing-approach-cpu/model.onnx"],
+                                   "fixedwing", FIXEDWING) for v in ("pilot", "pilot-s")},
     "pilot-s": (["--planner", "pilot-s"], "quadrotor", QUADROTOR),
     "pilot-a": (["--planner", "pilot-a"], "quadrotor", SEVERAL),
     "pilot-h5": (["--planner", "pilot-h5"], "quadrotor", SEVERAL),

@@ -336,18 +336,19 @@ def table_generalization(root: Path = ROOT) -> str:
 
 
 def table_fixedwing_dagger(root: Path = ROOT) -> str:
-    """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S after each DAgger
-    round (round 0: the shipped paper-protocol model) in the three calibrated arenas."""
-    runs = [(v, r) for v in ("pilot", "pilot-s") for r in range(4)]
-    rows = []
-    for a in FIXEDWING_ARENAS:
-        cells = [sr_interval(load_summary(v if r == 0 else f"{v}-fwdagger-r{r}", "fixedwing",
-                                          a, root)) for v, r in runs]
-        rows.append([arena_label("fixedwing", a), *cells,
-                     f"{PAPER['fixedwing'][a]['PILOT'][0]:.0f}"])
-    head = [f"{'PILOT' if v == 'pilot' else 'PILOT-S'}, "
-            + ("shipped (no DAgger)" if r == 0 else f"round {r}") for v, r in runs]
-    return _table(("Evaluation arenas", *head, "paper PILOT"), rows)
+    """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S in the three calibrated
+    arenas: shipped (the paper protocol), after each DAgger round, and fine-tuned on the
+    late approaches of ``train-approach``."""
+    stages = [("", "shipped"), ("-fwdagger-r1", "DAgger 1"), ("-fwdagger-r2", "DAgger 2"),
+              ("-fwdagger-r3", "DAgger 3"), ("-approach", "+ approaches")]
+    runs = [(v + suffix, f"{'PILOT' if v == 'pilot' else 'PILOT-S'}, {label}")
+            for v in ("pilot", "pilot-s") for suffix, label in stages]
+    rows = [[label, *(sr_interval(load_summary(d, "fixedwing", a, root))
+                      for a in FIXEDWING_ARENAS)] for d, label in runs]
+    rows.append(["paper PILOT", *(f"{PAPER['fixedwing'][a]['PILOT'][0]:.0f}"
+                                  for a in FIXEDWING_ARENAS)])
+    return _table(("SR (%) [95 % CI]", *(arena_label("fixedwing", a)
+                                         for a in FIXEDWING_ARENAS)), rows)
 
 
 def _pct(x: float | None) -> str:
