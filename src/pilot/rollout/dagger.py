@@ -287,7 +287,8 @@ def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: st
     if done < first:
         raise ConfigError(f"{out / 'dagger.zarr'} holds {done} episodes, fewer than the "
                           f"{first} of the rounds before {round_}; use another --out")
-    jobs = [(config, i, student, _variant(config)) for i in range(done, last)]
+    variant = _variant(config)
+    jobs = [(config, i, student, variant) for i in range(done, last)]
     results = map_unordered(dagger_episode, jobs, config.workers, config.executor,
                             config.ray_address)
     with closing(results), open(out / "dagger.log", "a") as log, \
@@ -310,7 +311,8 @@ def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: st
 def _held_out_sr(config: DaggerConfig, student: str) -> float | None:
     if config.eval_episodes == 0:
         return None
-    jobs = [(config, j, student, _variant(config)) for j in range(config.eval_episodes)]
+    variant = _variant(config)
+    jobs = [(config, j, student, variant) for j in range(config.eval_episodes)]
     with closing(map_unordered(held_out_episode, jobs, config.workers, config.executor,
                                config.ray_address)) as results:
         outcomes = list(results)
