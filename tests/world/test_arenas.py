@@ -8,7 +8,7 @@ from pilot.world import Arena, Box, Cylinder, arena_names, make_arena
 from pilot.world.arenas import ARENAS, GAP_SIDE_M, LAYOUTS
 
 ALL = [(p, n) for p in ARENAS for n in ARENAS[p]]
-FIXED_ENDS = [(p, n) for p, n in ALL if n != "varied"]
+FIXED_ENDS = [(p, n) for p, n in ALL if ARENAS[p][n].draw != "varied"]
 
 
 @pytest.mark.parametrize(("platform", "name"), ALL)
@@ -178,7 +178,16 @@ def test_unknown_names_list_the_choices():
     with pytest.raises(ValueError, match="seed"):
         make_arena("quadrotor", "dense", -1)
     assert arena_names("quadrotor") == ("sparse", "moderate", "dense", "tilted", "cube",
-                                        "narrow_gap", "train", "varied")
+                                        "narrow_gap", "train", "varied", "varied-level")
+
+
+def test_varied_level_is_the_varied_family_at_the_evaluation_height():
+    """Its own start and goal at 1.5 m, the varied stream's y, heading and obstacle kinds."""
+    for seed in range(5):
+        level, varied = (make_arena("quadrotor", n, seed) for n in ("varied-level", "varied"))
+        assert level.start[2] == level.goal[2] == 1.5
+        assert level.start[1] == varied.start[1] and level.start_yaw == varied.start_yaw
+        assert ({type(o) for o in level.obstacles} == {type(o) for o in varied.obstacles})
 
 
 def test_queries_check_their_inputs_and_agree_across_kernels():

@@ -607,7 +607,9 @@ def table_arenas(root: Path = ROOT) -> str:
                       f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m × "
                       f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m; start and "
                       "goal varied in y and z, a start heading and speed (below)",
-        }[spec.draw]
+        }[spec.draw] + ("" if spec.endpoint_z is None else
+                        f"; start and goal z fixed at {spec.endpoint_z[0]:g} m (the varied "
+                        "stream otherwise)")
 
     rows = []
     for platform, specs in A.ARENAS.items():

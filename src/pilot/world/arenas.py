@@ -212,6 +212,8 @@ class ArenaSpec:
     #: a training family of late approaches: (x_lo, x_hi, yaw_max) puts the start at
     #: x ~ U[x_lo, x_hi] m, heading the goal's bearing ± U[0, yaw_max] rad; None: the layout's
     approach: tuple[float, float, float] | None = None
+    #: the varied family's start and goal height range (m); None: ``VARIED["endpoint_z"]``
+    endpoint_z: tuple[float, float] | None = None
 
 
 ARENAS: dict[str, dict[str, ArenaSpec]] = {
@@ -224,6 +226,10 @@ ARENAS: dict[str, dict[str, ArenaSpec]] = {
         "narrow_gap": ArenaSpec("walls", (0.0, 0.0)),
         "train": ArenaSpec(vertical_cylinder, (1 / 7, 1 / 5)),
         "varied": ArenaSpec("varied", (0.0, 0.0)),
+        # the varied scenes (their stream) with start and goal at the evaluation arenas'
+        # 1.5 m: the goal's relative height then tells the student its altitude (issue 15)
+        "varied-level": ArenaSpec("varied", (0.0, 0.0), stream="varied",
+                                  endpoint_z=(1.5, 1.5)),
     },
     # Sparse / Moderate / Dense calibrated so that the expert's TL and D2NO land near the
     # paper's Table VI (benchmarks/calibrate_fixedwing.py, docs/arenas.md); the first-wave
@@ -283,7 +289,7 @@ def build_arena(platform: str, name: str, seed: int, spec: ArenaSpec) -> Arena:
         lay = replace(lay, radius=spec.radius)
     rng = arena_rng(platform, spec.stream or name, seed)
     if spec.draw == "varied":
-        y, z = VARIED["endpoint_y"], VARIED["endpoint_z"]
+        y, z = VARIED["endpoint_y"], spec.endpoint_z or VARIED["endpoint_z"]
         start = np.array([lay.start_x, rng.uniform(-y, y), rng.uniform(*z)])
         goal = np.array([lay.goal_x, rng.uniform(-y, y), rng.uniform(*z)])
         obstacles = _varied(rng, lay, start, goal)
