@@ -53,6 +53,8 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
                             "runs/dagger-paper-cpu/round-3/model.onnx"], "quadrotor", QUADROTOR),
     "pilot-varied": (["--planner", "pilot", "--checkpoint",
                       "runs/dagger-varied-cpu/round-0.onnx"], "quadrotor", QUADROTOR),
+    "pilot-varied-level": (["--planner", "pilot", "--checkpoint",
+                            "runs/pilot-varied-level-cpu/model.onnx"], "quadrotor", QUADROTOR),
     "pilot-dagger-r5": (["--planner", "pilot", "--checkpoint",
                          "runs/dagger-varied-cpu/round-5/model.onnx"], "quadrotor", QUADROTOR),
     "pilot-paper-seed1": (["--planner", "pilot-paper", "--checkpoint",
