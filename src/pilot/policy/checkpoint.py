@@ -63,6 +63,18 @@ def read_metadata(path: str | Path) -> dict[str, str]:
     return metadata
 
 
+def _policy_config(path: str | Path, metadata: dict[str, str]) -> PolicyConfig:
+    try:
+        return PolicyConfig.from_dict(json.loads(metadata["policy_config"]))
+    except (KeyError, ValueError, TypeError) as err:
+        raise CheckpointError(f"{path}: bad policy config in the checkpoint ({err})") from None
+
+
+def read_policy_config(path: str | Path) -> PolicyConfig:
+    """The policy config a checkpoint records, without building the model."""
+    return _policy_config(path, read_metadata(path))
+
+
 def load_checkpoint(path: str | Path, expect: dict[str, Any] | None = None
                     ) -> tuple[PilotPolicy, dict[str, Any]]:
     """The model (in eval mode) and its training information.
@@ -73,10 +85,7 @@ def load_checkpoint(path: str | Path, expect: dict[str, Any] | None = None
     from safetensors.torch import load_file
 
     metadata = read_metadata(path)
-    try:
-        config = PolicyConfig.from_dict(json.loads(metadata["policy_config"]))
-    except (KeyError, ValueError, TypeError) as err:
-        raise CheckpointError(f"{path}: bad policy config in the checkpoint ({err})") from None
+    config = _policy_config(path, metadata)
     for key, value in (expect or {}).items():
         if getattr(config, key) != value:
             raise CheckpointError(f"{path}: checkpoint has {key}={getattr(config, key)!r}, "

@@ -182,13 +182,9 @@ def _sha256(path: Path) -> str:
 def _variant(config: DaggerConfig) -> str:
     """The student's variant (``pilot``, ``pilot-s``, …), read from ``init``: every round
     trains the same one, and the planner of that name flies it."""
-    from pilot.policy.checkpoint import read_metadata
+    from pilot.policy.checkpoint import read_policy_config
 
-    try:
-        return json.loads(read_metadata(config.init)["policy_config"])["variant"]
-    except (KeyError, ValueError, TypeError) as err:
-        raise ConfigError(f"{config.init}: no policy variant in the checkpoint ({err})"
-                          ) from None
+    return read_policy_config(config.init).variant
 
 
 def _train_config(config: DaggerConfig, round_: int):
