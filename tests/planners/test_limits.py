@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pilot.errors import ConfigError
 from pilot.geometry.bezier import BezierBasis, PiecewiseBezier
 from pilot.planners import make
 from pilot.planners.limits import DynamicProjection
@@ -94,3 +95,83 @@ def test_the_state_of_a_plan_at_a_time_matches_its_curve():
         v, a = projection.state_at(points, t)
         np.testing.assert_allclose(v, np.atleast_2d(curve.velocity(t))[0], atol=1e-9)
         np.testing.assert_allclose(a, np.atleast_2d(curve.acceleration(t))[0], atol=1e-9)
+
+
+BOX = (np.array([-20.0, -8.0, 0.65]), np.array([20.0, 8.0, 2.85]))  # a flight band, less r
+
+
+def in_box(points: np.ndarray, box, tol: float) -> bool:
+    return bool(np.all(points >= box[0] - tol) and np.all(points <= box[1] + tol))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_geofence_keeps_a_plan_that_dives_through_the_floor_inside_the_box(seed):
+    rng = np.random.default_rng(seed)
+    projection = DynamicProjection(BASIS, V_MAX, A_MAX, BOX)
+    position = np.array([rng.uniform(-5, 5), rng.uniform(-2, 2), 1.2])
+    velocity = np.array([2.0, 0.0, -0.5])
+    times = (np.arange(3)[:, None] + np.arange(6)[None] / 5) * 0.5
+    dive = position + times[..., None] * np.array([2.0, 0.0, -1.5])  # z 1.2 → −1.05 m
+    projected = projection.project(dive + rng.normal(0, 0.05, BASIS.shape), position,
+                                   velocity, np.zeros(3))
+    assert projected is not None and projection.outside == 0
+    assert not in_box(dive, BOX, 0.0)
+    # all but the start state's 3, within OSQP's tolerance (1e-3 relative to rows of ~20 m)
+    assert in_box(projected.reshape(-1, 3)[3:], BOX, 2e-2)
+    assert inside(projection, projected - position, tol=2e-2)
+    plan = PiecewiseBezier(projected, BASIS.segment_duration)
+    heights = plan.position(np.linspace(0.0, BASIS.horizon, 301))[:, 2]
+    assert heights.min() >= BOX[0][2] - 2e-2  # the whole curve, by the convex hull
+
+
+def test_a_box_that_never_binds_changes_nothing():
+    rng = np.random.default_rng(4)
+    plain = DynamicProjection(BASIS, V_MAX, A_MAX)
+    fenced = DynamicProjection(BASIS, V_MAX, A_MAX, (np.full(3, -1e3), np.full(3, 1e3)))
+    for _ in range(4):
+        position = rng.uniform(-5, 5, 3)
+        velocity, acceleration = rng.normal(0, 1.5, 3), rng.normal(0, 2.0, 3)
+        wild = position + rng.normal(0, 3.0, BASIS.shape)
+        np.testing.assert_allclose(fenced.project(wild, position, velocity, acceleration),
+                                   plain.project(wild, position, velocity, acceleration),
+                                   atol=1e-2)  # OSQP's tolerance, 1e-3, on other iterates
+    assert (fenced.closed_form, fenced.solved) == (plain.closed_form, plain.solved)
+
+
+def test_a_box_the_limits_cannot_keep_brakes_within_them_and_is_counted():
+    """At the floor, falling at the vertical speed limit: no plan within the limits stays
+    above it, so the soft box brakes as hard as they allow."""
+    projection = DynamicProjection(BASIS, V_MAX, A_MAX, BOX)
+    position, velocity = np.array([0.0, 0.0, 0.7]), np.array([0.0, 0.0, -1.0])
+    times = (np.arange(3)[:, None] + np.arange(6)[None] / 5) * 0.5
+    falling = position + times[..., None] * velocity
+    projected = projection.project(falling, position, velocity, np.zeros(3))
+    assert projected is not None and projection.outside == 1
+    assert inside(projection, projected - position, tol=2e-2)  # the limits still hold
+    plan = PiecewiseBezier(projected, BASIS.segment_duration)
+    times = np.linspace(0.0, BASIS.horizon, 301)
+    vertical = plan.velocity(times)[:, 2]
+    assert vertical[-1] > -0.05  # it stops falling within the horizon: full braking
+    # the control points' vertical acceleration bound is 1.4 m/s² (ζ = 0.35) and the first
+    # 3 are fixed by the start state, so it bottoms out ≈ 0.48 m lower (0.22 m); without the
+    # box the projection keeps the network's fall (to −0.8 m)
+    unfenced = DynamicProjection(BASIS, V_MAX, A_MAX).project(falling, position, velocity,
+                                                             np.zeros(3))
+    assert unfenced[..., 2].min() < -0.7
+    assert plan.position(times)[:, 2].min() > 0.7 - 0.5
+
+
+def test_the_geofence_keeps_the_shipped_student_inside_the_flight_band():
+    """A validation trial (seed 5011, not an evaluation seed) in which the generalist
+    leaves the Cube arena through the floor it cannot see."""
+    arena = make_arena("quadrotor", "cube", 5011)
+    plain = run_episode(make("pilot"), arena, 5011)
+    fenced = run_episode(make("pilot", geofence=True), arena, 5011)
+    assert plain.outcome == "out_of_bounds" and plain.position[:, 2].min() < arena.bounds.z[0]
+    assert fenced.outcome == "success"
+    assert fenced.position[:, 2].min() > arena.bounds.z[0]
+
+
+def test_the_geofence_is_a_row_of_the_projection():
+    with pytest.raises(ConfigError, match="geofence=true needs limits=true"):
+        make("pilot", geofence=True, limits=False)

@@ -19,6 +19,15 @@ shortened so that the second velocity control point stays inside; the control po
 start state fixes are not constrained again. By the convex-hull property the projected
 plan's velocity and acceleration stay inside the polytopes over the whole horizon.
 
+With ``box`` (the ``geofence`` option of the student planners) the QP also keeps every
+position control point the start state leaves free inside a world box — the episode's
+region less the vehicle radius — so the whole plan stays in it (the convex hull again).
+The box is soft: each coordinate may leave it by a slack σ ≥ 0 that costs
+``BOX_PENALTY`` σ (an exact penalty: where the box can be kept, it is), so the QP stays feasible where no plan within the limits can keep
+the box (the vehicle already too fast toward a face), and then brakes as hard as the
+limits allow. A step whose solution leaves the box by more than ``OUTSIDE_M`` is
+counted (:attr:`outside`; the planner's event ``geofence_outside``).
+
 The equality-constrained least-squares solution is exact and closed-form (one matrix
 product); when it already meets the polytopes it is the projection. Otherwise OSQP solves
 the QP (its pattern set up once per episode, warm-started from that solution). A step OSQP
@@ -41,12 +50,19 @@ POLYTOPE_DIRECTIONS = 8  # as the expert's (MPCExpertConfig)
 VERTICAL_FRACTION = 0.35
 EPS = 1e-3  # OSQP's tolerances (m, m/s, m/s² scale)
 SLACK = 1e-9  # a closed-form solution this far outside a facet counts as inside
+BOX_PENALTY = 10.0  # the cost of the box's slack, × σ (an exact penalty: the control points'
+# cost ‖U − U_s‖² / 2 pulls with ‖U − U_s‖, a few metres at most; a quadratic penalty made
+# OSQP stall where the box and the limits conflict)
+OUTSIDE_M = 0.01  # a slack above this counts as leaving the box (below: the soft box's give)
 
 
 class DynamicProjection:
     """The projection QP of one plan shape and one vehicle's limits."""
 
-    def __init__(self, basis: BezierBasis, max_speed: float, max_acceleration: float) -> None:
+    def __init__(self, basis: BezierBasis, max_speed: float, max_acceleration: float,
+                 box: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """``box``: (lo, hi), float[n] each (m, world), the box the plan's free position
+        control points must stay in; None: no position rows."""
         n, nu = basis.dim, basis.num_variables
         self.basis = basis
         self.normals, bounds = inner_polytope(n, POLYTOPE_DIRECTIONS, VERTICAL_FRACTION)
@@ -64,15 +80,28 @@ class DynamicProjection:
         # U = t − K (A t − c): the closest point to t on {A U = c}
         self.K = a_c.T @ np.linalg.inv(a_c @ a_c.T)
         self._eq = len(a_c)
-        self.l = np.concatenate([np.zeros(self._eq), np.full(len(self.h), -np.inf)])
-        self.u = np.concatenate([np.zeros(self._eq), self.h])
+        # the box rows (with ``box``): every coordinate of the control points after the 3 the
+        # start state fixes, relative to the vehicle (so their bounds move with it), each with
+        # a slack σ ≥ 0 costing BOX_PENALTY · σ: lo − σ ≤ U ≤ hi + σ
+        self.box = None if box is None else tuple(np.asarray(b, float) for b in box)
+        self._free = nu - 3 * n if box is not None else 0
+        f = self._free
+        # bounds by row: A_c U = c; G U ≤ h; U + σ ≥ lo; U − σ ≤ hi; σ ≥ 0 (lo, hi per step)
+        self.l = np.concatenate([np.zeros(self._eq), np.full(len(self.h), -np.inf),
+                                 np.zeros(f), np.full(f, -np.inf), np.zeros(f)])
+        self.u = np.concatenate([np.zeros(self._eq), self.h, np.full(3 * f, np.inf)])
+        P = sparse.identity(nu, format="csc")
+        A = sparse.csc_matrix(np.vstack([a_c, self.G]))
+        if f:
+            pick, eye = sparse.identity(nu, format="csr")[3 * n:], sparse.identity(f)
+            P = sparse.block_diag([P, sparse.csc_matrix((f, f))], format="csc")
+            A = sparse.bmat([[A, None], [pick, eye], [pick, -eye], [None, eye]], format="csc")
         self.solver = osqp.OSQP()
-        self.solver.setup(sparse.identity(nu, format="csc"), np.zeros(nu),
-                          sparse.csc_matrix(np.vstack([a_c, self.G])), self.l, self.u,
+        self.solver.setup(P, np.zeros(nu + f), A, self.l, self.u,
                           eps_abs=EPS, eps_rel=EPS, max_iter=4000, polishing=False,
                           verbose=False, warm_starting=True)
-        #: steps solved in closed form / by OSQP since construction
-        self.closed_form = self.solved = 0
+        #: steps solved in closed form / by OSQP / of those, leaving the box (OUTSIDE_M)
+        self.closed_form = self.solved = self.outside = 0
         self._rows: dict[float, np.ndarray] = {}
 
     def state_at(self, points: np.ndarray, time_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -102,28 +131,47 @@ class DynamicProjection:
                 acceleration: np.ndarray) -> np.ndarray | None:
         """The projection of ``points`` (float[M, m+1, n], world) for a plan that starts at
         ``position`` with ``velocity`` and ``acceleration`` (float[n], world; the latter two
-        are projected first, :meth:`start_state`); None when OSQP does not solve it."""
+        are projected first, :meth:`start_state`); None when OSQP does not solve it, even
+        without the box (then :attr:`relaxed` is not counted)."""
         v0, a0 = self.start_state(velocity, acceleration)
         n = self.basis.dim
         c = np.zeros(self._eq)
         c[n:2 * n], c[2 * n:3 * n] = v0, a0
         target = (points - position).reshape(-1)
+        box = None
+        if self.box is not None:
+            count = self._free // n
+            box = (np.tile(self.box[0] - position, count), np.tile(self.box[1] - position, count))
         x = target - self.K @ (self.A @ target - c)
-        if np.all(self.G @ x <= self.h + SLACK):
+        if np.all(self.G @ x <= self.h + SLACK) and (
+                box is None or np.all((x[3 * n:] >= box[0] - SLACK)
+                                      & (x[3 * n:] <= box[1] + SLACK))):
             self.closed_form += 1
             return x.reshape(points.shape) + position
-        x = self.solve_qp(target, c, x)
-        if x is None:
+        solved = self.solve_qp(target, c, x, box)
+        if solved is None:
             return None
         self.solved += 1
-        return x.reshape(points.shape) + position
+        if box is not None:
+            self.outside += bool(np.any(solved[self.basis.num_variables:] > OUTSIDE_M))
+        return solved[:self.basis.num_variables].reshape(points.shape) + position
 
-    def solve_qp(self, target: np.ndarray, c: np.ndarray, x0: np.ndarray | None = None
-                 ) -> np.ndarray | None:
-        """OSQP's solution (stacked, relative) for ``target`` and start-state values ``c``;
-        None when it does not solve."""
+    def solve_qp(self, target: np.ndarray, c: np.ndarray, x0: np.ndarray | None = None,
+                 box: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray | None:
+        """OSQP's solution (stacked, relative; with a box, the slacks after the control
+        points) for ``target`` and start-state values ``c``, the free control points inside
+        ``box`` (lo, hi; relative; needed when the projection has one); None when it does
+        not solve."""
         self.l[:self._eq] = self.u[:self._eq] = c
-        self.solver.update(q=-target, l=self.l, u=self.u)
+        f = self._free
+        q = -target
+        if f:
+            rows = self._eq + len(self.h)
+            self.l[rows:rows + f], self.u[rows + f:rows + 2 * f] = box
+            q = np.concatenate([q, np.full(f, BOX_PENALTY)])
+            if x0 is not None:
+                x0 = np.concatenate([x0, np.zeros(f)])
+        self.solver.update(q=q, l=self.l, u=self.u)
         if x0 is not None:
             self.solver.warm_start(x=x0)
         result = self.solver.solve(raise_error=False)

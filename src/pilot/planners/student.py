@@ -23,6 +23,13 @@ the projection cannot solve flies the network's own plan and is counted as a fal
 ``limits=false`` flies the network's control points as they come. The projection knows no
 minimum speed: for the fixed-wing it bounds the speed and acceleration only.
 
+``geofence=true`` (off by default, needs ``limits``) also keeps the plan inside the
+episode's region less the vehicle radius (``EpisodeContext.bounds``: the flight band and
+the arena's sides): the student is then told the region it must stay in, as the expert's
+flight-band constraint and EGO's map box are, and as a deployed vehicle's geofence would
+be. The network itself never sees it. A step on which the region cannot be kept within the
+limits flies the dynamic projection alone and is counted (``geofence_relaxed``).
+
 Shipped models, by platform and planner name (:data:`pilot.models.SHIPPED`): for the
 quadrotor ``pilot`` is the generalist (varied scenes + DAgger), ``pilot-paper`` the
 paper-protocol student (expert demonstrations in the cylinder training arenas, as the paper
@@ -69,17 +76,23 @@ class StudentOptions:
         threads: intra-op threads of the network (1: one per trial worker).
         backend: ``onnx`` (onnxruntime, the default) or ``torch`` (needs ``[train]``).
         limits: project each plan into the dynamic limits (:mod:`pilot.planners.limits`).
+        geofence: the projection also keeps the plan inside the episode's region (needs
+            ``limits``).
     """
 
     checkpoint: str | None = None
     threads: int = 1
     backend: str = "onnx"
     limits: bool = True
+    geofence: bool = False
 
     def __post_init__(self) -> None:
         check_choice(self.backend, BACKENDS, "backend")
         if self.threads < 1:
             raise ConfigError(f"threads must be ≥ 1, got {self.threads}")
+        if self.geofence and not self.limits:
+            raise ConfigError("geofence=true needs limits=true (the geofence is a row of "
+                              "the limits projection)")
 
 
 class TorchStep:
@@ -154,9 +167,10 @@ class StudentPlanner(Planner):
     options_type: ClassVar[type] = StudentOptions
 
     def __init__(self, checkpoint: str | None = None, threads: int = 1,
-                 backend: str = "onnx", limits: bool = True) -> None:
-        StudentOptions(checkpoint, threads, backend, limits)  # the options' own checks
+                 backend: str = "onnx", limits: bool = True, geofence: bool = False) -> None:
+        StudentOptions(checkpoint, threads, backend, limits, geofence)  # the options' checks
         self.threads, self.backend, self.limits = threads, backend, bool(limits)
+        self.geofence = bool(geofence)
         self.shipped = checkpoint is None  # follow the platform of each trial
         self._projection: DynamicProjection | None = None
         self._keep: list = []  # temporary export directories
@@ -194,7 +208,12 @@ class StudentPlanner(Planner):
         self.network.reset()
         self._previous = None
         if self.limits:
-            self._projection = DynamicProjection(b, context.max_speed, context.max_acceleration)
+            box = None
+            if self.geofence:
+                margin = context.vehicle_radius_m
+                box = (context.bounds.lo[:b.dim] + margin, context.bounds.hi[:b.dim] - margin)
+            self._projection = DynamicProjection(b, context.max_speed, context.max_acceleration,
+                                                 box)
         horizon = c["segments"] * c["segment_duration_s"]
         self._dt = horizon / c["horizon_samples"]
         self._fit_times = np.linspace(0.0, horizon, 4 * b.num_points)
@@ -228,7 +247,10 @@ class StudentPlanner(Planner):
         else:
             previous, made_at = self._previous
             v0, a0 = self._projection.state_at(previous, observation.time_s - made_at)
+        outside = self._projection.outside
         projected = self._projection.project(points, observation.position_w[:n], v0, a0)
+        if self._projection.outside > outside:
+            info["events"] = ["geofence_outside"]  # counted by the episode log
         if projected is None:
             info["fallback"] = True  # counted by the episode log
             self._previous = None
