@@ -23,10 +23,11 @@ With ``box`` (the ``geofence`` option of the student planners) the QP also keeps
 position control point the start state leaves free inside a world box — the episode's
 region less the vehicle radius — so the whole plan stays in it (the convex hull again).
 The box is soft: each coordinate may leave it by a slack σ ≥ 0 that costs
-``BOX_PENALTY`` σ (an exact penalty: where the box can be kept, it is), so the QP stays feasible where no plan within the limits can keep
-the box (the vehicle already too fast toward a face), and then brakes as hard as the
-limits allow. A step whose solution leaves the box by more than ``OUTSIDE_M`` is
-counted (:attr:`outside`; the planner's event ``geofence_outside``).
+``BOX_PENALTY`` σ (an exact penalty: where the box can be kept, it is), so the QP stays
+feasible where no plan within the limits can keep the box (the vehicle already too fast
+toward a face), and then brakes as hard as the limits allow. A step whose solution leaves
+the box by more than ``OUTSIDE_M`` is counted (:attr:`outside`; the planner's event
+``geofence_outside``).
 
 The equality-constrained least-squares solution is exact and closed-form (one matrix
 product); when it already meets the polytopes it is the projection. Otherwise OSQP solves
