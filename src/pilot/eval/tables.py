@@ -335,6 +335,22 @@ def table_generalization(root: Path = ROOT) -> str:
     return _table(("Evaluation arenas", *(label for _, label in STORY), "paper PILOT"), rows)
 
 
+def table_geofence(root: Path = ROOT) -> str:
+    """The shipped generalist with and without ``geofence=true`` in the six quadrotor arenas:
+    SR [95 % Wilson interval] and the failures by kind."""
+    rows = []
+    for a in QUADROTOR_ARENAS:
+        cells = []
+        for d in ("pilot", "pilot-geofence"):
+            s = load_summary(d, "quadrotor", a, root)
+            o = s["outcomes"]
+            cells += [sr_interval(s), f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}"]
+        rows.append([arena_label("quadrotor", a), *cells,
+                     f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"])
+    return _table(("Evaluation arenas", "pilot (shipped)", "collision / timeout / out",
+                   "geofence=true", "collision / timeout / out", "paper PILOT"), rows)
+
+
 def table_fixedwing_dagger(root: Path = ROOT) -> str:
     """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S in the three calibrated
     arenas: shipped (the paper protocol), after each DAgger round, and fine-tuned on the
@@ -669,6 +685,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "straight": table_straight,
     "generalization": table_generalization,
     "fixedwing_dagger": table_fixedwing_dagger,
+    "geofence": table_geofence,
     "limits": table_limits,
     "dagger_rounds": table_dagger_rounds,
     "pipeline": table_pipeline,
