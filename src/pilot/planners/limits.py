@@ -83,7 +83,7 @@ class DynamicProjection:
         self._eq = len(a_c)
         # the box rows (with ``box``): every coordinate of the control points after the 3 the
         # start state fixes, relative to the vehicle (so their bounds move with it), each with
-        # a slack σ ≥ 0 costing BOX_PENALTY · σ: lo − σ ≤ U ≤ hi + σ
+        # a slack σ ≥ 0 costing BOX_PENALTY · σ
         self.box = None if box is None else tuple(np.asarray(b, float) for b in box)
         self._free = nu - 3 * n if box is not None else 0
         f = self._free
@@ -132,8 +132,7 @@ class DynamicProjection:
                 acceleration: np.ndarray) -> np.ndarray | None:
         """The projection of ``points`` (float[M, m+1, n], world) for a plan that starts at
         ``position`` with ``velocity`` and ``acceleration`` (float[n], world; the latter two
-        are projected first, :meth:`start_state`); None when OSQP does not solve it, even
-        without the box (then :attr:`relaxed` is not counted)."""
+        are projected first, :meth:`start_state`); None when OSQP does not solve it."""
         v0, a0 = self.start_state(velocity, acceleration)
         n = self.basis.dim
         c = np.zeros(self._eq)
