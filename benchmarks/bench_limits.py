@@ -64,11 +64,13 @@ def time_flights(planner, flights) -> list[float]:
     return out
 
 
-def time_projections(flights) -> tuple[list[float], float]:
+def time_projections(flights, geofence: bool = False) -> tuple[list[float], float]:
     out, closed, total = [], 0, 0
     for context, _, problems in flights:
+        r = context.vehicle_radius_m
+        box = (context.bounds.lo + r, context.bounds.hi - r) if geofence else None
         projection = DynamicProjection(context.basis, context.max_speed,
-                                       context.max_acceleration)
+                                       context.max_acceleration, box)
         for problem in problems:
             started = time.perf_counter()
             projection.project(*problem)
@@ -90,18 +92,23 @@ def main() -> None:
     args = parser.parse_args()
     flights = record(args.planner)
     raw, limited = make(args.planner, limits=False), make(args.planner)
-    rows = {"projection": [], "step_without": [], "step_with": []}
+    fenced = make(args.planner, geofence=True)
+    rows = {"projection": [], "projection_geofence": [], "step_without": [], "step_with": [],
+            "step_geofence": []}
     for _ in range(args.rounds):  # interleaved, so that each sees the same machine state
         projection, closed_share = time_projections(flights)
         rows["projection"] += projection
+        rows["projection_geofence"] += time_projections(flights, geofence=True)[0]
         rows["step_without"] += time_flights(raw, flights)
         rows["step_with"] += time_flights(limited, flights)
+        rows["step_geofence"] += time_flights(fenced, flights)
     result = {name: median_ms(values) for name, values in rows.items()}
     write_result({"benchmark": "bench_limits", "machine": machine(), "planner": args.planner,
                   "seeds": list(SEEDS), "steps": sum(len(f[1]) for f in flights),
                   "rounds": args.rounds, "closed_form_share": closed_share,
                   **{f"{k}_median_ms": v for k, v in result.items()},
-                  "with_over_without": result["step_with"] / result["step_without"]},
+                  "with_over_without": result["step_with"] / result["step_without"],
+                  "geofence_over_with": result["step_geofence"] / result["step_with"]},
                  args.out)
 
 
