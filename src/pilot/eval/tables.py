@@ -354,9 +354,10 @@ def table_geofence(root: Path = ROOT) -> str:
 def table_fixedwing_dagger(root: Path = ROOT) -> str:
     """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S in the three calibrated
     arenas: shipped (the paper protocol), after each DAgger round, and fine-tuned on the
-    late approaches of ``train-approach``."""
+    late approaches of ``train-approach``; and trained with the goal feature saturated at 18 m."""
     stages = [("", "shipped"), ("-fwdagger-r1", "DAgger 1"), ("-fwdagger-r2", "DAgger 2"),
-              ("-fwdagger-r3", "DAgger 3"), ("-approach", "+ approaches")]
+              ("-fwdagger-r3", "DAgger 3"), ("-approach", "+ approaches"),
+              ("-g18", "goal feature at 18 m")]
     runs = [(v + suffix, f"{'PILOT' if v == 'pilot' else 'PILOT-S'}, {label}")
             for v in ("pilot", "pilot-s") for suffix, label in stages]
     rows = [[label, *(sr_interval(load_summary(d, "fixedwing", a, root))
