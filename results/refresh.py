@@ -29,6 +29,7 @@ SEVERAL = ("sparse", "moderate", "dense")  # Tables IV and V
 RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "expert": (["--planner", "expert"], "quadrotor", QUADROTOR),
     "expert-fixedwing": (["--planner", "expert"], "fixedwing", FIXEDWING + FIXEDWING_HARD),
+    # the shipped fixed-wing students: goal feature at 18 m (configs/*-fixedwing-g18-cpu.yaml)
     "pilot-fixedwing": (["--planner", "pilot"], "fixedwing", FIXEDWING),
     "pilot-s-fixedwing": (["--planner", "pilot-s"], "fixedwing", FIXEDWING),
     # the fixed-wing DAgger rounds (configs/dagger-pilot{,-s}-fixedwing-cpu.yaml; round 0
@@ -41,10 +42,11 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     **{f"{v}-approach-fixedwing": (["--planner", v, "--checkpoint",
                                     f"runs/{v}-fixedwing-approach-cpu/model.onnx"],
                                    "fixedwing", FIXEDWING) for v in ("pilot", "pilot-s")},
-    # the goal feature saturated at 18 m (configs/pilot{,-s}-fixedwing-g18-cpu.yaml)
-    **{f"{v}-g18-fixedwing": (["--planner", v, "--checkpoint",
-                               f"runs/{v}-fixedwing-g18-cpu/model.onnx"],
-                              "fixedwing", FIXEDWING) for v in ("pilot", "pilot-s")},
+    # the first shipped fixed-wing students, goal feature saturated at 1 m (the rows under
+    # pilot-g1 / pilot-s-g1 are the runs of the shipped files of before 2026-12-18 evening)
+    **{f"{v}-g1-fixedwing": (["--planner", v, "--checkpoint",
+                              f"runs/{v}-fixedwing-cpu/model.onnx"],
+                             "fixedwing", FIXEDWING) for v in ("pilot", "pilot-s")},
     "pilot-s": (["--planner", "pilot-s"], "quadrotor", QUADROTOR),
     "pilot-a": (["--planner", "pilot-a"], "quadrotor", SEVERAL),
     "pilot-h5": (["--planner", "pilot-h5"], "quadrotor", SEVERAL),

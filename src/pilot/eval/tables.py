@@ -303,11 +303,15 @@ def _stall(s: dict | None) -> list[str]:
 
 
 def table_fixedwing_students(root: Path = ROOT) -> str:
-    """Table VI: the fixed-wing MPC, PILOT and PILOT-S in the calibrated arenas, with the
-    share of flight time below the 8 m/s stall bound (flown, and asked for by the plan)."""
+    """Table VI: the fixed-wing MPC, PILOT and PILOT-S in the calibrated arenas (the shipped
+    students, goal feature at 18 m; and the first ones, at 1 m, with a second training seed
+    of that PILOT), with the share of flight time below the 8 m/s stall bound (flown, and
+    asked for by the plan)."""
     return _ablation("fixedwing", FIXEDWING_ARENAS,
-                     (("expert", "MPC (expert)"), ("pilot", "PILOT"), PILOT_SEED1,
-                      ("pilot-s", "PILOT-S")),
+                     (("expert", "MPC (expert)"), ("pilot", "PILOT"), ("pilot-s", "PILOT-S"),
+                      ("pilot-g1", "PILOT, goal at 1 m"),
+                      ("pilot-paper-seed1", "PILOT, goal at 1 m, training seed 1"),
+                      ("pilot-s-g1", "PILOT-S, goal at 1 m")),
                      ("MPC", "PILOT", "PILOT-S"), root,
                      ("flown < 8 m/s (%)", "planned < 8 m/s (%)"), _stall)
 
@@ -353,11 +357,12 @@ def table_geofence(root: Path = ROOT) -> str:
 
 def table_fixedwing_dagger(root: Path = ROOT) -> str:
     """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S in the three calibrated
-    arenas: shipped (the paper protocol), after each DAgger round, and fine-tuned on the
-    late approaches of ``train-approach``; and trained with the goal feature saturated at 18 m."""
-    stages = [("", "shipped"), ("-fwdagger-r1", "DAgger 1"), ("-fwdagger-r2", "DAgger 2"),
-              ("-fwdagger-r3", "DAgger 3"), ("-approach", "+ approaches"),
-              ("-g18", "goal feature at 18 m")]
+    arenas: the first shipped models (goal feature saturated at 1 m), after each DAgger round
+    from them, fine-tuned from them on the late approaches of ``train-approach``, and the
+    shipped models (the goal feature saturated at 18 m)."""
+    stages = [("-g1", "1 m, shipped before"), ("-fwdagger-r1", "1 m + DAgger 1"),
+              ("-fwdagger-r2", "1 m + DAgger 2"), ("-fwdagger-r3", "1 m + DAgger 3"),
+              ("-approach", "1 m + approaches"), ("", "18 m, shipped")]
     runs = [(v + suffix, f"{'PILOT' if v == 'pilot' else 'PILOT-S'}, {label}")
             for v in ("pilot", "pilot-s") for suffix, label in stages]
     rows = [[label, *(sr_interval(load_summary(d, "fixedwing", a, root))
