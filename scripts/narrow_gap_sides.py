@@ -1,0 +1,100 @@
+"""Which side of the wall stops the student in the Narrow Gap, and is that the network's?
+
+    python scripts/narrow_gap_sides.py [--seed 5000] [--trials 100] [--workers 2]
+
+Flies the shipped generalist (``pilot``) through the Narrow Gap twice on the same seeds: as
+it is, and mirrored — each step's depth image flipped left–right, the heading-frame
+velocity and goal negated in y, and the network's control points negated in y again before
+the limits projection — which is the same network flying the mirror image of each arena.
+For every failure it reports the wall that stopped the vehicle (the first it did not pass)
+and the side of that wall's opening (y of its centre, m). A bias of the network shows as
+failures on one side as it is and on the other side mirrored; a bias of the arenas or the
+simulator would not flip. Writes ``benchmarks/results/narrow_gap_sides.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from pilot.geometry.bezier import PiecewiseBezier
+from pilot.planners import Plan, make
+from pilot.planners.student import StudentPlanner
+from pilot.sim.episode import run_episode
+from pilot.world import make_arena
+
+FLIP_Y = np.array([1.0, -1.0, 1.0])
+
+
+class Mirrored(StudentPlanner):
+    """The shipped student on mirrored inputs, its output mirrored back (control points)."""
+
+    def plan(self, observation, privileged=None) -> Plan:
+        output = self.network.step(observation.depth_m[-1][:, ::-1].copy(),
+                                   observation.velocity_h * FLIP_Y,
+                                   observation.goal_h * FLIP_Y) * FLIP_Y
+        points = output @ observation.rotation_wh.T + observation.position_w
+        info = {}
+        points = self._project(points, observation, info)
+        return Plan(trajectory=PiecewiseBezier(points, self.context.basis.segment_duration),
+                    info=info)
+
+
+def blocking_opening(seed: int, max_x: float) -> tuple[int, float]:
+    """(index of the first wall not passed, y of its opening's centre)."""
+    arena = make_arena("quadrotor", "narrow_gap", seed)
+    walls: dict[float, list] = {}
+    for box in arena.obstacles:
+        walls.setdefault(round(float(box.center[0]), 3), []).append(box)
+    stations = sorted(walls)
+    index = min(sum(max_x > x + 0.2 for x in stations), len(stations) - 1)
+    spans = [(b.center[1] - b.size[1] / 2, b.center[1] + b.size[1] / 2)
+             for b in walls[stations[index]]]
+    left = max(hi for lo, hi in spans if lo < arena.bounds.y[0])
+    right = min(lo for lo, hi in spans if hi > arena.bounds.y[1])
+    return index, (left + right) / 2
+
+
+def fly(job: tuple[int, bool]) -> dict:
+    seed, mirrored = job
+    planner = Mirrored() if mirrored else make("pilot")
+    log = run_episode(planner, make_arena("quadrotor", "narrow_gap", seed), seed)
+    row = {"seed": seed, "mirrored": mirrored, "outcome": log.outcome}
+    if log.outcome != "success":
+        wall, y = blocking_opening(seed, float(log.position[:, 0].max()))
+        row["wall"], row["opening_y_m"] = wall, round(float(y), 3)
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=5000)
+    parser.add_argument("--trials", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", default="benchmarks/results/narrow_gap_sides.json")
+    args = parser.parse_args()
+    jobs = [(s, m) for m in (False, True) for s in range(args.seed, args.seed + args.trials)]
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = list(pool.map(fly, jobs))
+    summary = {}
+    for mirrored in (False, True):
+        mine = [r for r in rows if r["mirrored"] == mirrored]
+        failed = [r for r in mine if r["outcome"] != "success"]
+        summary["mirrored" if mirrored else "as_is"] = {
+            "sr": 100.0 * (len(mine) - len(failed)) / len(mine),
+            "failures": len(failed),
+            "at_the_first_wall": sum(r["wall"] == 0 for r in failed),
+            "opening_at_negative_y": sum(r["opening_y_m"] < 0 for r in failed),
+            "opening_at_positive_y": sum(r["opening_y_m"] > 0 for r in failed)}
+    result = {"script": "narrow_gap_sides", "seed": args.seed, "trials": args.trials,
+              "summary": summary, "trials_rows": rows}
+    Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps(summary, indent=1))
+
+
+if __name__ == "__main__":
+    main()
