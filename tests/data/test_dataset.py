@@ -99,3 +99,62 @@ def test_success_only_per_store(store_path, tmp_path):
     np.testing.assert_array_equal(kept, [0, 1, 2, 3])
     with pytest.raises(ValueError, match="2 flags for 1 stores"):
         DemoDataset(store_path, success_only=[True, False])
+
+
+def test_a_mirror_flips_the_depth_columns_negates_y_and_undoes_itself(store_path):
+    from pilot.data.dataset import VECTORS, mirror
+
+    sample = WindowDataset(store_path, history=4, window=3)[0]
+    mirrored = mirror(sample)
+    assert torch.equal(mirrored["depth_m"], sample["depth_m"].flip(-1))
+    for key in VECTORS:
+        assert torch.equal(mirrored[key][..., 1], -sample[key][..., 1]), key
+        assert torch.equal(mirrored[key][..., [0, 2]], sample[key][..., [0, 2]]), key
+    for key in ("halfspace_offsets_h", "valid"):
+        assert torch.equal(mirrored[key], sample[key])
+    twice = mirror(mirrored)
+    assert all(torch.equal(twice[key], sample[key]) for key in sample)
+
+
+def test_a_mirrored_dataset_holds_each_window_and_then_its_mirror_image(store_path):
+    from pilot.data.dataset import mirror
+
+    plain = WindowDataset(store_path, history=4, window=3)
+    both = plain.subset(plain.episodes, mirror=True)
+    assert len(both) == 2 * len(plain)
+    i = len(plain) - 1
+    assert torch.equal(both[i]["goal_h"], plain[i]["goal_h"])
+    assert all(torch.equal(both[len(plain) + i][key], value)
+               for key, value in mirror(plain[i]).items())
+
+
+def test_every_loss_term_is_the_same_on_a_sample_and_its_mirror_image(store_path):
+    """The mirror is an isometry of plan and constraints alike: every term of the paper's
+    loss must agree on a (wrong) plan and the sample and on their mirror images, which
+    fails if a constraint is left unmirrored."""
+    from pilot.data.dataset import mirror
+    from pilot.policy.config import LossWeights, PolicyConfig
+    from pilot.policy.loss import PilotLoss
+
+    ds = WindowDataset(store_path, history=4, window=3)
+    bounds = ds.bounds
+    loss = PilotLoss(PolicyConfig(), LossWeights(), bounds["velocity"], bounds["acceleration"],
+                     bounds["min_speed"])
+    torch.manual_seed(0)
+    active: set[str] = set()
+    for i in range(0, len(ds), max(1, len(ds) // 4)):
+        sample = ds[i]
+        targets = {k: v for k, v in sample.items()
+                   if k not in ("depth_m", "velocity_h", "goal_h", "valid")}
+        # 2 m of noise on the expert's plan, so that the constraints are violated somewhere
+        prediction = targets["control_points_h"] + 2.0 * torch.randn_like(
+            targets["control_points_h"])
+        mirrored = mirror({**targets, "depth_m": sample["depth_m"]})
+        _, terms = loss(prediction, targets)
+        _, flipped = loss(prediction * torch.tensor([1.0, -1.0, 1.0]),
+                          {k: mirrored[k] for k in targets})
+        assert set(terms) == set(flipped)
+        for name in terms:
+            torch.testing.assert_close(flipped[name], terms[name], rtol=1e-5, atol=1e-6)
+        active |= {name for name, value in terms.items() if float(value) > 0}
+    assert {"imitation", "upper", "continuity", "obstacle"} <= active

@@ -256,3 +256,17 @@ def test_a_warm_start_of_another_layout_is_one_line(small_store, tmp_path):
     with pytest.raises(ValueError, match="init checkpoint") as excinfo:
         train(other, progress=False)
     assert "\n" not in str(excinfo.value)
+
+
+def test_mirror_puts_the_mirror_images_in_the_target_statistics(small_store,
+                                                                 tmp_path):
+    plain = train(config(small_store, tmp_path / "plain", 1), progress=False)
+    mirrored = train(config(small_store, tmp_path / "mirror", 1, mirror=True), progress=False)
+    a, _ = load_checkpoint(plain.checkpoint)
+    b, _ = load_checkpoint(mirrored.checkpoint)
+    # the mirror images enter the target statistics: their mean has no y, x and z unchanged
+    mean_a, mean_b = a.target_mean.reshape(-1, 3), b.target_mean.reshape(-1, 3)
+    assert float(mean_b[:, 1].abs().max()) < 1e-6 < float(mean_a[:, 1].abs().max())
+    torch.testing.assert_close(mean_b[:, [0, 2]], mean_a[:, [0, 2]])
+    with pytest.raises(ValueError, match="mirror must be true or false"):
+        TrainConfig(policy=TINY, mirror="yes")

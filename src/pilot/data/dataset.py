@@ -43,6 +43,25 @@ from pilot.errors import ConfigError
 
 PER_STEP = ("control_points_h", "accel_cmd_h", "halfspace_normals_h", "halfspace_offsets_h",
             "velocity_normals_h", "acceleration_normals_h", "headings_h")
+#: the keys whose last axis is a heading-frame vector (y at index 1)
+VECTORS = ("velocity_h", "goal_h", "control_points_h", "accel_cmd_h", "halfspace_normals_h",
+           "velocity_normals_h", "acceleration_normals_h", "headings_h")
+
+
+def mirror(sample: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """A sample's left–right mirror image: the depth frames flipped across their columns
+    and y negated in every heading-frame vector (velocities, goal, targets, the half-space
+    and polytope normals, the min-speed headings). The polytopes are symmetric in y (their
+    facets map onto facets with the same bounds), so the mirror is a sample of the mirrored
+    scene under the same limits; offsets and validity are unchanged."""
+    out = dict(sample)
+    out["depth_m"] = sample["depth_m"].flip(-1)
+    for key in VECTORS:
+        if key in out:
+            flipped = out[key].clone()
+            flipped[..., 1] = -flipped[..., 1]
+            out[key] = flipped
+    return out
 
 
 class DemoDataset(torch.utils.data.Dataset):
@@ -157,15 +176,17 @@ class WindowDataset(DemoDataset):
     ``goal_h`` [W, 3]; the per-step targets and constraints with a leading W axis;
     ``valid`` [W] (0 where the expert fell back: leave those out of the loss). Each episode
     is tiled from its start; its last window is shifted back to end at the episode's end
-    (episodes shorter than ``window`` are left out).
+    (episodes shorter than ``window`` are left out). With ``mirror`` the dataset is doubled:
+    item ``len/2 + i`` is item ``i``'s mirror image (:func:`mirror`).
     """
 
     def __init__(self, path: str | Path | list, history: int = 10, window: int = 8,
-                 episodes=None, success_only: bool | list[bool] = False) -> None:
+                 episodes=None, success_only: bool | list[bool] = False,
+                 mirror: bool = False) -> None:
         super().__init__(path, history, episodes, success_only, skip_fallbacks=False)
         if not isinstance(window, int) or window < 1:
             raise ConfigError(f"window must be a positive integer, got {window!r}")
-        self.window = window
+        self.window, self.mirror = window, bool(mirror)
         firsts = []
         for e in self.episodes:
             s, t = int(self.starts[e]), int(self.ends[e])
@@ -174,18 +195,21 @@ class WindowDataset(DemoDataset):
         self.firsts = np.asarray(sorted(set(firsts)), dtype=np.int64)
 
     def __len__(self) -> int:
-        return len(self.firsts)
+        return len(self.firsts) * (2 if self.mirror else 1)
 
-    def subset(self, episodes) -> WindowDataset:
-        """The windows of ``episodes`` only (e.g. a train/validation split), sharing this
-        dataset's arrays: the store is read once."""
+    def subset(self, episodes, mirror: bool = False) -> WindowDataset:
+        """The windows of ``episodes`` only (e.g. a train/validation split), with their
+        mirror images or not, sharing this dataset's arrays: the store is read once."""
         view = copy.copy(self)
+        view.mirror = bool(mirror)
         view.episodes = np.intersect1d(self.episodes, np.asarray(episodes, dtype=int))
         episode_of = np.searchsorted(self.ends, self.firsts, side="right")
         view.firsts = self.firsts[np.isin(episode_of, view.episodes)]
         return view
 
     def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
+        if i >= len(self.firsts):
+            return mirror(self[i - len(self.firsts)])
         first = int(self.firsts[i])
         steps = np.arange(first, first + self.window)
         frames = np.concatenate([self.history_steps(first)[:-1], steps])

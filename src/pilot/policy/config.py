@@ -191,6 +191,9 @@ class TrainConfig:
         device: ``auto`` (CUDA when torch sees it, else the CPU), ``cpu`` or ``cuda``.
         workers: DataLoader worker processes assembling batches (0: in the training
             process). Neither changes the batches; a resumed run may change both.
+        mirror: also train on every window's left–right mirror image
+            (:func:`pilot.data.dataset.mirror`; an epoch then holds twice the windows),
+            so that the student cannot learn a preference for one side.
 
     Under ``torchrun --nproc_per_node N`` the run is data-parallel
     (:mod:`pilot.policy.distributed`): ``batch_size`` stays the global batch.
@@ -214,6 +217,7 @@ class TrainConfig:
     bf16: bool = False
     device: str = "auto"
     workers: int = 0
+    mirror: bool = False
 
     def __post_init__(self) -> None:
         datasets = [self.dataset] if isinstance(self.dataset, str) else self.dataset
@@ -231,6 +235,8 @@ class TrainConfig:
         check_choice(self.preset, PRESETS, "preset")
         check_choice(self.lr_schedule, ("constant", "cosine"), "lr_schedule")
         check_choice(self.device, DEVICES, "device")
+        if not isinstance(self.mirror, bool):
+            raise ConfigError(f"mirror must be true or false, got {self.mirror!r}")
         if isinstance(self.workers, bool) or not isinstance(self.workers, int) \
                 or self.workers < 0:
             raise ConfigError(f"workers must be an integer ≥ 0, got {self.workers!r}")

@@ -110,6 +110,9 @@ class _Windows(torch.nn.Module):
         return self.policy.forward_windows(depth_m, velocity_h, goal_h)
 
 
+MIRROR_Y = np.array([1.0, -1.0, 1.0])  # a heading-frame vector's mirror image (n = 2 or 3)
+
+
 def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
                ranks: Ranks | None = None):
     """(total, terms, prediction, targets) on the valid steps of a batch of windows; the
@@ -185,7 +188,7 @@ def _train(config: TrainConfig, ranks: Ranks, resume: bool, progress: bool) -> T
               for a, b in zip(every.store_episodes[:-1], every.store_episodes[1:], strict=True)]
     train_ep = np.concatenate([t for t, _ in splits])
     val_ep = np.concatenate([v for _, v in splits])
-    train_set = every.subset(train_ep)
+    train_set = every.subset(train_ep, mirror=config.mirror)
     val_set = every.subset(val_ep) if len(val_ep) else None
     if len(train_set) == 0:
         raise ConfigError(f"{config.dataset}: no training windows (episodes too short or none "
@@ -210,6 +213,8 @@ def _train(config: TrainConfig, ranks: Ranks, resume: bool, progress: bool) -> T
         target = "accel_cmd_h" if policy_config.target == "acceleration" else "control_points_h"
         steps = np.concatenate([np.arange(s, s + config.window) for s in train_set.firsts])
         values = train_set.per_step[target][steps].astype(np.float64)
+        if config.mirror:  # the statistics of what it trains on: the mirror images too
+            values = np.concatenate([values, values * MIRROR_Y[:values.shape[-1]]])
         model.set_target_statistics(values.mean(0), values.std(0))
         first_epoch, history = 0, []
     model.to(ranks.device)
