@@ -1,15 +1,17 @@
 """Which side of the wall stops the student in the Narrow Gap, and is that the network's?
 
     python scripts/narrow_gap_sides.py [--seed 5000] [--trials 100] [--workers 2]
+        [--checkpoint MODEL.onnx] [--out FILE.json]
 
-Flies the shipped generalist (``pilot``) through the Narrow Gap twice on the same seeds: as
-it is, and mirrored — each step's depth image flipped left–right, the heading-frame
-velocity and goal negated in y, and the network's control points negated in y again before
-the limits projection — which is the same network flying the mirror image of each arena.
-For every failure it reports the wall that stopped the vehicle (the first it did not pass)
-and the side of that wall's opening (y of its centre, m). A bias of the network shows as
-failures on one side as it is and on the other side mirrored; a bias of the arenas or the
-simulator would not flip. Writes ``benchmarks/results/narrow_gap_sides.json``.
+Flies the shipped generalist (``pilot``; or ``--checkpoint``) through the Narrow Gap twice
+on the same seeds: as it is, and mirrored — each step's depth image flipped left–right,
+the heading-frame velocity and goal negated in y, and the network's control points negated
+in y again before the limits projection — which is the same network flying the mirror
+image of each arena. For every failure it reports the wall that stopped the vehicle (the
+first it did not pass) and the side of that wall's opening (y of its centre, m). A bias of
+the network shows as failures on one side as it is and on the other side mirrored; a bias
+of the arenas or the simulator would not flip. Writes
+``benchmarks/results/narrow_gap_sides.json`` (or ``--out``).
 """
 
 from __future__ import annotations
@@ -59,9 +61,9 @@ def blocking_opening(seed: int, max_x: float) -> tuple[int, float]:
     return index, (left + right) / 2
 
 
-def fly(job: tuple[int, bool]) -> dict:
-    seed, mirrored = job
-    planner = Mirrored() if mirrored else make("pilot")
+def fly(job: tuple[int, bool, str | None]) -> dict:
+    seed, mirrored, checkpoint = job
+    planner = Mirrored(checkpoint) if mirrored else make("pilot", checkpoint=checkpoint)
     log = run_episode(planner, make_arena("quadrotor", "narrow_gap", seed), seed)
     row = {"seed": seed, "mirrored": mirrored, "outcome": log.outcome}
     if log.outcome != "success":
@@ -75,9 +77,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--checkpoint", help="an .onnx student (default: the shipped pilot)")
     parser.add_argument("--out", default="benchmarks/results/narrow_gap_sides.json")
     args = parser.parse_args()
-    jobs = [(s, m) for m in (False, True) for s in range(args.seed, args.seed + args.trials)]
+    jobs = [(s, m, args.checkpoint) for m in (False, True)
+            for s in range(args.seed, args.seed + args.trials)]
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(fly, jobs))
     summary = {}
@@ -90,7 +94,8 @@ def main() -> None:
             "at_the_first_wall": sum(r["wall"] == 0 for r in failed),
             "opening_at_negative_y": sum(r["opening_y_m"] < 0 for r in failed),
             "opening_at_positive_y": sum(r["opening_y_m"] > 0 for r in failed)}
-    result = {"script": "narrow_gap_sides", "seed": args.seed, "trials": args.trials,
+    result = {"script": "narrow_gap_sides", "checkpoint": args.checkpoint or "shipped pilot",
+              "seed": args.seed, "trials": args.trials,
               "summary": summary, "trials_rows": rows}
     Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps(summary, indent=1))
