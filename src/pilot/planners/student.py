@@ -27,8 +27,9 @@ minimum speed: for the fixed-wing it bounds the speed and acceleration only.
 episode's region less the vehicle radius (``EpisodeContext.bounds``: the flight band and
 the arena's sides): the student is then told the region it must stay in, as the expert's
 flight-band constraint and EGO's map box are, and as a deployed vehicle's geofence would
-be. The network itself never sees it. A step on which the region cannot be kept within the
-limits flies the dynamic projection alone and is counted (``geofence_relaxed``).
+be. The network itself never sees it. The box is soft (:mod:`pilot.planners.limits`): a
+step on which no plan within the limits keeps it brakes as hard as they allow and is
+counted (the event ``geofence_outside``).
 
 Shipped models, by platform and planner name (:data:`pilot.models.SHIPPED`): for the
 quadrotor ``pilot`` is the generalist (varied scenes + DAgger), ``pilot-paper`` the

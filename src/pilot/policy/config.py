@@ -193,7 +193,7 @@ class TrainConfig:
             process). Neither changes the batches; a resumed run may change both.
         mirror: also train on every window's left–right mirror image
             (:func:`pilot.data.dataset.mirror`; an epoch then holds twice the windows),
-            so that the student cannot learn a preference for one side.
+            so that no preference for one side is in the data (docs/student.md).
 
     Under ``torchrun --nproc_per_node N`` the run is data-parallel
     (:mod:`pilot.policy.distributed`): ``batch_size`` stays the global batch.
