@@ -29,6 +29,10 @@ SEVERAL = ("sparse", "moderate", "dense")  # Tables IV and V
 RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "expert": (["--planner", "expert"], "quadrotor", QUADROTOR),
     "expert-fixedwing": (["--planner", "expert"], "fixedwing", FIXEDWING + FIXEDWING_HARD),
+    # the shipped fixed-wing PILOT's recipe with training seed 1 (not shipped)
+    "pilot-g18-seed1-fixedwing": (["--planner", "pilot", "--checkpoint",
+                                   "runs/pilot-fixedwing-g18-cpu-seed1/model.onnx"],
+                                  "fixedwing", FIXEDWING),
     # the shipped fixed-wing students: goal feature at 18 m (configs/*-fixedwing-g18-cpu.yaml)
     "pilot-fixedwing": (["--planner", "pilot"], "fixedwing", FIXEDWING),
     "pilot-s-fixedwing": (["--planner", "pilot-s"], "fixedwing", FIXEDWING),

@@ -308,7 +308,8 @@ def table_fixedwing_students(root: Path = ROOT) -> str:
     of that PILOT), with the share of flight time below the 8 m/s stall bound (flown, and
     asked for by the plan)."""
     return _ablation("fixedwing", FIXEDWING_ARENAS,
-                     (("expert", "MPC (expert)"), ("pilot", "PILOT"), ("pilot-s", "PILOT-S"),
+                     (("expert", "MPC (expert)"), ("pilot", "PILOT"),
+                      ("pilot-g18-seed1", "PILOT, training seed 1"), ("pilot-s", "PILOT-S"),
                       ("pilot-g1", "PILOT, goal at 1 m"),
                       ("pilot-paper-seed1", "PILOT, goal at 1 m, training seed 1"),
                       ("pilot-s-g1", "PILOT-S, goal at 1 m")),
