@@ -356,6 +356,17 @@ def table_geofence(root: Path = ROOT) -> str:
                    "geofence=true", "collision / timeout / out", "paper PILOT"), rows)
 
 
+def table_mirror(root: Path = ROOT) -> str:
+    """SR at the validation seeds (``results/validation-5000``) of the shipped generalist and
+    of its two fine-tunes, with and without mirror images."""
+    arenas = ("moderate", "dense", "tilted", "cube", "narrow_gap")
+    runs = (("pilot", "shipped"), ("pilot-varied-mirror", "fine-tuned with mirror images"),
+            ("pilot-varied-nomirror", "fine-tuned without them (control)"))
+    rows = [[label, *(f"{load_summary(f'validation-5000/{d}', 'quadrotor', a, root)['sr']:.0f}"
+                      for a in arenas)] for d, label in runs]
+    return _table(("`--seed 5000`", *(arena_label("quadrotor", a) for a in arenas)), rows)
+
+
 def table_fixedwing_dagger(root: Path = ROOT) -> str:
     """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S in the three calibrated
     arenas: the first shipped models (goal feature saturated at 1 m), after each DAgger round
@@ -693,6 +704,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "generalization": table_generalization,
     "fixedwing_dagger": table_fixedwing_dagger,
     "geofence": table_geofence,
+    "mirror": table_mirror,
     "limits": table_limits,
     "dagger_rounds": table_dagger_rounds,
     "pipeline": table_pipeline,
