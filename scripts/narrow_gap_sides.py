@@ -8,7 +8,8 @@ on the same seeds: as it is, and mirrored — each step's depth image flipped le
 the heading-frame velocity and goal negated in y, and the network's control points negated
 in y again before the limits projection — which is the same network flying the mirror
 image of each arena. For every failure it reports the wall that stopped the vehicle (the
-first it did not pass) and the side of that wall's opening (y of its centre, m). A bias of
+first it did not pass), the side of that wall's opening (y of its centre, m) and its
+bearing from the camera when the wall came within the camera's 7 m range. A bias of
 the network shows as failures on one side as it is and on the other side mirrored; a bias
 of the arenas or the simulator would not flip. Writes
 ``benchmarks/results/narrow_gap_sides.json`` (or ``--out``).
@@ -30,6 +31,8 @@ from pilot.sim.episode import run_episode
 from pilot.world import make_arena
 
 FLIP_Y = np.array([1.0, -1.0, 1.0])
+RANGE_M = 7.0  # the depth camera's range
+HALF_FOV_DEG = 45.0  # half its horizontal field of view (about 90°)
 
 
 class Mirrored(StudentPlanner):
@@ -46,8 +49,8 @@ class Mirrored(StudentPlanner):
                     info=info)
 
 
-def blocking_opening(seed: int, max_x: float) -> tuple[int, float]:
-    """(index of the first wall not passed, y of its opening's centre)."""
+def blocking_opening(seed: int, max_x: float) -> tuple[int, float, float]:
+    """(index of the first wall not passed, y of its opening's centre, its x)."""
     arena = make_arena("quadrotor", "narrow_gap", seed)
     walls: dict[float, list] = {}
     for box in arena.obstacles:
@@ -58,7 +61,7 @@ def blocking_opening(seed: int, max_x: float) -> tuple[int, float]:
              for b in walls[stations[index]]]
     left = max(hi for lo, hi in spans if lo < arena.bounds.y[0])
     right = min(lo for lo, hi in spans if hi > arena.bounds.y[1])
-    return index, (left + right) / 2
+    return index, (left + right) / 2, stations[index]
 
 
 def fly(job: tuple[int, bool, str | None]) -> dict:
@@ -67,8 +70,12 @@ def fly(job: tuple[int, bool, str | None]) -> dict:
     log = run_episode(planner, make_arena("quadrotor", "narrow_gap", seed), seed)
     row = {"seed": seed, "mirrored": mirrored, "outcome": log.outcome}
     if log.outcome != "success":
-        wall, y = blocking_opening(seed, float(log.position[:, 0].max()))
+        wall, y, x = blocking_opening(seed, float(log.position[:, 0].max()))
+        i = int(np.argmax(x - log.position[:, 0] < RANGE_M))  # the wall comes within range
+        bearing = np.degrees(np.arctan2(y - log.position[i, 1], x - log.position[i, 0]))
+        off_axis = (bearing - np.degrees(log.yaw[i]) + 180.0) % 360.0 - 180.0
         row["wall"], row["opening_y_m"] = wall, round(float(y), 3)
+        row["opening_off_axis_deg"] = round(float(off_axis), 1)
     return row
 
 
@@ -93,7 +100,9 @@ def main() -> None:
             "failures": len(failed),
             "at_the_first_wall": sum(r["wall"] == 0 for r in failed),
             "opening_at_negative_y": sum(r["opening_y_m"] < 0 for r in failed),
-            "opening_at_positive_y": sum(r["opening_y_m"] > 0 for r in failed)}
+            "opening_at_positive_y": sum(r["opening_y_m"] > 0 for r in failed),
+            "opening_in_view_at_range": sum(abs(r["opening_off_axis_deg"]) <= HALF_FOV_DEG
+                                            for r in failed)}
     result = {"script": "narrow_gap_sides", "checkpoint": args.checkpoint or "shipped pilot",
               "seed": args.seed, "trials": args.trials,
               "summary": summary, "trials_rows": rows}
