@@ -20,7 +20,7 @@ import numpy as np
 
 from common import machine, write_result
 from pilot.planners import make
-from pilot.planners.limits import DynamicProjection
+from pilot.planners.limits import DynamicProjection, region_box
 from pilot.sim import Episode
 from pilot.world import make_arena
 
@@ -67,8 +67,7 @@ def time_flights(planner, flights) -> list[float]:
 def time_projections(flights, geofence: bool = False) -> tuple[list[float], float]:
     out, closed, total = [], 0, 0
     for context, _, problems in flights:
-        r = context.vehicle_radius_m
-        box = (context.bounds.lo + r, context.bounds.hi - r) if geofence else None
+        box = region_box(context) if geofence else None
         projection = DynamicProjection(context.basis, context.max_speed,
                                        context.max_acceleration, box)
         for problem in problems:

@@ -43,6 +43,7 @@ from pilot.errors import ConfigError
 
 PER_STEP = ("control_points_h", "accel_cmd_h", "halfspace_normals_h", "halfspace_offsets_h",
             "velocity_normals_h", "acceleration_normals_h", "headings_h")
+MIRROR_Y = np.array([1.0, -1.0, 1.0])  # a heading-frame vector's mirror image (n = 2 or 3)
 #: the keys whose last axis is a heading-frame vector (y at index 1)
 VECTORS = ("velocity_h", "goal_h", "control_points_h", "accel_cmd_h", "halfspace_normals_h",
            "velocity_normals_h", "acceleration_normals_h", "headings_h")

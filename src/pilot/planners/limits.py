@@ -45,6 +45,7 @@ from scipy import sparse
 
 from pilot.geometry.bezier import BezierBasis
 from pilot.geometry.polytope import inner_polytope, largest_step, project_into
+from pilot.planners.base import EpisodeContext
 
 ACCEPTED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 POLYTOPE_DIRECTIONS = 8  # as the expert's (MPCExpertConfig)
@@ -55,6 +56,13 @@ BOX_PENALTY = 10.0  # the cost of the box's slack, × σ (an exact penalty: the 
 # cost ‖U − U_s‖² / 2 pulls with ‖U − U_s‖, a few metres at most; a quadratic penalty made
 # OSQP stall where the box and the limits conflict)
 OUTSIDE_M = 0.01  # a slack above this counts as leaving the box (below: the soft box's give)
+
+
+def region_box(context: EpisodeContext) -> tuple[np.ndarray, np.ndarray]:
+    """The geofence's box: the episode's region less the vehicle radius, (lo, hi) float[n]
+    each (m, world; n = the plan's dimension)."""
+    n, margin = context.basis.dim, context.vehicle_radius_m
+    return context.bounds.lo[:n] + margin, context.bounds.hi[:n] - margin
 
 
 class DynamicProjection:

@@ -58,7 +58,7 @@ from pilot.errors import CheckpointError, ConfigError, require_torch
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
 from pilot.models import shipped_files
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
-from pilot.planners.limits import DynamicProjection
+from pilot.planners.limits import DynamicProjection, region_box
 from pilot.validation import check_choice
 
 if TYPE_CHECKING:
@@ -209,10 +209,7 @@ class StudentPlanner(Planner):
         self.network.reset()
         self._previous = None
         if self.limits:
-            box = None
-            if self.geofence:
-                margin = context.vehicle_radius_m
-                box = (context.bounds.lo[:b.dim] + margin, context.bounds.hi[:b.dim] - margin)
+            box = region_box(context) if self.geofence else None
             self._projection = DynamicProjection(b, context.max_speed, context.max_acceleration,
                                                  box)
         horizon = c["segments"] * c["segment_duration_s"]

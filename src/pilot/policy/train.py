@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from pilot.data.dataset import WindowDataset
+from pilot.data.dataset import MIRROR_Y, WindowDataset
 from pilot.data.store import DemoStore
 from pilot.errors import CheckpointError, ConfigError, NonFiniteError
 from pilot.policy import distributed
@@ -108,9 +108,6 @@ class _Windows(torch.nn.Module):
 
     def forward(self, depth_m, velocity_h, goal_h):
         return self.policy.forward_windows(depth_m, velocity_h, goal_h)
-
-
-MIRROR_Y = np.array([1.0, -1.0, 1.0])  # a heading-frame vector's mirror image (n = 2 or 3)
 
 
 def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
