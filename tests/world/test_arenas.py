@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pilot.world import Arena, Box, Cylinder, arena_names, make_arena
-from pilot.world.arenas import ARENAS, GAP_SIDE_M, LAYOUTS
+from pilot.world.arenas import ARENAS, GAP_SIDE_M, LAYOUTS, WALL_THICKNESS_M
 
 ALL = [(p, n) for p in ARENAS for n in ARENAS[p]]
 FIXED_ENDS = [(p, n) for p, n in ALL if ARENAS[p][n].draw != "varied"]
@@ -178,7 +178,8 @@ def test_unknown_names_list_the_choices():
     with pytest.raises(ValueError, match="seed"):
         make_arena("quadrotor", "dense", -1)
     assert arena_names("quadrotor") == ("sparse", "moderate", "dense", "tilted", "cube",
-                                        "narrow_gap", "train", "varied", "varied-level")
+                                        "narrow_gap", "train", "varied", "varied-level",
+                                        "varied-walls")
 
 
 def test_varied_level_is_the_varied_family_at_the_evaluation_height():
@@ -188,6 +189,22 @@ def test_varied_level_is_the_varied_family_at_the_evaluation_height():
         assert level.start[2] == level.goal[2] == 1.5
         assert level.start[1] == varied.start[1] and level.start_yaw == varied.start_yaw
         assert ({type(o) for o in level.obstacles} == {type(o) for o in varied.obstacles})
+
+
+def _wall_stations(arena: Arena) -> set[float]:
+    """The x stations of an arena's walls (their pieces are the boxes WALL_THICKNESS_M thick;
+    cubes are at least 0.6 m)."""
+    return {round(float(o.center[0]), 6) for o in arena.obstacles
+            if isinstance(o, Box) and o.size[0] == WALL_THICKNESS_M}
+
+
+def test_varied_walls_holds_two_or_three_walls_in_every_scene_on_its_own_stream():
+    counts = [len(_wall_stations(make_arena("quadrotor", "varied-walls", s))) for s in range(40)]
+    assert set(counts) == {2, 3}
+    varied = [len(_wall_stations(make_arena("quadrotor", "varied", s))) for s in range(40)]
+    assert 0 in varied  # the varied family itself has scenes without walls
+    assert (make_arena("quadrotor", "varied-walls", 0).start.tolist()
+            != make_arena("quadrotor", "varied", 0).start.tolist())
 
 
 def test_queries_check_their_inputs_and_agree_across_kernels():

@@ -626,6 +626,7 @@ def table_arenas(root: Path = ROOT) -> str:
 
     def what(spec, lay) -> str:
         r0, r1 = spec.radius or lay.radius
+        walls = [n for n, p in enumerate(spec.walls_p or A.VARIED["walls_p"]) if p > 0]
         return {
             A.vertical_cylinder: f"vertical cylinders, r ~ U[{r0:g}, {r1:g}] m, "
                                  f"{lay.obstacle_top:g} m tall",
@@ -637,13 +638,14 @@ def table_arenas(root: Path = ROOT) -> str:
             "walls": f"2–3 walls across the whole flight region, each with one "
                      f"{A.GAP_SIDE_M:g} m square opening",
             "varied": "every seed its own mix: vertical and tilted cylinders and cubes "
-                      "(each in the mix with p = 0.6), 0–3 walls with 1–2 openings of "
+                      f"(each in the mix with p = 0.6), {walls[0]}–{walls[-1]} walls with 1–2 openings of "
                       f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m × "
                       f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m; start and "
                       "goal varied in y and z, a start heading and speed (below)",
         }[spec.draw] + ("" if spec.endpoint_z is None else
                         f"; start and goal z fixed at {spec.endpoint_z[0]:g} m (the varied "
-                        "stream otherwise)")
+                        "stream otherwise)") + ("" if spec.walls_p is None else
+                                                "; its own stream")
 
     rows = []
     for platform, specs in A.ARENAS.items():

@@ -189,12 +189,13 @@ def _varied_walls(rng: np.random.Generator, lay: Layout, count: int) -> list[Pri
     return boxes
 
 
-def _varied(rng: np.random.Generator, lay: Layout, start: np.ndarray, goal: np.ndarray
-            ) -> list[Primitive]:
-    """One composition of the varied training family (see ``VARIED``)."""
+def _varied(rng: np.random.Generator, lay: Layout, start: np.ndarray, goal: np.ndarray,
+            walls_p: tuple[float, ...] = VARIED["walls_p"]) -> list[Primitive]:
+    """One composition of the varied training family (see ``VARIED``); ``walls_p``: the
+    probabilities of 0, 1, 2, 3 walls."""
     kinds = [draw for draw in (vertical_cylinder, tilted_cylinder, cube)
              if rng.random() < VARIED["kind_probability"]] or [vertical_cylinder]
-    n_walls = int(rng.choice(len(VARIED["walls_p"]), p=VARIED["walls_p"]))
+    n_walls = int(rng.choice(len(walls_p), p=walls_p))
     density = rng.uniform(*VARIED["density"]) * (VARIED["density_with_walls"] if n_walls else 1)
     count = round(density * lay.region_area)
     mixed: Draw = lambda r, lay_: kinds[int(r.integers(len(kinds)))](r, lay_)  # noqa: E731
@@ -214,6 +215,8 @@ class ArenaSpec:
     approach: tuple[float, float, float] | None = None
     #: the varied family's start and goal height range (m); None: ``VARIED["endpoint_z"]``
     endpoint_z: tuple[float, float] | None = None
+    #: the varied family's probabilities of 0, 1, 2, 3 walls; None: ``VARIED["walls_p"]``
+    walls_p: tuple[float, float, float, float] | None = None
 
 
 ARENAS: dict[str, dict[str, ArenaSpec]] = {
@@ -230,6 +233,9 @@ ARENAS: dict[str, dict[str, ArenaSpec]] = {
         # 1.5 m: the goal's relative height then tells the student its altitude (issue 15)
         "varied-level": ArenaSpec("varied", (0.0, 0.0), stream="varied",
                                   endpoint_z=(1.5, 1.5)),
+        # the varied family with 2 or 3 walls in every scene (its own stream): DAgger's
+        # scenes for a student that stops at walls (issue 15)
+        "varied-walls": ArenaSpec("varied", (0.0, 0.0), walls_p=(0.0, 0.0, 0.5, 0.5)),
     },
     # Sparse / Moderate / Dense calibrated so that the expert's TL and D2NO land near the
     # paper's Table VI (benchmarks/calibrate_fixedwing.py, docs/arenas.md); the first-wave
@@ -292,7 +298,7 @@ def build_arena(platform: str, name: str, seed: int, spec: ArenaSpec) -> Arena:
         y, z = VARIED["endpoint_y"], spec.endpoint_z or VARIED["endpoint_z"]
         start = np.array([lay.start_x, rng.uniform(-y, y), rng.uniform(*z)])
         goal = np.array([lay.goal_x, rng.uniform(-y, y), rng.uniform(*z)])
-        obstacles = _varied(rng, lay, start, goal)
+        obstacles = _varied(rng, lay, start, goal, spec.walls_p or VARIED["walls_p"])
         heading = math.atan2(goal[1] - start[1], goal[0] - start[0])
         yaw = heading + rng.uniform(-VARIED["yaw_offset_rad"], VARIED["yaw_offset_rad"])
         return Arena(platform, name, int(seed), start, goal, lay.bounds, obstacles,
