@@ -638,7 +638,8 @@ def table_arenas(root: Path = ROOT) -> str:
             "walls": f"2–3 walls across the whole flight region, each with one "
                      f"{A.GAP_SIDE_M:g} m square opening",
             "varied": "every seed its own mix: vertical and tilted cylinders and cubes "
-                      f"(each in the mix with p = 0.6), {walls[0]}–{walls[-1]} walls with 1–2 openings of "
+                      f"(each in the mix with p = 0.6), {walls[0]}–{walls[-1]} walls with 1–2 "
+                      "openings of "
                       f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m × "
                       f"U[{A.OPENING_SIDE_M[0]:g}, {A.OPENING_SIDE_M[1]:g}] m; start and "
                       "goal varied in y and z, a start heading and speed (below)",
