@@ -11,7 +11,8 @@ image of each arena. For every failure it reports the wall that stopped the vehi
 first it did not pass), the side of that wall's opening (y of its centre, m) and its
 bearing from the camera when the wall came within the camera's 7 m range. A bias of
 the network shows as failures on one side as it is and on the other side mirrored; a bias
-of the arenas or the simulator would not flip. Writes
+of the arenas or the simulator would not flip. It also counts, from the arenas alone, the
+first walls whose opening is at y < 0 (the base rate of the sides). Writes
 ``benchmarks/results/narrow_gap_sides.json`` (or ``--out``).
 """
 
@@ -103,6 +104,9 @@ def main() -> None:
             "opening_at_positive_y": sum(r["opening_y_m"] > 0 for r in failed),
             "opening_in_view_at_range": sum(abs(r["opening_off_axis_deg"]) <= HALF_FOV_DEG
                                             for r in failed)}
+    # the arenas alone: how many first walls have their opening on each side
+    first_y = [blocking_opening(s, -np.inf)[1] for s in range(args.seed, args.seed + args.trials)]
+    summary["first_wall_opening_at_negative_y"] = sum(y < 0 for y in first_y)
     result = {"script": "narrow_gap_sides", "checkpoint": args.checkpoint or "shipped pilot",
               "seed": args.seed, "trials": args.trials,
               "summary": summary, "trials_rows": rows}
