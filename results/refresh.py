@@ -42,6 +42,11 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
                                          f"runs/dagger-{v}-fixedwing-cpu/round-{r}/model.onnx"],
                                         "fixedwing", FIXEDWING)
        for v in ("pilot", "pilot-s") for r in (1, 2, 3)},
+    # DAgger round 2 from the shipped 18 m PILOT (configs/dagger-pilot-fixedwing-g18-cpu.yaml;
+    # not shipped: its rule at --seed 5000 failed by one Dense trial)
+    "pilot-g18-fwdagger-r2-fixedwing": (["--planner", "pilot", "--checkpoint",
+                                         "runs/dagger-pilot-fixedwing-g18-cpu/round-2/model.onnx"],
+                                        "fixedwing", FIXEDWING),
     # fine-tuned on late approaches (configs/pilot{,-s}-fixedwing-approach-cpu.yaml)
     **{f"{v}-approach-fixedwing": (["--planner", v, "--checkpoint",
                                     f"runs/{v}-fixedwing-approach-cpu/model.onnx"],

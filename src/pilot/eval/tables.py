@@ -367,16 +367,32 @@ def table_mirror(root: Path = ROOT) -> str:
     return _table(("`--seed 5000`", *(arena_label("quadrotor", a) for a in arenas)), rows)
 
 
+def table_walls_dagger(root: Path = ROOT) -> str:
+    """The Narrow Gap at the validation seeds (``results/validation-5000``): the shipped
+    generalist and its two DAgger rounds in ``varied-walls``, SR and the failures by kind."""
+    runs = (("pilot", "shipped (round 0)"), ("pilot-walls-r1", "+ DAgger in varied-walls, round 1"),
+            ("pilot-walls-r2", "+ DAgger in varied-walls, round 2"))
+    rows = []
+    for d, label in runs:
+        s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
+        o = s["outcomes"]
+        rows.append([label, f"{s['sr']:.0f}",
+                     f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}"])
+    return _table(("`--seed 5000`", "Narrow Gap SR (%)", "collision / timeout / out"), rows)
+
+
 def table_fixedwing_dagger(root: Path = ROOT) -> str:
     """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S in the three calibrated
     arenas: the first shipped models (goal feature saturated at 1 m), after each DAgger round
-    from them, fine-tuned from them on the late approaches of ``train-approach``, and the
-    shipped models (the goal feature saturated at 18 m)."""
+    from them, fine-tuned from them on the late approaches of ``train-approach``, the
+    shipped models (the goal feature saturated at 18 m) and PILOT's second DAgger round from
+    the shipped one."""
     stages = [("-g1", "1 m, shipped before"), ("-fwdagger-r1", "1 m + DAgger 1"),
               ("-fwdagger-r2", "1 m + DAgger 2"), ("-fwdagger-r3", "1 m + DAgger 3"),
               ("-approach", "1 m + approaches"), ("", "18 m, shipped")]
     runs = [(v + suffix, f"{'PILOT' if v == 'pilot' else 'PILOT-S'}, {label}")
             for v in ("pilot", "pilot-s") for suffix, label in stages]
+    runs.insert(len(stages), ("pilot-g18-fwdagger-r2", "PILOT, 18 m + DAgger 2"))
     rows = [[label, *(sr_interval(load_summary(d, "fixedwing", a, root))
                       for a in FIXEDWING_ARENAS)] for d, label in runs]
     rows.append(["paper PILOT", *(f"{PAPER['fixedwing'][a]['PILOT'][0]:.0f}"
@@ -409,9 +425,11 @@ def table_limits(root: Path = ROOT) -> str:
 
 def table_dagger_rounds(root: Path = ROOT) -> str:
     """Each DAgger round of the committed runs (``results/dagger/<run>.jsonl``, copies of
-    the runs' ``rounds.jsonl``): the quadrotor's two, the fixed-wing PILOT's and PILOT-S's."""
+    the runs' ``rounds.jsonl``): the quadrotor's three, the fixed-wing PILOT's (from the 1 m
+    and the 18 m model) and PILOT-S's."""
     rows = []
-    for run in ("paper", "varied", "fixedwing-pilot", "fixedwing-pilot-s"):
+    for run in ("paper", "varied", "varied-walls", "fixedwing-pilot", "fixedwing-pilot-s",
+                "fixedwing-pilot-g18"):
         path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
         for line in path.read_text().splitlines():
             r = json.loads(line)
@@ -708,6 +726,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "fixedwing_dagger": table_fixedwing_dagger,
     "geofence": table_geofence,
     "mirror": table_mirror,
+    "walls_dagger": table_walls_dagger,
     "limits": table_limits,
     "dagger_rounds": table_dagger_rounds,
     "pipeline": table_pipeline,
