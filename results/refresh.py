@@ -33,6 +33,10 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "pilot-g18-seed1-fixedwing": (["--planner", "pilot", "--checkpoint",
                                    "runs/pilot-fixedwing-g18-cpu-seed1/model.onnx"],
                                   "fixedwing", FIXEDWING),
+    # the shipped fixed-wing PILOT-S's recipe with training seed 1 (not shipped)
+    "pilot-s-g18-seed1-fixedwing": (["--planner", "pilot-s", "--checkpoint",
+                                     "runs/pilot-s-fixedwing-g18-cpu-seed1/model.onnx"],
+                                    "fixedwing", FIXEDWING),
     # the shipped fixed-wing students: goal feature at 18 m (configs/*-fixedwing-g18-cpu.yaml)
     "pilot-fixedwing": (["--planner", "pilot"], "fixedwing", FIXEDWING),
     "pilot-s-fixedwing": (["--planner", "pilot-s"], "fixedwing", FIXEDWING),

@@ -304,12 +304,13 @@ def _stall(s: dict | None) -> list[str]:
 
 def table_fixedwing_students(root: Path = ROOT) -> str:
     """Table VI: the fixed-wing MPC, PILOT and PILOT-S in the calibrated arenas (the shipped
-    students, goal feature at 18 m; and the first ones, at 1 m, with a second training seed
-    of that PILOT), with the share of flight time below the 8 m/s stall bound (flown, and
-    asked for by the plan)."""
+    students, goal feature at 18 m, each with a second training seed; and the first ones, at
+    1 m, with a second training seed of that PILOT), with the share of flight time below the
+    8 m/s stall bound (flown, and asked for by the plan)."""
     return _ablation("fixedwing", FIXEDWING_ARENAS,
                      (("expert", "MPC (expert)"), ("pilot", "PILOT"),
                       ("pilot-g18-seed1", "PILOT, training seed 1"), ("pilot-s", "PILOT-S"),
+                      ("pilot-s-g18-seed1", "PILOT-S, training seed 1"),
                       ("pilot-g1", "PILOT, goal at 1 m"),
                       ("pilot-paper-seed1", "PILOT, goal at 1 m, training seed 1"),
                       ("pilot-s-g1", "PILOT-S, goal at 1 m")),
