@@ -664,8 +664,7 @@ def table_arenas(root: Path = ROOT) -> str:
                       "goal varied in y and z, a start heading and speed (below)",
         }[spec.draw] + ("" if spec.endpoint_z is None else
                         f"; start and goal z fixed at {spec.endpoint_z[0]:g} m (the varied "
-                        "stream otherwise)") + ("" if spec.walls_p is None else
-                                                "; its own stream")
+                        "stream otherwise)")
 
     rows = []
     for platform, specs in A.ARENAS.items():
