@@ -11,6 +11,7 @@ from pilot.validation import check_choice
 OBSTACLE_POINT_MODES = ("nearest", "all")
 GUIDES = ("astar", "curvature", "none")
 LINEARIZE = ("guide", "previous")
+KNOWLEDGE = ("privileged", "seen")
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,12 @@ class MPCExpertConfig:
             default, which keeps gaps open — see ``MPCExpert._linearisation_points``).
         bounds_margin_m: the plan's control points keep this far inside the bounds (a solve
             found infeasible is retried once without these rows, ``info["relaxed"]``).
+        knowledge: what the expert knows of the obstacles: ``privileged`` (the whole arena,
+            the paper's expert) or ``seen`` (quadrotor only: the surface points its depth
+            camera has shown so far in the episode, unknown space free; its guide is searched
+            again whenever a newly seen point comes within ``guide_clearance_m`` + the
+            spacing of it — :mod:`pilot.expert.seen`; a labeller that answers with what the
+            student could know, issue 15).
         max_iter, eps: OSQP's iteration cap and absolute/relative tolerances; max_iter None:
             4000 with ``nearest``, 20 000 with ``all`` (its thousands of rows, many nearly
             parallel at a wall, need more ADMM iterations: at 4000 the Narrow Gap runs
@@ -108,6 +115,7 @@ class MPCExpertConfig:
     linearize: str = "guide"
     length_scale_m: float = 1.0
     bounds_margin_m: float = 0.2
+    knowledge: str = "privileged"
     max_iter: int | None = None
     eps: float = 1e-3
 
@@ -115,6 +123,7 @@ class MPCExpertConfig:
         check_choice(self.obstacle_points, OBSTACLE_POINT_MODES, "obstacle_points")
         check_choice(self.linearize, LINEARIZE, "linearize")
         check_choice(self.guide, GUIDES, "guide")
+        check_choice(self.knowledge, KNOWLEDGE, "knowledge")
         if self.linearize == "guide" and self.guide == "none":
             raise ConfigError("linearize='guide' needs a guide; use linearize='previous'")
         for f in fields(self):

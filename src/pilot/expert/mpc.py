@@ -36,9 +36,11 @@ from pilot.errors import ConfigError
 from pilot.expert.config import MPCExpertConfig, check_overrides
 from pilot.expert.guide import ClearanceMap, GuideFollower, curvature_bounded_path, grid_path
 from pilot.expert.qp import ExpertQP
+from pilot.expert.seen import SeenSurface, blocks
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
 from pilot.geometry.polytope import inner_polytope, largest_step, project_into
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
+from pilot.sensors.depth import DepthCamera
 from pilot.world import Arena
 
 #: :meth:`MPCExpert.label` searches the guide again beyond this distance from it (m)
@@ -85,6 +87,8 @@ class MPCExpert(Planner):
     def reset(self, context: EpisodeContext) -> None:
         super().reset(context)
         cfg = self.config = MPCExpertConfig.for_platform(context.platform, **self.options)
+        if cfg.knowledge == "seen" and context.basis.dim != 3:
+            raise ConfigError("knowledge='seen' is implemented for the quadrotor only")
         basis = context.basis
         self.dim = n = basis.dim
         self.sample_times = np.arange(1, cfg.horizon_samples + 1) * (
@@ -101,16 +105,23 @@ class MPCExpert(Planner):
         self._from_observation = False
 
     # --- per-trial preparation -------------------------------------------------------
-    def _prepare(self, arena: Arena, position: np.ndarray, velocity: np.ndarray) -> None:
+    def _prepare(self, arena: Arena, observation: Observation) -> None:
         cfg, n, ctx = self.config, self.dim, self.context
+        position = observation.position_w
         spacing = cfg.spacing_m(ctx.platform)
         cloud = arena.surface_points(spacing)
         self.altitude = float(position[2])
         if n == 2:  # the fixed-wing meets only the slice at its altitude
             cloud = cloud[np.abs(cloud[:, 2] - self.altitude) <= spacing / 2, :2]
+        self.scene: Arena | SeenSurface = arena
+        if cfg.knowledge == "seen":  # nothing is known before the first frame
+            height, width = observation.depth_m.shape[-2:]
+            camera = DepthCamera.for_platform(ctx.platform, height=height, width=width)
+            self.scene = SeenSurface(cloud, arena.bounds, camera, spacing)
+            cloud = cloud[:0]
         self.cloud = cloud
         self.tree = cKDTree(cloud) if len(cloud) else None
-        self._search_guide(arena, position, velocity)
+        self._search_guide(self.scene, position, observation.velocity_w)
         margin = cfg.bounds_margin_m
         self.bounds_lo = arena.bounds.lo[:n] + margin
         self.bounds_hi = arena.bounds.hi[:n] - margin
@@ -118,8 +129,10 @@ class MPCExpert(Planner):
         if cfg.obstacle_points == "nearest":
             self._build_qp(cfg.nearest_k)
 
-    def _search_guide(self, arena: Arena, position: np.ndarray, velocity: np.ndarray) -> None:
-        """The guide from ``position`` to the goal (:mod:`pilot.expert.guide`)."""
+    def _search_guide(self, arena: Arena | SeenSurface, position: np.ndarray,
+                      velocity: np.ndarray) -> None:
+        """The guide from ``position`` to the goal (:mod:`pilot.expert.guide`) in ``arena``
+        (or, ``knowledge="seen"``, in what has been seen of it)."""
         cfg, n, ctx = self.config, self.dim, self.context
         waypoints = None
         if cfg.guide == "curvature" and n == 2:
@@ -187,7 +200,9 @@ class MPCExpert(Planner):
         basis = ctx.basis
         p0 = observation.position_w[:n].copy()
         if privileged is not self._arena:
-            self._prepare(privileged, observation.position_w, observation.velocity_w)
+            self._prepare(privileged, observation)
+        if isinstance(self.scene, SeenSurface):
+            self._see(observation)
         v0, a0, previous = self._initial_state(observation)
         v0 = project_into(v0, self.velocity_normals, self.velocity_bound)
         a0 = project_into(a0, self.acceleration_normals, self.acceleration_bound)
@@ -244,7 +259,7 @@ class MPCExpert(Planner):
         duals from a plan of its own that was never flown; and when the vehicle is more than
         ``GUIDE_RESEARCH_M`` from the guide, the guide is searched again from here."""
         if privileged is self._arena and self._off_guide(observation.position_w[:self.dim]):
-            self._search_guide(privileged, observation.position_w, observation.velocity_w)
+            self._search_guide(self.scene, observation.position_w, observation.velocity_w)
         self._previous = None
         self._from_observation = True
         try:
@@ -252,6 +267,21 @@ class MPCExpert(Planner):
         finally:
             self._from_observation = False
             self._previous = None
+
+    def _see(self, observation: Observation) -> None:
+        """``knowledge="seen"``: add what the newest depth frame shows; where a newly seen
+        point blocks the guide, search it again from here."""
+        surface = self.scene
+        new = surface.update(observation.depth_m[-1], observation.position_w,
+                             observation.rotation_wb)
+        if not len(new):
+            return
+        self.cloud = surface.points_w
+        self.tree = cKDTree(self.cloud)
+        cfg = self.config
+        if blocks(new, self.guide.points,
+                  cfg.guide_clearance_m + cfg.spacing_m(self.context.platform)):
+            self._search_guide(surface, observation.position_w, observation.velocity_w)
 
     def _off_guide(self, p0: np.ndarray) -> bool:
         """Whether ``p0`` lies more than ``GUIDE_RESEARCH_M`` from the guide polyline."""
