@@ -282,6 +282,8 @@ class MPCExpert(Planner):
         if blocks(new, self.guide.points,
                   cfg.guide_clearance_m + cfg.spacing_m(self.context.platform)):
             self._search_guide(surface, observation.position_w, observation.velocity_w)
+        else:  # the guide's clearance, which slows it through narrow passages, is news too
+            self.guide.clearance = surface.sdf(self.guide.points)
 
     def _off_guide(self, p0: np.ndarray) -> bool:
         """Whether ``p0`` lies more than ``GUIDE_RESEARCH_M`` from the guide polyline."""

@@ -38,8 +38,7 @@ class SeenSurface:
         cloud_w: float[N, 3] the arena's privileged surface points (world, m).
         bounds: the arena's bounds.
         camera: the depth camera at the observation's resolution.
-        spacing_m: the cloud's spacing; the SDF is the distance to the nearest seen point
-            less half of it (a point stands for the surface within ``spacing_m`` of it).
+        spacing_m: the cloud's spacing (each surface point within it of a cloud point).
         tolerance_m: the occlusion test's depth tolerance (m).
     """
 
@@ -91,14 +90,18 @@ class SeenSurface:
         return self.cloud_w[new]
 
     def sdf(self, points_w: np.ndarray) -> np.ndarray:
-        """float[P]: distance (m) from each point to the seen surface (the nearest seen
-        point less half the spacing; ``inf`` when nothing has been seen). Unsigned: unknown
-        space, and the inside of an obstacle seen from one side only, are not negative."""
+        """float[P]: distance (m) from each point to the seen surface; ``inf`` when nothing
+        has been seen. From the nearest seen point at distance r: √(max(r² − s²/2, 0)),
+        s the spacing — the distance to a face sampled every s can exceed the true one by
+        at most the s/√2 a foot may lie from its nearest sample, and this removes it (at
+        0.4 m, 2 cm; subtracting s/2 flat closed 1.06 m openings to the guide's 0.4 m
+        clearance). Unsigned: unknown space, and the inside of an obstacle seen from one
+        side only, are not negative."""
         points_w = np.asarray(points_w, dtype=float)
         if self._tree is None:
             return np.full(len(points_w), np.inf)
         distance, _ = self._tree.query(points_w)
-        return distance - 0.5 * self.spacing_m
+        return np.sqrt(np.maximum(distance**2 - 0.5 * self.spacing_m**2, 0.0))
 
 
 def blocks(points: np.ndarray, polyline: np.ndarray, clearance_m: float) -> bool:
