@@ -111,3 +111,19 @@ def test_an_arena_without_obstacles_sees_nothing():
     position = np.array([0.0, 0.0, 1.5])
     new = surface.update(camera.render(arena, position, LEVEL), position, LEVEL)
     assert len(new) == 0 and not surface.obstacles  # the cylinder is beyond the 7 m range
+
+
+def test_the_seen_sdf_of_a_fully_seen_box_is_close_to_the_exact_one():
+    """Cross-check against the primitive's exact SDF where the guide asks (0.3–2 m out):
+    the nearest-sample correction √(r² − s²/2) keeps it within a few centimetres."""
+    box = Box((5.0, 0.0, 1.5), (0.2, 3.0, 2.0))
+    arena = Arena("quadrotor", "box", 0, np.array([0.0, 0.0, 1.5]), np.array([20.0, 0.0, 1.5]),
+                  BOUNDS, [box])
+    camera = DepthCamera.for_platform("quadrotor", height=32, width=56)
+    surface = SeenSurface(arena.surface_points(0.2), arena.bounds, camera, 0.2)
+    surface.mark(np.arange(len(surface.cloud_w)))
+    probe = np.random.default_rng(1).uniform([3.0, -3.0, 0.0], [7.0, 3.0, 3.0], (4000, 3))
+    truth = arena.sdf(probe)
+    probe, truth = probe[(truth > 0.3) & (truth < 2.0)], truth[(truth > 0.3) & (truth < 2.0)]
+    error = surface.sdf(probe) - truth
+    assert len(probe) > 500 and -0.05 < error.min() and error.max() < 0.03

@@ -83,11 +83,14 @@ class SeenSurface:
         returned = (pixel > 0) & (pixel < camera.max_range_m)
         sigma = pixel**2 * camera.disparity_noise_px / (NATIVE_FX * camera.baseline_m)
         visible = returned & (z <= pixel + self.tolerance_m + 3.0 * sigma)
-        new = candidates[visible]
-        if len(new):
-            self.seen[new] = True
+        return self.mark(candidates[visible])
+
+    def mark(self, index: np.ndarray) -> np.ndarray:
+        """Mark the cloud points int[Q] ``index`` seen; return float[Q, 3] them."""
+        if len(index):
+            self.seen[index] = True
             self._tree = cKDTree(self.points_w)
-        return self.cloud_w[new]
+        return self.cloud_w[index]
 
     def sdf(self, points_w: np.ndarray) -> np.ndarray:
         """float[P]: distance (m) from each point to the seen surface; ``inf`` when nothing
