@@ -11,7 +11,9 @@ At every planning step it solves the QP of :mod:`pilot.expert.qp` in the world f
    its altitude) within ``perception_range_m`` of the vehicle gives the half-spaces
    n_ikᵀ(p − p_o) ≥ d_s − σ with n_ik = (p̄_i − p_o)/‖p̄_i − p_o‖: the ``nearest_k`` points
    nearest each p̄_i (``obstacle_points="nearest"``) or all of them (``"all"``, less those
-   that provably cannot bind: :meth:`MPCExpert._can_bind`);
+   that provably cannot bind: :meth:`MPCExpert._can_bind`); with ``knowledge="seen"`` only
+   the points the episode's depth frames have shown (:mod:`pilot.expert.seen`), and the
+   guide of step 3 is searched in what they show;
 3. the goal of J_g is the guide's local goal (:mod:`pilot.expert.guide`), or the goal; for
    the fixed-wing (``guide_speed_m_s``) one goal per sample time, the guide's point
    ``guide_speed_m_s × t_i`` ahead, so the plan tracks its flyable guide in time;
