@@ -9,8 +9,10 @@ the depth camera's horizontal field of view (±45° of the heading), and does th
 label — its plan's last control point, heading frame — turn toward that opening's side
 (where the opening is more than 0.5 m to one side). A label that follows the opening when
 the camera does not show it carries information the student cannot have from its newest
-frame. Steps are counted per store and, for a DAgger store, per round (its episodes in
-order, ``episodes`` per round as its config says). Writes
+frame. It also counts the labels that climb or dive (end more than 0.5 m above or below the
+vehicle): over a wall whose top the camera has not shown. Steps are counted per store and,
+for a DAgger store, per round (its episodes in order, ``episodes`` per round as its config
+says). Writes
 ``benchmarks/results/wall_labels.json`` (or ``--out``).
 """
 
@@ -31,6 +33,7 @@ from pilot.world.arenas import WALL_THICKNESS_M
 HALF_FOV_RAD = math.radians(45.0)  # the camera's horizontal half field of view (about 90°)
 NEAR_M = (0.5, 3.0)  # distance before the wall's face
 SIDE_M = 0.5  # an opening this far to one side or more has a side
+VERTICAL_M = 0.5  # a label ending this far above (below) the vehicle climbs (dives)
 
 
 def wall_openings(arena) -> list[tuple[float, list[float]]]:
@@ -56,7 +59,7 @@ def count(store_path: str) -> dict:
     ends = store.episode_ends()
     seeds = store.read("episode_seed")
     position, goal_h = store.read("position_w"), store.read("goal_h")
-    label_y = store.read("control_points_h")[:, -1, -1, 1]
+    label = store.read("control_points_h")[:, -1, -1]  # the plan's end, heading frame (m)
     groups: dict[str, dict[str, int]] = {}
     start = 0
     for episode, (end, seed) in enumerate(zip(ends, seeds, strict=True)):
@@ -65,7 +68,8 @@ def count(store_path: str) -> dict:
         key = f"round {episode // per_round + 1}" if per_round else "demonstrations"
         tally = groups.setdefault(key, {"steps": 0, "near_wall": 0, "unseen": 0,
                                         "unseen_sided": 0, "unseen_toward": 0,
-                                        "seen_sided": 0, "seen_toward": 0})
+                                        "seen_sided": 0, "seen_toward": 0,
+                                        "climb": 0, "dive": 0})
         for t in range(start, int(end)):
             tally["steps"] += 1
             p = position[t]
@@ -83,10 +87,12 @@ def count(store_path: str) -> dict:
             seen = abs(bearing) <= HALF_FOV_RAD
             tally["near_wall"] += 1
             tally["unseen"] += not seen
+            tally["climb"] += bool(label[t, 2] > VERTICAL_M)
+            tally["dive"] += bool(label[t, 2] < -VERTICAL_M)
             if abs(side_h) > SIDE_M:
                 which = "seen" if seen else "unseen"
                 tally[f"{which}_sided"] += 1
-                tally[f"{which}_toward"] += bool(np.sign(label_y[t]) == np.sign(side_h))
+                tally[f"{which}_toward"] += bool(np.sign(label[t, 1]) == np.sign(side_h))
         start = int(end)
     return groups
 
@@ -97,14 +103,16 @@ def main() -> None:
     parser.add_argument("--out", default="benchmarks/results/wall_labels.json")
     args = parser.parse_args()
     result = {"script": "wall_labels", "near_wall_m": NEAR_M, "half_fov_deg": 45.0,
-              "side_m": SIDE_M, "stores": {s: count(s) for s in args.stores}}
+              "side_m": SIDE_M, "vertical_m": VERTICAL_M,
+              "stores": {s: count(s) for s in args.stores}}
     Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
     for store, groups in result["stores"].items():
         for key, n in groups.items():
             print(f"{store} {key}: {n['near_wall']} of {n['steps']} steps near a wall, "
                   f"{n['unseen']} with the opening out of view; label toward the opening: "
                   f"unseen {n['unseen_toward']}/{n['unseen_sided']}, "
-                  f"seen {n['seen_toward']}/{n['seen_sided']}")
+                  f"seen {n['seen_toward']}/{n['seen_sided']}; climb {n['climb']}, "
+                  f"dive {n['dive']}")
 
 
 if __name__ == "__main__":
