@@ -33,11 +33,20 @@ def test_the_shipped_student_plans_the_same_on_the_recorded_sequence(recorded):
 
 
 def test_a_four_trial_summary_is_unchanged(recorded):
+    """Outcomes exactly, metrics to 2 %: closed-loop flights differ across CPU models
+    (pilot.eval.golden)."""
     now, then = golden.summary(), recorded["summary"]
     assert now["outcomes"] == then["outcomes"], UPDATE
     for key in golden.SUMMARY_KEYS:
         if key != "outcomes":
-            assert now[key] == pytest.approx(then[key], rel=1e-6, abs=1e-9), (key, UPDATE)
+            assert now[key] == pytest.approx(then[key], rel=2e-2, abs=1e-6), (key, UPDATE)
+
+
+def test_arena_hashes_ignore_the_last_bits():
+    arena = {"radius_m": 0.5, "centre": [1.0, 2.0], "kind": "cylinder"}
+    nudged = {"radius_m": 0.5 + 1e-15, "centre": [1.0 - 1e-15, 2.0], "kind": "cylinder"}
+    assert golden._rounded(arena) == golden._rounded(nudged)
+    assert golden._rounded({"radius_m": 0.5}) != golden._rounded({"radius_m": 0.5 + 1e-6})
 
 
 def test_the_sequence_pads_its_history_with_the_first_frame():

@@ -11,7 +11,10 @@
   acceleration and goal, time, position and attitude at each step);
 - ``summary``: a 4-trial ``pilot evaluate`` of the shipped student in quadrotor Dense from
   seed 1000 (outcomes, SR, D2NO, TL, THS, TCS, the limit shares: everything but the CT,
-  which is wall time).
+  which is wall time). Closed-loop flights replay bit for bit on one machine, not across
+  CPU models (numpy's vectorised maths differs in the last bit, and a flight amplifies it:
+  D2NO 0.5243 against 0.5224 m between the AMD and the Intel VM), so the test compares the
+  outcomes exactly and the metrics to 2 %.
 
 ``python -m pilot.eval.golden --update`` re-records all of it (the observations only when
 they are missing or with ``--observations``); ``tests/eval/test_golden.py`` compares. A
@@ -44,12 +47,27 @@ SUMMARY_KEYS = ("sr", "d2no", "tl", "ths_mean", "ths_var", "tcs_mean", "tcs_var"
                 "over_speed_pct", "over_accel_pct", "outcomes")
 
 
+def _rounded(value: Any, decimals: int = 9) -> Any:
+    """``value`` (JSON-like) with every float rounded to ``decimals`` places."""
+    if isinstance(value, float):
+        return round(value, decimals)
+    if isinstance(value, dict):
+        return {k: _rounded(v, decimals) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_rounded(v, decimals) for v in value]
+    return value
+
+
 def arena_hashes() -> dict[str, str]:
+    """sha256 of each golden arena's JSON, its numbers rounded to 1e-9 (m, rad): numpy's
+    vectorised maths differs in the last bit between CPUs (AVX-512 against AVX2 builds of
+    ``arctan2``, measured on this project's Intel and AMD VMs), which is not a change."""
     from pilot.world import make_arena
 
     out = {}
     for platform, name, seed in ARENAS:
-        text = json.dumps(make_arena(platform, name, seed).to_dict(), sort_keys=True)
+        arena = _rounded(make_arena(platform, name, seed).to_dict())
+        text = json.dumps(arena, sort_keys=True)
         out[f"{platform}/{name}/{seed}"] = hashlib.sha256(text.encode()).hexdigest()
     return out
 

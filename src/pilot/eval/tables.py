@@ -370,9 +370,13 @@ def table_mirror(root: Path = ROOT) -> str:
 
 def table_walls_dagger(root: Path = ROOT) -> str:
     """The Narrow Gap at the validation seeds (``results/validation-5000``): the shipped
-    generalist and its two DAgger rounds in ``varied-walls``, SR and the failures by kind."""
-    runs = (("pilot", "shipped (round 0)"), ("pilot-walls-r1", "+ DAgger in varied-walls, round 1"),
-            ("pilot-walls-r2", "+ DAgger in varied-walls, round 2"))
+    generalist and its two DAgger rounds in ``varied-walls`` labelled by the privileged
+    expert and by the seen one, SR and the failures by kind."""
+    runs = (("pilot", "shipped (round 0)"),
+            ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
+            ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
+            ("pilot-walls-seen-r1", "+ DAgger in varied-walls, seen labels, round 1"),
+            ("pilot-walls-seen-r2", "+ DAgger in varied-walls, seen labels, round 2"))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
@@ -426,11 +430,11 @@ def table_limits(root: Path = ROOT) -> str:
 
 def table_dagger_rounds(root: Path = ROOT) -> str:
     """Each DAgger round of the committed runs (``results/dagger/<run>.jsonl``, copies of
-    the runs' ``rounds.jsonl``): the quadrotor's three, the fixed-wing PILOT's (from the 1 m
-    and the 18 m model) and PILOT-S's."""
+    the runs' ``rounds.jsonl``): the quadrotor's (``-seen``: labelled by the seen expert), the
+    fixed-wing PILOT's (from the 1 m and the 18 m model) and PILOT-S's."""
     rows = []
-    for run in ("paper", "varied", "varied-walls", "fixedwing-pilot", "fixedwing-pilot-s",
-                "fixedwing-pilot-g18"):
+    for run in ("paper", "varied", "varied-walls", "varied-walls-seen", "fixedwing-pilot",
+                "fixedwing-pilot-s", "fixedwing-pilot-g18"):
         path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
         for line in path.read_text().splitlines():
             r = json.loads(line)
