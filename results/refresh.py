@@ -74,6 +74,9 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
                             "runs/dagger-paper-cpu/round-3/model.onnx"], "quadrotor", QUADROTOR),
     "pilot-varied": (["--planner", "pilot", "--checkpoint",
                       "runs/dagger-varied-cpu/round-0.onnx"], "quadrotor", QUADROTOR),
+    # the varied-scenes student from the seen expert's demonstrations (not shipped)
+    "pilot-varied-seen": (["--planner", "pilot", "--checkpoint",
+                           "runs/pilot-varied-seen-cpu/model.onnx"], "quadrotor", QUADROTOR),
     "pilot-varied-level": (["--planner", "pilot", "--checkpoint",
                             "runs/pilot-varied-level-cpu/model.onnx"], "quadrotor", QUADROTOR),
     "pilot-dagger-r5": (["--planner", "pilot", "--checkpoint",
