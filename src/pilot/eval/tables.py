@@ -371,12 +371,15 @@ def table_mirror(root: Path = ROOT) -> str:
 def table_walls_dagger(root: Path = ROOT) -> str:
     """The Narrow Gap at the validation seeds (``results/validation-5000``): the shipped
     generalist and its two DAgger rounds in ``varied-walls`` labelled by the privileged
-    expert and by the seen one, SR and the failures by kind."""
+    expert and by the seen one, and the varied-scenes student made with the seen expert
+    throughout (its demonstrations, then DAgger in ``varied``): SR and the failures by kind."""
     runs = (("pilot", "shipped (round 0)"),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
             ("pilot-walls-seen-r1", "+ DAgger in varied-walls, seen labels, round 1"),
-            ("pilot-walls-seen-r2", "+ DAgger in varied-walls, seen labels, round 2"))
+            ("pilot-walls-seen-r2", "+ DAgger in varied-walls, seen labels, round 2"),
+            ("pilot-varied-seen", "varied scenes, seen demonstrations (round 0)"),
+            ("pilot-varied-seen-r1", "+ DAgger in varied, seen labels, round 1"))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
