@@ -378,8 +378,11 @@ def table_walls_dagger(root: Path = ROOT) -> str:
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
             ("pilot-walls-seen-r1", "+ DAgger in varied-walls, seen labels, round 1"),
             ("pilot-walls-seen-r2", "+ DAgger in varied-walls, seen labels, round 2"),
-            ("pilot-varied-seen", "varied scenes, seen demonstrations (round 0)"),
-            ("pilot-varied-seen-r1", "+ DAgger in varied, seen labels, round 1"))
+            ("pilot-varied-seen", "varied scenes, seen demonstrations (round 0), Intel"),
+            ("pilot-varied-seen-r1", "+ DAgger in varied, seen labels, round 1, Intel"),
+            ("pilot-varied-seen-amd", "varied scenes, seen demonstrations (round 0), AMD"),
+            ("pilot-varied-seen-amd-r1", "+ DAgger in varied, seen labels, round 1, AMD"),
+            ("pilot-varied-seen-amd-r2", "+ DAgger in varied, seen labels, round 2, AMD"))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
@@ -433,10 +436,12 @@ def table_limits(root: Path = ROOT) -> str:
 
 def table_dagger_rounds(root: Path = ROOT) -> str:
     """Each DAgger round of the committed runs (``results/dagger/<run>.jsonl``, copies of
-    the runs' ``rounds.jsonl``): the quadrotor's (``-seen``: labelled by the seen expert), the
+    the runs' ``rounds.jsonl``): the quadrotor's (``-seen``: labelled by the seen expert;
+    ``varied-seen`` from its demonstrations too, the AMD VM's run), the
     fixed-wing PILOT's (from the 1 m and the 18 m model) and PILOT-S's."""
     rows = []
-    for run in ("paper", "varied", "varied-walls", "varied-walls-seen", "fixedwing-pilot",
+    for run in ("paper", "varied", "varied-walls", "varied-walls-seen", "varied-seen",
+                "fixedwing-pilot",
                 "fixedwing-pilot-s", "fixedwing-pilot-g18"):
         path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
         for line in path.read_text().splitlines():
