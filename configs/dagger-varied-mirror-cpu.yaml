@@ -23,3 +23,6 @@ beta: 0.5            # the expert flies beta**r of round r's steps
 seed: 100000         # episode i: scene and sensor noise of seed 100000 + i
 eval_episodes: 20    # held-out scenes per round, seeds 900000 + j
 select: last         # declared above: the last round is the candidate
+# Its control, declared 2026-12-20 before it flew: the shipped recipe itself re-run on the
+# same VM and store (configs/pilot-varied-cpu.yaml, then configs/dagger-varied-cpu.yaml with
+# --rounds 2), measured at the same seeds; a reproduction, not a candidate for shipping.
