@@ -372,7 +372,8 @@ def table_walls_dagger(root: Path = ROOT) -> str:
     """The Narrow Gap at the validation seeds (``results/validation-5000``): the shipped
     generalist and its two DAgger rounds in ``varied-walls`` labelled by the privileged
     expert and by the seen one, and the varied-scenes student made with the seen expert
-    throughout (its demonstrations, then DAgger in ``varied``): SR and the failures by kind."""
+    throughout (its demonstrations, then DAgger in ``varied``), and the shipped recipe from
+    scratch with mirror images: SR and the failures by kind."""
     runs = (("pilot", "shipped (round 0)"),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
@@ -382,7 +383,10 @@ def table_walls_dagger(root: Path = ROOT) -> str:
             ("pilot-varied-seen-r1", "+ DAgger in varied, seen labels, round 1, Intel"),
             ("pilot-varied-seen-amd", "varied scenes, seen demonstrations (round 0), AMD"),
             ("pilot-varied-seen-amd-r1", "+ DAgger in varied, seen labels, round 1, AMD"),
-            ("pilot-varied-seen-amd-r2", "+ DAgger in varied, seen labels, round 2, AMD"))
+            ("pilot-varied-seen-amd-r2", "+ DAgger in varied, seen labels, round 2, AMD"),
+            ("pilot-varied-mirror-scratch", "varied scenes with mirror images (round 0), AMD"),
+            ("pilot-varied-mirror-scratch-r1", "+ DAgger in varied, mirror images, round 1, AMD"),
+            ("pilot-varied-mirror-scratch-r2", "+ DAgger in varied, mirror images, round 2, AMD"))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
