@@ -107,7 +107,7 @@ def main() -> None:
                                             for r in failed)}
     # the arenas alone: how many first walls have their opening on each side
     first_y = [blocking_opening(s, -np.inf)[1] for s in range(args.seed, args.seed + args.trials)]
-    summary["first_wall_opening_at_negative_y"] = sum(y < 0 for y in first_y)
+    summary["first_wall_opening_at_negative_y"] = sum(bool(y < 0) for y in first_y)
     result = {"script": "narrow_gap_sides", "checkpoint": args.checkpoint or "shipped pilot",
               "seed": args.seed, "trials": args.trials,
               "summary": summary, "trials_rows": rows}
