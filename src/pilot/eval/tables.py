@@ -373,7 +373,8 @@ def table_walls_dagger(root: Path = ROOT) -> str:
     generalist and its two DAgger rounds in ``varied-walls`` labelled by the privileged
     expert and by the seen one, and the varied-scenes student made with the seen expert
     throughout (its demonstrations, then DAgger in ``varied``), and the shipped recipe from
-    scratch with mirror images: SR and the failures by kind."""
+    scratch with mirror images and its control (the shipped recipe re-run): SR and the
+    failures by kind."""
     runs = (("pilot", "shipped (round 0)"),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
@@ -386,7 +387,10 @@ def table_walls_dagger(root: Path = ROOT) -> str:
             ("pilot-varied-seen-amd-r2", "+ DAgger in varied, seen labels, round 2, AMD"),
             ("pilot-varied-mirror-scratch", "varied scenes with mirror images (round 0), AMD"),
             ("pilot-varied-mirror-scratch-r1", "+ DAgger in varied, mirror images, round 1, AMD"),
-            ("pilot-varied-mirror-scratch-r2", "+ DAgger in varied, mirror images, round 2, AMD"))
+            ("pilot-varied-mirror-scratch-r2", "+ DAgger in varied, mirror images, round 2, AMD"),
+            ("pilot-varied-control", "shipped recipe re-run (round 0), AMD"),
+            ("pilot-varied-control-r1", "+ DAgger in varied, round 1, AMD"),
+            ("pilot-varied-control-r2", "+ DAgger in varied, round 2, AMD"))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
@@ -441,11 +445,13 @@ def table_limits(root: Path = ROOT) -> str:
 def table_dagger_rounds(root: Path = ROOT) -> str:
     """Each DAgger round of the committed runs (``results/dagger/<run>.jsonl``, copies of
     the runs' ``rounds.jsonl``): the quadrotor's (``-seen``: labelled by the seen expert;
-    ``varied-seen`` from its demonstrations too, the AMD VM's run), the
+    ``varied-seen`` from its demonstrations too, the AMD VM's run; ``varied-mirror``: the
+    generalist from scratch with mirror images, ``varied-control``: the shipped recipe
+    re-run beside it, both on the AMD VM), the
     fixed-wing PILOT's (from the 1 m and the 18 m model) and PILOT-S's."""
     rows = []
     for run in ("paper", "varied", "varied-walls", "varied-walls-seen", "varied-seen",
-                "fixedwing-pilot", "fixedwing-pilot-s", "fixedwing-pilot-g18"):
+                "varied-mirror", "varied-control", "fixedwing-pilot", "fixedwing-pilot-s", "fixedwing-pilot-g18"):
         path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
         for line in path.read_text().splitlines():
             r = json.loads(line)
