@@ -451,7 +451,8 @@ def table_dagger_rounds(root: Path = ROOT) -> str:
     fixed-wing PILOT's (from the 1 m and the 18 m model) and PILOT-S's."""
     rows = []
     for run in ("paper", "varied", "varied-walls", "varied-walls-seen", "varied-seen",
-                "varied-mirror", "varied-control", "fixedwing-pilot", "fixedwing-pilot-s", "fixedwing-pilot-g18"):
+                "varied-mirror", "varied-control", "fixedwing-pilot", "fixedwing-pilot-s",
+                "fixedwing-pilot-g18"):
         path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
         for line in path.read_text().splitlines():
             r = json.loads(line)
