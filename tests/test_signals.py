@@ -285,6 +285,33 @@ def test_sigterm_raises_keyboard_interrupt_once_and_the_handlers_come_back(defau
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
 
 
+def unawaited_zarr_coroutine_warnings() -> list[str]:
+    """What dropping one of zarr's sync-call coroutines unrun (as a stop signal between
+    its creation and its start does) warns, as messages."""
+    import asyncio
+    import gc
+    import warnings
+
+    from zarr.core.sync import _runner
+
+    inner = asyncio.sleep(0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.filterwarnings("always", append=True)  # the filters before it still rule
+        outer = _runner(inner)
+        del outer
+        gc.collect()
+    inner.close()
+    return [str(w.message) for w in caught]
+
+
+def test_an_interrupted_zarr_call_warns_nothing_while_a_command_runs(default_handlers):
+    # CI run 2026-12-20: `pilot collect --workers 2` under SIGINT printed this warning
+    # after its one line (tests above: stderr is that line only)
+    assert any("_runner" in m for m in unawaited_zarr_coroutine_warnings())
+    with stop_signals():
+        assert not any("_runner" in m for m in unawaited_zarr_coroutine_warnings())
+
+
 def live_members(pgid: int) -> list[int]:
     """The processes of group ``pgid`` that are not zombies (Linux /proc; [] elsewhere)."""
     members = []

@@ -14,6 +14,7 @@ import argparse
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Iterator, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
@@ -110,7 +111,12 @@ def stop_signals() -> Iterator[None]:
         if previous[sig] is default:
             signal.signal(sig, _on_stop_signal)
     try:
-        yield
+        with warnings.catch_warnings():
+            # a stop signal between zarr creating a sync call's coroutine and running it
+            # leaves that coroutine unawaited; the store's commit protocol makes it harmless
+            warnings.filterwarnings("ignore", "coroutine '_runner' was never awaited",
+                                    RuntimeWarning)
+            yield
     finally:
         for sig, handler in previous.items():
             if handler is not None:
