@@ -305,8 +305,8 @@ def unawaited_zarr_coroutine_warnings() -> list[str]:
 
 
 def test_an_interrupted_zarr_call_warns_nothing_while_a_command_runs(default_handlers):
-    # CI run 2026-12-20: `pilot collect --workers 2` under SIGINT printed this warning
-    # after its one line (tests above: stderr is that line only)
+    # CI runs 2026-12-20: `pilot collect --workers 2` under SIGINT printed such a warning
+    # (`_runner`, then `AsyncArray.resize`) after its one line (above: stderr is that line)
     assert any("_runner" in m for m in unawaited_zarr_coroutine_warnings())
     with stop_signals():
         assert not any("_runner" in m for m in unawaited_zarr_coroutine_warnings())

@@ -112,9 +112,10 @@ def stop_signals() -> Iterator[None]:
             signal.signal(sig, _on_stop_signal)
     try:
         with warnings.catch_warnings():
-            # a stop signal between zarr creating a sync call's coroutine and running it
-            # leaves that coroutine unawaited; the store's commit protocol makes it harmless
-            warnings.filterwarnings("ignore", "coroutine '_runner' was never awaited",
+            # a stop signal between zarr creating a sync call's coroutines and running them
+            # leaves them unawaited (`_runner`, `AsyncArray.resize`, ...; pilot has none of
+            # its own); the store's commit protocol makes that harmless
+            warnings.filterwarnings("ignore", "coroutine '.*' was never awaited",
                                     RuntimeWarning)
             yield
     finally:
