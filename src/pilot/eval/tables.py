@@ -390,7 +390,8 @@ def table_walls_dagger(root: Path = ROOT) -> str:
             ("pilot-varied-mirror-scratch-r2", "+ DAgger in varied, mirror images, round 2, AMD"),
             ("pilot-varied-control", "shipped recipe re-run (round 0), AMD"),
             ("pilot-varied-control-r1", "+ DAgger in varied, round 1, AMD"),
-            ("pilot-varied-control-r2", "+ DAgger in varied, round 2, AMD"))
+            ("pilot-varied-control-r2", "+ DAgger in varied, round 2, AMD"),
+            ("pilot-varied-seed1", "shipped recipe re-run, training seed 1 (round 0), AMD"))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
