@@ -114,7 +114,8 @@ def stop_signals() -> Iterator[None]:
         with warnings.catch_warnings():
             # a stop signal between zarr creating a sync call's coroutines and running them
             # leaves them unawaited (`_runner`, `AsyncArray.resize`, ...; pilot has none of
-            # its own); the store's commit protocol makes that harmless
+            # its own); the store's commit protocol makes that harmless (`_interrupted`
+            # quiets asyncio's "Task was destroyed" for the same cause)
             warnings.filterwarnings("ignore", "coroutine '.*' was never awaited",
                                     RuntimeWarning)
             yield

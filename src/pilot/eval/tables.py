@@ -369,12 +369,11 @@ def table_mirror(root: Path = ROOT) -> str:
 
 
 def table_walls_dagger(root: Path = ROOT) -> str:
-    """The Narrow Gap at the validation seeds (``results/validation-5000``): the shipped
-    generalist and its two DAgger rounds in ``varied-walls`` labelled by the privileged
-    expert and by the seen one, and the varied-scenes student made with the seen expert
-    throughout (its demonstrations, then DAgger in ``varied``), and the shipped recipe from
-    scratch with mirror images and its control (the shipped recipe re-run): SR and the
-    failures by kind."""
+    """The Narrow Gap at the validation seeds (``results/validation-5000``), SR and the
+    failures by kind: the shipped generalist; its DAgger rounds in ``varied-walls`` with
+    privileged and with seen labels; the varied-scenes student made with the seen expert
+    throughout; the shipped recipe from scratch with mirror images; and that recipe re-run
+    without them (its control, and round 0 at a second training seed)."""
     runs = (("pilot", "shipped (round 0)"),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
