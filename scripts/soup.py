@@ -3,8 +3,8 @@
     python scripts/soup.py OUT.safetensors A.safetensors B.safetensors [...]
 
 Writes ``OUT.safetensors`` (:func:`pilot.policy.checkpoint.average_checkpoints`) and
-``OUT.onnx`` beside it, which ``pilot evaluate --planner pilot --planner-option
-checkpoint=OUT.onnx`` flies.
+``OUT.onnx`` beside it, which ``pilot evaluate --planner pilot --checkpoint OUT.onnx``
+flies.
 """
 
 from __future__ import annotations
