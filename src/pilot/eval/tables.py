@@ -373,7 +373,8 @@ def table_walls_dagger(root: Path = ROOT) -> str:
     failures by kind: the shipped generalist; its DAgger rounds in ``varied-walls`` with
     privileged and with seen labels; the varied-scenes student made with the seen expert
     throughout; the shipped recipe from scratch with mirror images; and that recipe re-run
-    without them (its control, and round 0 at a second training seed)."""
+    without them (its control, and round 0 at a second training seed); that recipe at training
+    seeds 2 and 3 with both DAgger rounds and the weight average of each run's rounds."""
     runs = (("pilot", "shipped (round 0)"),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
@@ -390,7 +391,13 @@ def table_walls_dagger(root: Path = ROOT) -> str:
             ("pilot-varied-control", "shipped recipe re-run (round 0), AMD"),
             ("pilot-varied-control-r1", "+ DAgger in varied, round 1, AMD"),
             ("pilot-varied-control-r2", "+ DAgger in varied, round 2, AMD"),
-            ("pilot-varied-seed1", "shipped recipe re-run, training seed 1 (round 0), AMD"))
+            ("pilot-varied-seed1", "shipped recipe re-run, training seed 1 (round 0), AMD"),
+            *(row for s in (2, 3) for row in (
+                (f"pilot-varied-seed{s}",
+                 f"shipped recipe re-run, training seed {s} (round 0), AMD"),
+                (f"pilot-varied-seed{s}-r1", "+ DAgger in varied, round 1, AMD"),
+                (f"pilot-varied-seed{s}-r2", "+ DAgger in varied, round 2, AMD"),
+                (f"pilot-varied-seed{s}-soup", "+ the weight average of rounds 0-2, AMD"))))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
@@ -447,11 +454,13 @@ def table_dagger_rounds(root: Path = ROOT) -> str:
     the runs' ``rounds.jsonl``): the quadrotor's (``-seen``: labelled by the seen expert;
     ``varied-seen`` from its demonstrations too, the AMD VM's run; ``varied-mirror``: the
     generalist from scratch with mirror images, ``varied-control``: the shipped recipe
-    re-run beside it, both on the AMD VM), the
+    re-run beside it, both on the AMD VM; ``varied-seed2``, ``varied-seed3``: that recipe at
+    training seeds 2 and 3, side by side there), the
     fixed-wing PILOT's (from the 1 m and the 18 m model) and PILOT-S's."""
     rows = []
     for run in ("paper", "varied", "varied-walls", "varied-walls-seen", "varied-seen",
-                "varied-mirror", "varied-control", "fixedwing-pilot", "fixedwing-pilot-s",
+                "varied-mirror", "varied-control", "varied-seed2", "varied-seed3",
+                "fixedwing-pilot", "fixedwing-pilot-s",
                 "fixedwing-pilot-g18"):
         path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
         for line in path.read_text().splitlines():
