@@ -407,6 +407,20 @@ def table_walls_dagger(root: Path = ROOT) -> str:
     return _table(("`--seed 5000`", "Narrow Gap SR (%)", "collision / timeout / out"), rows)
 
 
+def table_soup(root: Path = ROOT) -> str:
+    """SR at the validation seeds (``results/validation-5000``) in the six quadrotor arenas:
+    the shipped generalist, and round 2 and the soup of rounds 0-2 of the shipped recipe's
+    runs at training seeds 2 and 3."""
+    runs = (("pilot", "shipped (the recipe's first run, round 2)"),
+            *(row for s in (2, 3) for row in (
+                (f"pilot-varied-seed{s}-r2", f"training seed {s}, round 2"),
+                (f"pilot-varied-seed{s}-soup", f"training seed {s}, soup of rounds 0-2"))))
+    rows = [[label, *(f"{load_summary(f'validation-5000/{d}', 'quadrotor', a, root)['sr']:.0f}"
+                      for a in QUADROTOR_ARENAS)] for d, label in runs]
+    return _table(("`--seed 5000`", *(arena_label("quadrotor", a) for a in QUADROTOR_ARENAS)),
+                  rows)
+
+
 def table_fixedwing_dagger(root: Path = ROOT) -> str:
     """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S in the three calibrated
     arenas: the first shipped models (goal feature saturated at 1 m), after each DAgger round
@@ -757,6 +771,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "fixedwing_dagger": table_fixedwing_dagger,
     "geofence": table_geofence,
     "mirror": table_mirror,
+    "soup": table_soup,
     "walls_dagger": table_walls_dagger,
     "limits": table_limits,
     "dagger_rounds": table_dagger_rounds,
