@@ -363,6 +363,12 @@ def table_mirror(root: Path = ROOT) -> str:
     arenas = ("moderate", "dense", "tilted", "cube", "narrow_gap")
     runs = (("pilot", "shipped"), ("pilot-varied-mirror", "fine-tuned with mirror images"),
             ("pilot-varied-nomirror", "fine-tuned without them (control)"))
+    return _validation_sr(runs, arenas, root)
+
+
+def _validation_sr(runs: Sequence[tuple[str, str]], arenas: Sequence[str], root: Path) -> str:
+    """A table of SR at the validation seeds (``results/validation-5000/<run>``): one row a
+    (run directory, label), one column a quadrotor arena."""
     rows = [[label, *(f"{load_summary(f'validation-5000/{d}', 'quadrotor', a, root)['sr']:.0f}"
                       for a in arenas)] for d, label in runs]
     return _table(("`--seed 5000`", *(arena_label("quadrotor", a) for a in arenas)), rows)
@@ -415,10 +421,7 @@ def table_soup(root: Path = ROOT) -> str:
             *(row for s in (2, 3) for row in (
                 (f"pilot-varied-seed{s}-r2", f"training seed {s}, round 2"),
                 (f"pilot-varied-seed{s}-soup", f"training seed {s}, soup of rounds 0-2"))))
-    rows = [[label, *(f"{load_summary(f'validation-5000/{d}', 'quadrotor', a, root)['sr']:.0f}"
-                      for a in QUADROTOR_ARENAS)] for d, label in runs]
-    return _table(("`--seed 5000`", *(arena_label("quadrotor", a) for a in QUADROTOR_ARENAS)),
-                  rows)
+    return _validation_sr(runs, QUADROTOR_ARENAS, root)
 
 
 def table_fixedwing_dagger(root: Path = ROOT) -> str:

@@ -108,9 +108,9 @@ def average_checkpoints(paths: list[str | Path], out: str | Path) -> Path:
     """Write the uniform average of the checkpoints ``paths`` (a weight "soup", Wortsman et
     al. 2022) to ``out``: every floating-point tensor (weights, BatchNorm statistics, target
     statistics) is the mean over the checkpoints; integer ones (BatchNorm step counters)
-    are the first's. Meant for fine-tunes of one run (DAgger rounds), whose weights lie in
-    one basin; the checkpoints must share one policy config (:class:`CheckpointError`
-    names the first that differs)."""
+    are the first's. Meant for fine-tunes of one run (DAgger rounds), whose weights can be
+    expected in one basin (not checked); the checkpoints must share one policy config
+    (:class:`CheckpointError` names the first that differs)."""
     import torch
 
     if not paths:
