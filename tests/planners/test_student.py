@@ -306,3 +306,55 @@ def test_pilot_a_backends_agree_and_fit_any_output_within_the_fit_error(tmp_path
     unrotated = integrate_finely(observation.position_w, observation.velocity_w, output_h,
                                  0.1, times)
     assert np.abs(positions["torch"] - unrotated).max() > 5e-3
+
+
+def _mirror(observation):
+    """The heading-frame inputs of the mirror image: depth flipped left–right, y negated."""
+    flip = np.array([1.0, -1.0, 1.0])
+    return dataclasses.make_dataclass("Mirrored", ["depth_m", "velocity_h", "goal_h"])(
+        observation.depth_m[:, :, ::-1].copy(), observation.velocity_h * flip,
+        observation.goal_h * flip)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("variant", ["pilot", "pilot-a"])
+def test_symmetric_inference_is_the_mean_of_two_streams_and_mirror_equivariant(
+        tmp_path, backend, variant):
+    torch.manual_seed(1)
+    path = save_checkpoint(PilotPolicy(PolicyConfig.from_variant(variant, **TINY)),
+                           tmp_path / "m.safetensors")
+    make_student = lambda **o: make(variant, checkpoint=str(path), backend=backend, **o)  # noqa: E731
+    symmetric, symmetric_of_mirror = make_student(symmetric=True), make_student(symmetric=True)
+    plain, plain_of_mirror = make_student(), make_student()  # the two streams, independently
+    flyer = make("straight")
+    episode = Episode(make_arena("quadrotor", "dense", 4), 4)
+    observation = episode.reset()
+    for planner in (symmetric, symmetric_of_mirror, plain, plain_of_mirror, flyer):
+        planner.reset(episode.context())
+    flip = np.array([1.0, -1.0, 1.0])
+    for _ in range(12):  # past the history length: both ring buffers wrap
+        mirrored = _mirror(observation)
+        out = symmetric._network_output(observation)
+        streams = 0.5 * (plain.network.step(observation.depth_m[-1], observation.velocity_h,
+                                            observation.goal_h)
+                         + plain_of_mirror.network.step(mirrored.depth_m[-1],
+                                                        mirrored.velocity_h,
+                                                        mirrored.goal_h) * flip)
+        np.testing.assert_allclose(out, streams, atol=1e-6)
+        # S(M x) = M S(x): the policy is left–right symmetric
+        np.testing.assert_allclose(symmetric_of_mirror._network_output(mirrored), out * flip,
+                                   atol=ATOL[backend])
+        assert np.abs(out[..., 1]).max() > 0  # not trivially symmetric (y ≡ 0)
+        observation = episode.advance(flyer.plan(observation))
+        assert observation is not None
+
+
+def test_a_symmetric_student_flies_the_fixedwing(tmp_path):
+    torch.manual_seed(2)
+    config = PolicyConfig.from_variant("pilot", **TINY, plan_dim=2, max_depth_m=30.0,
+                                       max_speed_mps=12.0, platform="fixedwing")
+    path = save_checkpoint(PilotPolicy(config), tmp_path / "fw.safetensors")
+    planner = make("pilot", checkpoint=str(path), symmetric=True)
+    log = run_episode(planner, make_arena("fixedwing", "sparse", 0), 0,
+                      config=EpisodeConfig(time_limit_factor=0.05))
+    assert log.outcome is not None and len(log.plan_compute_s) > 3
