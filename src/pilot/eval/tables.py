@@ -366,12 +366,13 @@ def table_mirror(root: Path = ROOT) -> str:
     return _validation_sr(runs, arenas, root)
 
 
-def _validation_sr(runs: Sequence[tuple[str, str]], arenas: Sequence[str], root: Path) -> str:
+def _validation_sr(runs: Sequence[tuple[str, str]], arenas: Sequence[str], root: Path,
+                   platform: str = "quadrotor") -> str:
     """A table of SR at the validation seeds (``results/validation-5000/<run>``): one row a
-    (run directory, label), one column a quadrotor arena."""
-    rows = [[label, *(f"{load_summary(f'validation-5000/{d}', 'quadrotor', a, root)['sr']:.0f}"
+    (run directory, label), one column an arena of ``platform``."""
+    rows = [[label, *(f"{load_summary(f'validation-5000/{d}', platform, a, root)['sr']:.0f}"
                       for a in arenas)] for d, label in runs]
-    return _table(("`--seed 5000`", *(arena_label("quadrotor", a) for a in arenas)), rows)
+    return _table(("`--seed 5000`", *(arena_label(platform, a) for a in arenas)), rows)
 
 
 def table_walls_dagger(root: Path = ROOT) -> str:
@@ -422,6 +423,21 @@ def table_soup(root: Path = ROOT) -> str:
                 (f"pilot-varied-seed{s}-r2", f"training seed {s}, round 2"),
                 (f"pilot-varied-seed{s}-soup", f"training seed {s}, soup of rounds 0-2"))))
     return _validation_sr(runs, QUADROTOR_ARENAS, root)
+
+
+SYMMETRIC_RUNS = (("pilot", "shipped `pilot`"),
+                  ("pilot-symmetric", "the same, `symmetric=true`"))
+
+
+def table_symmetric(root: Path = ROOT) -> str:
+    """SR at the validation seeds of the shipped quadrotor generalist with and without
+    ``symmetric=true`` (the mean of the network and its mirror image), six arenas."""
+    return _validation_sr(SYMMETRIC_RUNS, QUADROTOR_ARENAS, root)
+
+
+def table_symmetric_fixedwing(root: Path = ROOT) -> str:
+    """The same for the shipped fixed-wing PILOT in its three arenas."""
+    return _validation_sr(SYMMETRIC_RUNS, FIXEDWING_ARENAS, root, "fixedwing")
 
 
 def table_fixedwing_dagger(root: Path = ROOT) -> str:
@@ -775,6 +791,8 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "geofence": table_geofence,
     "mirror": table_mirror,
     "soup": table_soup,
+    "symmetric": table_symmetric,
+    "symmetric_fixedwing": table_symmetric_fixedwing,
     "walls_dagger": table_walls_dagger,
     "limits": table_limits,
     "dagger_rounds": table_dagger_rounds,
