@@ -61,12 +61,14 @@ def test_onnxruntime_agrees_with_torch_streaming(exported):
                                planner.network.step(depth, velocity, goal), atol=1e-4)
 
 
-@pytest.mark.parametrize("variant", ["pilot-h5", "pilot-h15", "pilot-a"])
-def test_every_history_and_target_streams_like_torch(variant, tmp_path):
+@pytest.mark.parametrize(("variant", "columns"), [("pilot-h5", 1), ("pilot-h15", 1),
+                                                  ("pilot-a", 1), ("pilot", 7)])
+def test_every_history_target_and_pooling_streams_like_torch(variant, columns, tmp_path):
     """The export evaluates the TCN only where the newest output needs it; for k = 5 the
-    taps reach the causal padding in every layer, for k = 15 in none."""
+    taps reach the causal padding in every layer, for k = 15 in none. ``columns``: the
+    encoder's column-band pooling (``encoder_columns``)."""
     torch.manual_seed(1)
-    model = PilotPolicy(PolicyConfig.from_variant(variant, **TINY))
+    model = PilotPolicy(PolicyConfig.from_variant(variant, **TINY, encoder_columns=columns))
     model.set_target_statistics(torch.rand(model.config.output_shape),
                                 0.5 + torch.rand(model.config.output_shape))
     checkpoint = save_checkpoint(model, tmp_path / "m.safetensors")

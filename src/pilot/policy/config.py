@@ -60,6 +60,16 @@ TARGETS = ("control_points", "acceleration")
 TEMPORAL = ("tcn", "none")
 
 
+def encoder_map_width(image_width: int, output_stride: int) -> int:
+    """Columns of the ResNet-18's last feature map for an image ``image_width`` px wide: the
+    7×7/2 stem, the 3×3/2 max pool and the stride-2 3×3 convolutions (padded) of stages 2, 3
+    and (output stride 32) 4."""
+    width = (image_width - 1) // 2 + 1  # stem: kernel 7, stride 2, padding 3
+    for _ in range(3 if output_stride == 16 else 4):  # max pool, then the strided stages
+        width = (width - 1) // 2 + 1
+    return width
+
+
 @dataclass(frozen=True)
 class PolicyConfig:
     """The network and what it consumes and produces.
@@ -79,6 +89,12 @@ class PolicyConfig:
             standard network; its features F_t have this many channels).
         encoder_output_stride: 32 (the standard network) or 16 (the last stage at stride 1,
             keeping its input's resolution).
+        encoder_columns: column bins of the encoder's final pooling. 1: global average
+            pooling (the standard network), F_t says what the image holds but only weakly
+            where; c > 1 averages each of c column bands of the last feature map (over all
+            rows) and concatenates them, so F_t has c × the channels and keeps where across
+            the image a feature is (e.g. an opening's side). Must divide the map's width
+            (:func:`encoder_map_width`: 7 for the CPU preset at 112 px).
         tcn_channels, tcn_kernel: TCN width and kernel size.
         mlp_hidden: units of each of the 2 hidden MLP layers.
         segments, degree, segment_duration_s: the plan's Bézier shape (M, m, T_s).
@@ -99,6 +115,7 @@ class PolicyConfig:
     encoder_width: int = 16
     encoder_last_multiplier: int = 8
     encoder_output_stride: int = 32
+    encoder_columns: int = 1
     tcn_channels: int = 128
     tcn_kernel: int = 3
     mlp_hidden: int = 256
@@ -123,6 +140,12 @@ class PolicyConfig:
         if self.encoder_output_stride not in (16, 32):
             raise ConfigError(f"PolicyConfig.encoder_output_stride must be 16 or 32, got "
                               f"{self.encoder_output_stride!r}")
+        width = encoder_map_width(self.depth_width, self.encoder_output_stride)
+        if width % self.encoder_columns:
+            raise ConfigError(f"PolicyConfig.encoder_columns ({self.encoder_columns}) must "
+                              f"divide the encoder's last feature map width ({width} px at "
+                              f"{self.depth_width} px and output stride "
+                              f"{self.encoder_output_stride})")
         if self.temporal == "none" and self.history != 1:
             raise ConfigError("a policy without a TCN sees one frame: history must be 1")
         field_ = 1 + (self.tcn_kernel - 1) * 7  # dilations 1 + 2 + 4

@@ -41,10 +41,12 @@ CHANNELS_LAST_MIN_WIDTH = 8
 
 
 def resnet18_encoder(width: int = 64, last_multiplier: int = 8,
-                     output_stride: int = 32) -> nn.Sequential:
-    """ResNet-18 on one-channel images → float[B, last_multiplier·width] (global-average
-    pooled). Stage channels width, 2·width, 4·width, last_multiplier·width; the last stage
-    at stride 2 (output stride 32, the standard network) or 1 (output stride 16)."""
+                     output_stride: int = 32, columns: int = 1) -> nn.Sequential:
+    """ResNet-18 on one-channel images → float[B, last_multiplier·width·columns]: the last
+    feature map averaged over all rows and over ``columns`` equal column bands (1: global
+    average pooling), channel-major. Stage channels width, 2·width, 4·width,
+    last_multiplier·width; the last stage at stride 2 (output stride 32, the standard
+    network) or 1 (output stride 16)."""
     layers: list[nn.Module] = [nn.Conv2d(1, width, 7, 2, 3, bias=False), nn.BatchNorm2d(width),
                                nn.ReLU(inplace=True), nn.MaxPool2d(3, 2, 1)]
     inplanes = width
@@ -56,7 +58,7 @@ def resnet18_encoder(width: int = 64, last_multiplier: int = 8,
                                  nn.BatchNorm2d(planes))
         layers += [BasicBlock(inplanes, planes, stride, down), BasicBlock(planes, planes)]
         inplanes = planes
-    layers += [nn.AdaptiveAvgPool2d(1), nn.Flatten()]
+    layers += [nn.AdaptiveAvgPool2d((1, columns)), nn.Flatten()]
     return nn.Sequential(*layers)
 
 
@@ -111,13 +113,14 @@ class PilotPolicy(nn.Module):
         super().__init__()
         self.config = c = config
         self.encoder = resnet18_encoder(c.encoder_width, c.encoder_last_multiplier,
-                                        c.encoder_output_stride)
+                                        c.encoder_output_stride, c.encoder_columns)
         #: channels_last, the fast CPU path, from CHANNELS_LAST_MIN_WIDTH on
         self.memory_format = (torch.channels_last if c.encoder_width >= CHANNELS_LAST_MIN_WIDTH
                               else torch.contiguous_format)
         self.encoder = self.encoder.to(memory_format=self.memory_format)
         #: D, the size of F̄ (encoder features and the 3 velocity components)
-        self.feature_dim = feature = c.encoder_last_multiplier * c.encoder_width + 3
+        self.feature_dim = feature = (c.encoder_last_multiplier * c.encoder_width
+                                      * c.encoder_columns + 3)
         if c.temporal == "tcn":
             self.tcn = TCN(feature, c.tcn_channels, c.tcn_kernel)
             embedding = c.tcn_channels
