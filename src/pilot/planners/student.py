@@ -36,7 +36,9 @@ second stream of the same network is given each step's depth image flipped leftâ
 the heading-frame velocity and goal negated in y, its output (control points or
 accelerations, heading frame) is negated in y again and averaged with the first stream's.
 The policy is then exactly leftâ€“right symmetric: a network that favours one side of a wall
-(docs/student.md) is made to weigh both. It costs a second network step per plan.
+(docs/student.md) is made to weigh both. It costs a second network step per plan. Measured
+on the shipped models it does not help (the Narrow Gap at the validation seeds: 70 against
+79 %; docs/student.md), so it stays off.
 
 Shipped models, by platform and planner name (:data:`pilot.models.SHIPPED`): for the
 quadrotor ``pilot`` is the generalist (varied scenes + DAgger), ``pilot-paper`` the
