@@ -381,7 +381,8 @@ def table_walls_dagger(root: Path = ROOT) -> str:
     privileged and with seen labels; the varied-scenes student made with the seen expert
     throughout; the shipped recipe from scratch with mirror images; and that recipe re-run
     without them (its control, and round 0 at a second training seed); that recipe at training
-    seeds 2 and 3 with both DAgger rounds and the weight average of each run's rounds."""
+    seeds 2 and 3 with both DAgger rounds and the weight average of each run's rounds; its
+    round 0 with the encoder's column-band pooling."""
     runs = (("pilot", "shipped (round 0)"),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
@@ -404,7 +405,9 @@ def table_walls_dagger(root: Path = ROOT) -> str:
                  f"shipped recipe re-run, training seed {s} (round 0), AMD"),
                 (f"pilot-varied-seed{s}-r1", "+ DAgger in varied, round 1, AMD"),
                 (f"pilot-varied-seed{s}-r2", "+ DAgger in varied, round 2, AMD"),
-                (f"pilot-varied-seed{s}-soup", "+ the weight average of rounds 0-2, AMD"))))
+                (f"pilot-varied-seed{s}-soup", "+ the weight average of rounds 0-2, AMD"))),
+            ("pilot-varied-columns-seed0",
+             "shipped recipe with column-band pooling, training seed 0 (round 0), AMD"))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
