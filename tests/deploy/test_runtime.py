@@ -9,6 +9,7 @@ import torch
 from pilot.cli import main
 from pilot.deploy import Runtime, RuntimeInputError
 from pilot.deploy.export import export_onnx, last_output_taps, weights_sha256
+from pilot.deploy.runtime import LATER_FIELDS
 from pilot.planners import make
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
 from pilot.policy.config import PolicyConfig
@@ -176,6 +177,11 @@ def test_export_cli_and_onnx_backend(exported, tmp_path, capsys):
     assert main(["evaluate", "--planner", "pilot", "--checkpoint", str(checkpoint),
                  "--backend", "onnx", "--arena", "sparse", "--trials", "1", "--out", str(out),
                  "--no-progress"]) == 0
+
+
+def test_fields_later_than_an_export_read_as_their_defaults():
+    defaults = PolicyConfig()
+    assert all(getattr(defaults, k) == v for k, v in LATER_FIELDS.items())
 
 
 def test_shipped_onnx_is_the_shipped_model():

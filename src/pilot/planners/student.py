@@ -177,6 +177,7 @@ class StudentPlanner(Planner):
     name: ClassVar[str] = "pilot"
     variant: ClassVar[str] = "pilot"
     options_type: ClassVar[type] = StudentOptions
+    mirror_network: Runtime | TorchStep | None = None  # ``symmetric``'s second stream
 
     def __init__(self, checkpoint: str | None = None, threads: int = 1,
                  backend: str = "onnx", limits: bool = True, geofence: bool = False,
@@ -204,7 +205,7 @@ class StudentPlanner(Planner):
         else:
             self.network = onnx_runtime(checkpoint, self.variant, self.threads, self._keep)
         self.config: dict[str, Any] = self.network.config
-        self.mirror_network: Runtime | TorchStep | None = None  # symmetric's second stream
+        self.mirror_network = None
         if self.symmetric and self.backend == "torch":
             self.mirror_network = TorchStep(checkpoint, self.variant, self.threads)
         elif self.symmetric:  # the same (possibly just exported) graph, its own state
