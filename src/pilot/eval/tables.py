@@ -381,7 +381,7 @@ def table_walls_dagger(root: Path = ROOT) -> str:
     privileged and with seen labels; the varied-scenes student made with the seen expert
     throughout; the shipped recipe from scratch with mirror images; and that recipe re-run
     without them (its control, and round 0 at a second training seed); that recipe at training
-    seeds 2 and 3 with both DAgger rounds and the weight average of each run's rounds; its
+    seeds 2 to 5 with both DAgger rounds and the weight average of each run's rounds; its
     round 0 with the encoder's column-band pooling."""
     runs = (("pilot", "shipped (round 0)"),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
@@ -400,7 +400,7 @@ def table_walls_dagger(root: Path = ROOT) -> str:
             ("pilot-varied-control-r1", "+ DAgger in varied, round 1, AMD"),
             ("pilot-varied-control-r2", "+ DAgger in varied, round 2, AMD"),
             ("pilot-varied-seed1", "shipped recipe re-run, training seed 1 (round 0), AMD"),
-            *(row for s in (2, 3) for row in (
+            *(row for s in (2, 3, 4, 5) for row in (
                 (f"pilot-varied-seed{s}",
                  f"shipped recipe re-run, training seed {s} (round 0), AMD"),
                 (f"pilot-varied-seed{s}-r1", "+ DAgger in varied, round 1, AMD"),
@@ -490,13 +490,13 @@ def table_dagger_rounds(root: Path = ROOT) -> str:
     the runs' ``rounds.jsonl``): the quadrotor's (``-seen``: labelled by the seen expert;
     ``varied-seen`` from its demonstrations too, the AMD VM's run; ``varied-mirror``: the
     generalist from scratch with mirror images, ``varied-control``: the shipped recipe
-    re-run beside it, both on the AMD VM; ``varied-seed2``, ``varied-seed3``: that recipe at
-    training seeds 2 and 3, side by side there), the
+    re-run beside it, both on the AMD VM; ``varied-seed2`` … ``varied-seed5``: that recipe
+    at training seeds 2 to 5, two side by side there), the
     fixed-wing PILOT's (from the 1 m and the 18 m model) and PILOT-S's."""
     rows = []
     for run in ("paper", "varied", "varied-walls", "varied-walls-seen", "varied-seen",
                 "varied-mirror", "varied-control", "varied-seed2", "varied-seed3",
-                "fixedwing-pilot", "fixedwing-pilot-s",
+                "varied-seed4", "varied-seed5", "fixedwing-pilot", "fixedwing-pilot-s",
                 "fixedwing-pilot-g18"):
         path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
         for line in path.read_text().splitlines():
