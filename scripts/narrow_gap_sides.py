@@ -27,12 +27,11 @@ import numpy as np
 
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.planners import Plan, make
-from pilot.planners.student import StudentPlanner
+from pilot.planners.student import FLIP_Y, StudentPlanner
 from pilot.sensors.depth import PLATFORM_RANGE_M
 from pilot.sim.episode import run_episode
 from pilot.world import make_arena
 
-FLIP_Y = np.array([1.0, -1.0, 1.0])
 RANGE_M = PLATFORM_RANGE_M["quadrotor"]  # the depth camera's range
 HALF_FOV_DEG = 45.0  # half its horizontal field of view (about 90°)
 

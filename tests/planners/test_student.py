@@ -4,6 +4,7 @@ checkpoints; PILOT-A's acceleration integration and its world-frame plans."""
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -20,6 +21,7 @@ from pilot.sim import Episode, EpisodeConfig, run_episode
 from pilot.world import make_arena
 
 TINY = {"encoder_width": 4, "tcn_channels": 16, "mlp_hidden": 32}
+FLIP = np.array([1.0, -1.0, 1.0])  # the mirror, written here independently of the planner
 BACKENDS = ("torch", "onnx")
 #: onnxruntime against eager torch (the export folds the normalisation into the weights)
 ATOL = {"torch": 1e-5, "onnx": 1e-4}
@@ -310,10 +312,9 @@ def test_pilot_a_backends_agree_and_fit_any_output_within_the_fit_error(tmp_path
 
 def _mirror(observation):
     """The heading-frame inputs of the mirror image: depth flipped left–right, y negated."""
-    flip = np.array([1.0, -1.0, 1.0])
-    return dataclasses.make_dataclass("Mirrored", ["depth_m", "velocity_h", "goal_h"])(
-        observation.depth_m[:, :, ::-1].copy(), observation.velocity_h * flip,
-        observation.goal_h * flip)
+    return SimpleNamespace(depth_m=observation.depth_m[:, :, ::-1].copy(),
+                           velocity_h=observation.velocity_h * FLIP,
+                           goal_h=observation.goal_h * FLIP)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -331,7 +332,6 @@ def test_symmetric_inference_is_the_mean_of_two_streams_and_mirror_equivariant(
     observation = episode.reset()
     for planner in (symmetric, symmetric_of_mirror, plain, plain_of_mirror, flyer):
         planner.reset(episode.context())
-    flip = np.array([1.0, -1.0, 1.0])
     for _ in range(12):  # past the history length: both ring buffers wrap
         mirrored = _mirror(observation)
         out = symmetric._network_output(observation)
@@ -339,10 +339,10 @@ def test_symmetric_inference_is_the_mean_of_two_streams_and_mirror_equivariant(
                                             observation.goal_h)
                          + plain_of_mirror.network.step(mirrored.depth_m[-1],
                                                         mirrored.velocity_h,
-                                                        mirrored.goal_h) * flip)
+                                                        mirrored.goal_h) * FLIP)
         np.testing.assert_allclose(out, streams, atol=1e-6)
         # S(M x) = M S(x): the policy is left–right symmetric
-        np.testing.assert_allclose(symmetric_of_mirror._network_output(mirrored), out * flip,
+        np.testing.assert_allclose(symmetric_of_mirror._network_output(mirrored), out * FLIP,
                                    atol=ATOL[backend])
         assert np.abs(out[..., 1]).max() > 0  # not trivially symmetric (y ≡ 0)
         observation = episode.advance(flyer.plan(observation))

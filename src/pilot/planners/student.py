@@ -74,6 +74,8 @@ if TYPE_CHECKING:
     from pilot.world import Arena
 
 BACKENDS = ("onnx", "torch")
+#: the left–right mirror in the heading frame (y, the vehicle's left, negated)
+FLIP_Y = np.array([1.0, -1.0, 1.0])
 
 
 @dataclass(frozen=True)
@@ -205,11 +207,10 @@ class StudentPlanner(Planner):
         else:
             self.network = onnx_runtime(checkpoint, self.variant, self.threads, self._keep)
         self.config: dict[str, Any] = self.network.config
-        self.mirror_network = None
-        if self.symmetric and self.backend == "torch":
-            self.mirror_network = TorchStep(checkpoint, self.variant, self.threads)
-        elif self.symmetric:  # the same (possibly just exported) graph, its own state
-            self.mirror_network = Runtime(self.network.path, threads=self.threads)
+        if self.symmetric:  # the same model (or just exported graph), its own state
+            self.mirror_network = (TorchStep(checkpoint, self.variant, self.threads)
+                                   if self.backend == "torch"
+                                   else Runtime(self.network.path, threads=self.threads))
 
     def reset(self, context: EpisodeContext) -> None:
         super().reset(context)
@@ -261,11 +262,10 @@ class StudentPlanner(Planner):
         output = self.network.step(depth, observation.velocity_h, observation.goal_h)
         if self.mirror_network is None:
             return output
-        flip = np.ones(len(observation.velocity_h))
-        flip[1] = -1.0  # y, the heading frame's left
-        mirrored = self.mirror_network.step(depth[:, ::-1].copy(), observation.velocity_h * flip,
-                                            observation.goal_h * flip)
-        return 0.5 * (output + mirrored * flip[:output.shape[-1]])
+        mirrored = self.mirror_network.step(depth[:, ::-1].copy(),
+                                            observation.velocity_h * FLIP_Y,
+                                            observation.goal_h * FLIP_Y)
+        return 0.5 * (output + mirrored * FLIP_Y[:output.shape[-1]])
 
     def _project(self, points: np.ndarray, observation: Observation,
                  info: dict[str, Any]) -> np.ndarray:
