@@ -38,7 +38,7 @@ MAX_SPEED_MPS = 100.0
 MAX_GOAL_M = 1.0e5
 #: policy-config fields added after models were exported and shipped, with the value that
 #: every export written before them has (``PolicyConfig``'s default)
-LATER_FIELDS: dict[str, Any] = {"encoder_columns": 1}
+LATER_FIELDS: dict[str, Any] = {"encoder_columns": 1, "opening_head": False}
 
 
 def _vector(name: str, x, limit: float) -> np.ndarray:

@@ -95,6 +95,10 @@ class PolicyConfig:
             rows) and concatenates them, so F_t has c × the channels and keeps where across
             the image a feature is (e.g. an opening's side). Must divide the map's width
             (:func:`encoder_map_width`: 7 for the CPU preset at 112 px).
+        opening_head: a linear head on each frame's encoder features that is trained to say
+            where a wall's opening is in the frame (``TrainConfig.opening_targets``; loss
+            ``opening``): an auxiliary task that makes F_t carry the opening's place. It
+            is not part of the plan, nor of the ONNX export.
         tcn_channels, tcn_kernel: TCN width and kernel size.
         mlp_hidden: units of each of the 2 hidden MLP layers.
         segments, degree, segment_duration_s: the plan's Bézier shape (M, m, T_s).
@@ -116,6 +120,7 @@ class PolicyConfig:
     encoder_last_multiplier: int = 8
     encoder_output_stride: int = 32
     encoder_columns: int = 1
+    opening_head: bool = False
     tcn_channels: int = 128
     tcn_kernel: int = 3
     mlp_hidden: int = 256
@@ -137,6 +142,9 @@ class PolicyConfig:
                                   f"got {value!r}")
             if f.type == "float" and not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"PolicyConfig.{f.name} must be > 0, got {value!r}")
+        if not isinstance(self.opening_head, bool):
+            raise ConfigError(f"PolicyConfig.opening_head must be true or false, got "
+                              f"{self.opening_head!r}")
         if self.encoder_output_stride not in (16, 32):
             raise ConfigError(f"PolicyConfig.encoder_output_stride must be 16 or 32, got "
                               f"{self.encoder_output_stride!r}")
@@ -188,6 +196,9 @@ class LossWeights:
     upper: float = 0.1
     continuity: float = 0.1
     obstacle: float = 1.0
+    #: the opening head's Smooth-L1 on normalised image coordinates (used only by a policy
+    #: with ``opening_head``)
+    opening: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -217,6 +228,9 @@ class TrainConfig:
         mirror: also train on every window's left–right mirror image
             (:func:`pilot.data.dataset.mirror`; an epoch then holds twice the windows),
             so that no preference for one side is in the data (docs/student.md).
+        opening_targets: for a policy with ``opening_head``, one ``.npy`` file per store of
+            ``dataset`` (:mod:`pilot.rollout.openings`, ``scripts/opening_targets.py``);
+            None otherwise.
 
     Under ``torchrun --nproc_per_node N`` the run is data-parallel
     (:mod:`pilot.policy.distributed`): ``batch_size`` stays the global batch.
@@ -241,6 +255,7 @@ class TrainConfig:
     device: str = "auto"
     workers: int = 0
     mirror: bool = False
+    opening_targets: list[str] | None = None
 
     def __post_init__(self) -> None:
         datasets = [self.dataset] if isinstance(self.dataset, str) else self.dataset
@@ -274,7 +289,14 @@ class TrainConfig:
         for name, value in asdict(weights).items():
             if field_number(value, f"loss.{name}") < 0:
                 raise ConfigError(f"loss.{name} must be ≥ 0, got {value!r}")
-        self.policy_config()
+        head = self.policy_config().opening_head
+        files = self.opening_targets
+        if head != (files is not None) or (files is not None and not (
+                isinstance(files, list) and len(files) == len(datasets)
+                and all(isinstance(f, str) and f for f in files))):
+            raise ConfigError(f"opening_targets must be one file per dataset store for a "
+                              f"policy with opening_head and absent otherwise, got "
+                              f"{files!r} (opening_head: {head})")
 
     def policy_config(self, platform: str = "quadrotor") -> PolicyConfig:
         """The policy for data of ``platform`` (its :data:`PLATFORM_POLICY`, then

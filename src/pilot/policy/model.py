@@ -127,6 +127,9 @@ class PilotPolicy(nn.Module):
         else:
             self.tcn = None
             embedding = feature
+        #: the auxiliary opening head (``opening_head``): F_t without the velocity → the
+        #: opening's normalised image position (u_n, v_n)
+        self.opening = (nn.Linear(feature - 3, 2) if c.opening_head else None)
         outputs = 1
         for s in c.output_shape:
             outputs *= s
@@ -171,12 +174,14 @@ class PilotPolicy(nn.Module):
         return self.head(features.reshape(B, k, -1), goal_h)
 
     def forward_windows(self, depth_m: torch.Tensor, velocity_h: torch.Tensor,
-                        goal_h: torch.Tensor) -> torch.Tensor:
+                        goal_h: torch.Tensor, openings: bool = False):
         """Every step of windows of consecutive steps, each frame encoded once.
 
         depth float[B, W + k − 1, H, W] and velocity float[B, W + k − 1, 3] (the k − 1
         steps before the window, then the window), goal float[B, W, 3] → float[B, W,
-        *output_shape]; equal to ``forward`` on each step's own k frames.
+        *output_shape]; equal to ``forward`` on each step's own k frames. With
+        ``openings`` (a policy with the opening head): (that, the head's float[B, W + k − 1,
+        2] for every frame).
         """
         B, T = depth_m.shape[:2]
         k = self.config.history
@@ -186,4 +191,9 @@ class PilotPolicy(nn.Module):
         windows = features.unfold(1, k, 1)  # [B, W, D, k]
         windows = windows.permute(0, 1, 3, 2).reshape(B * W, k, -1)
         out = self.head(windows, goal_h.reshape(B * W, 3))
-        return out.reshape(B, W, *self.config.output_shape)
+        out = out.reshape(B, W, *self.config.output_shape)
+        if not openings:
+            return out
+        if self.opening is None:
+            raise ConfigError("this policy has no opening head (PolicyConfig.opening_head)")
+        return out, self.opening(features[..., :-3])

@@ -107,7 +107,9 @@ class _Windows(torch.nn.Module):
         self.policy = policy
 
     def forward(self, depth_m, velocity_h, goal_h):
-        return self.policy.forward_windows(depth_m, velocity_h, goal_h)
+        """The plans, or (plans, opening-head outputs) for a policy with the head."""
+        return self.policy.forward_windows(depth_m, velocity_h, goal_h,
+                                           openings=self.policy.opening is not None)
 
 
 def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
@@ -123,11 +125,17 @@ def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
     autocast = torch.autocast(device, dtype=torch.bfloat16) if bf16 else nullcontext()
     with autocast:
         prediction = model(batch["depth_m"], batch["velocity_h"], batch["goal_h"])
+    openings = None
+    if isinstance(prediction, tuple):  # the opening head's outputs, every frame
+        prediction, openings = prediction
     valid = batch["valid"].flatten() > 0
     prediction = prediction.float().flatten(0, 1)[valid]
     targets = {key: value.flatten(0, 1)[valid] for key, value in batch.items()
-               if key not in ("depth_m", "velocity_h", "goal_h", "valid")}
+               if key not in ("depth_m", "velocity_h", "goal_h", "valid", "opening_uv")}
     total, terms = loss_fn(prediction, targets)
+    if openings is not None:
+        terms["opening"] = opening = loss_fn.opening(openings.float(), batch["opening_uv"])
+        total = total + loss_fn.weights.opening * opening
     if ranks is not None and ranks.world > 1:
         mine = valid.sum().to(torch.float32)
         share = mine / ranks.sum(mine)
@@ -180,7 +188,7 @@ def _train(config: TrainConfig, ranks: Ranks, resume: bool, progress: bool) -> T
     torch.manual_seed(config.seed)
 
     every = WindowDataset(config.dataset, policy_config.history, config.window,
-                          success_only=config.success_only)
+                          success_only=config.success_only, openings=config.opening_targets)
     splits = [[part + a for part in split_episodes(int(b - a), config.validation_fraction)]
               for a, b in zip(every.store_episodes[:-1], every.store_episodes[1:], strict=True)]
     train_ep = np.concatenate([t for t, _ in splits])

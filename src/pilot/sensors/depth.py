@@ -152,6 +152,20 @@ class DepthCamera:
         z[valid & (dropped | (z < self.min_range_m))] = 0.0
         return z
 
+    def project(self, points_w: np.ndarray, position_w: np.ndarray,
+                rotation_wb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Where world points fall in the image of a body pose: pixel coordinates
+        float[N, 2] (u, v: column and row, px; pixel (v, u) has its centre there) and z-depth
+        float[N] (m; ≤ 0 behind the camera, where u, v mean nothing)."""
+        points = np.asarray(points_w, dtype=np.float64).reshape(-1, 3)
+        origin, r_wo = self.pose(position_w, rotation_wb)
+        optical = (points - origin) @ r_wo  # each row: r_woᵀ (p − o), the optical frame
+        z = optical[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = self.intrinsics
+            uv = np.stack([k.fx * optical[:, 0] / z + k.cx, k.fy * optical[:, 1] / z + k.cy], -1)
+        return uv, z
+
     def unproject(self, depth: np.ndarray, position_w: np.ndarray,
                   rotation_wb: np.ndarray) -> np.ndarray:
         """World points of a depth image: float[H·W, 3] (m), row-major over pixels; NaN where

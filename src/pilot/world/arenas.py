@@ -147,6 +147,29 @@ def _wall(x: float, openings: list[tuple[float, float, float, float]], lay: Layo
             for (ya, yb), (za, zb) in pieces]
 
 
+def wall_openings(arena: Arena) -> np.ndarray:
+    """The openings of an arena's walls (as :func:`_wall` stores them: unyawed boxes
+    ``WALL_THICKNESS_M`` thick in x, one below and one above each opening): float[N, 5]
+    rows (x, y, z, width, height), the wall's centre plane x and the opening's centre y, z
+    and size (m, world), sorted by x then y; zero rows for an arena without walls."""
+    pieces: dict[tuple[float, float, float], list[Box]] = {}
+    for o in arena.obstacles:
+        if isinstance(o, Box) and o.yaw == 0.0 and o.size[0] == WALL_THICKNESS_M:
+            key = (round(float(o.center[0]), 6), round(float(o.center[1]), 6),
+                   round(float(o.size[1]), 6))
+            pieces.setdefault(key, []).append(o)
+    rows = []
+    for (x, y, width), boxes in pieces.items():
+        if len(boxes) != 2:  # a full-height piece beside the openings (or not a wall)
+            continue
+        below, above = sorted(boxes, key=lambda b: float(b.center[2]))
+        bottom = float(below.center[2] + below.size[2] / 2)
+        top = float(above.center[2] - above.size[2] / 2)
+        if float(below.center[2] - below.size[2] / 2) == 0.0 and top > bottom:
+            rows.append((x, y, (bottom + top) / 2, width, top - bottom))
+    return np.array(sorted(rows), dtype=np.float64).reshape(-1, 5)
+
+
 def _opening_z(rng: np.random.Generator, lay: Layout, height: float) -> float:
     """An opening's centre height: within the flight band with 0.15 m to spare."""
     return rng.uniform(lay.bounds.z[0] + height / 2 + 0.15, lay.bounds.z[1] - height / 2 - 0.15)
