@@ -19,7 +19,6 @@ says). Writes
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import math
 from pathlib import Path
@@ -27,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from pilot.data.store import DemoStore
-from pilot.world import Box, make_arena
-from pilot.world.arenas import WALL_THICKNESS_M
+from pilot.world import make_arena
+from pilot.world.arenas import WALL_THICKNESS_M, wall_openings
 
 HALF_FOV_RAD = math.radians(45.0)  # the camera's horizontal half field of view (about 90°)
 NEAR_M = (0.5, 3.0)  # distance before the wall's face
@@ -36,20 +35,12 @@ SIDE_M = 0.5  # an opening this far to one side or more has a side
 VERTICAL_M = 0.5  # a label ending this far above (below) the vehicle climbs (dives)
 
 
-def wall_openings(arena) -> list[tuple[float, list[float]]]:
+def walls_of(arena) -> list[tuple[float, list[float]]]:
     """[(x of the wall's near face, [y of each opening's centre])], by x (m, world)."""
-    walls: dict[float, list[Box]] = {}
-    for o in arena.obstacles:
-        if isinstance(o, Box) and o.size[0] == WALL_THICKNESS_M:
-            walls.setdefault(round(float(o.center[0]), 6), []).append(o)
-    out = []
-    for x, boxes in sorted(walls.items()):
-        tall = max(b.size[2] for b in boxes)  # the full-height pieces beside the openings
-        spans = sorted((b.center[1] - b.size[1] / 2, b.center[1] + b.size[1] / 2)
-                       for b in boxes if b.size[2] == tall)
-        out.append((x - WALL_THICKNESS_M / 2,
-                    [(hi + lo) / 2 for (_, hi), (lo, _) in itertools.pairwise(spans)]))
-    return out
+    walls: dict[float, list[float]] = {}
+    for x, y, *_ in wall_openings(arena):
+        walls.setdefault(x - WALL_THICKNESS_M / 2, []).append(y)
+    return sorted(walls.items())
 
 
 def count(store_path: str) -> dict:
@@ -64,7 +55,7 @@ def count(store_path: str) -> dict:
     start = 0
     for episode, (end, seed) in enumerate(zip(ends, seeds, strict=True)):
         arena = make_arena("quadrotor", arena_name, int(seed))
-        walls = wall_openings(arena)
+        walls = walls_of(arena)
         key = f"round {episode // per_round + 1}" if per_round else "demonstrations"
         tally = groups.setdefault(key, {"steps": 0, "near_wall": 0, "unseen": 0,
                                         "unseen_sided": 0, "unseen_toward": 0,

@@ -25,6 +25,16 @@ def small_store(tmp_path_factory):
     return out
 
 
+@pytest.fixture(scope="session")
+def walls_store(tmp_path_factory):
+    """Two expert episodes in varied-walls (2–3 walls in every scene; seeds 0, 1)."""
+    from pilot.rollout import CollectConfig, collect
+
+    out = tmp_path_factory.mktemp("walls") / "w.zarr"
+    collect(CollectConfig(episodes=2, arena="varied-walls", out=str(out), progress=False))
+    return out
+
+
 def _unexpected_skips(session) -> list[str]:
     reporter = session.config.pluginmanager.get_plugin("terminalreporter")
     skipped = reporter.stats.get("skipped", []) if reporter is not None else []

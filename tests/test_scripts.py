@@ -23,7 +23,7 @@ def test_wall_openings_agree_with_the_narrow_gap_sides_script(seed):
     """Each Narrow Gap wall has one opening: wall_labels finds it between the full-height
     pieces, narrow_gap_sides between the pieces that reach beyond the bounds."""
     labels, sides = _load("wall_labels"), _load("narrow_gap_sides")
-    walls = labels.wall_openings(make_arena("quadrotor", "narrow_gap", seed))
+    walls = labels.walls_of(make_arena("quadrotor", "narrow_gap", seed))
     assert 2 <= len(walls) <= 3 and all(len(ys) == 1 for _, ys in walls)
     for index, (x_face, ys) in enumerate(walls):
         wall, y, x = sides.blocking_opening(seed, x_face - 1.0 if index == 0 else
@@ -38,7 +38,7 @@ def test_wall_openings_find_both_openings_of_a_two_opening_wall():
     labels = _load("wall_labels")
     counts = []
     for seed in range(50):
-        walls = labels.wall_openings(make_arena("quadrotor", "varied-walls", seed))
+        walls = labels.walls_of(make_arena("quadrotor", "varied-walls", seed))
         assert np.all(np.diff([x for x, _ in walls]) > 0)
         for _, ys in walls:
             counts.append(len(ys))

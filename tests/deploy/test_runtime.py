@@ -62,14 +62,18 @@ def test_onnxruntime_agrees_with_torch_streaming(exported):
                                planner.network.step(depth, velocity, goal), atol=1e-4)
 
 
-@pytest.mark.parametrize(("variant", "columns"), [("pilot-h5", 1), ("pilot-h15", 1),
-                                                  ("pilot-a", 1), ("pilot", 7)])
-def test_every_history_target_and_pooling_streams_like_torch(variant, columns, tmp_path):
+@pytest.mark.parametrize(("variant", "columns", "opening"),
+                         [("pilot-h5", 1, False), ("pilot-h15", 1, False),
+                          ("pilot-a", 1, False), ("pilot", 7, False), ("pilot", 1, True)])
+def test_every_history_target_and_pooling_streams_like_torch(variant, columns, opening,
+                                                             tmp_path):
     """The export evaluates the TCN only where the newest output needs it; for k = 5 the
     taps reach the causal padding in every layer, for k = 15 in none. ``columns``: the
-    encoder's column-band pooling (``encoder_columns``)."""
+    encoder's column-band pooling (``encoder_columns``); ``opening``: a policy with the
+    opening head, which the export leaves out."""
     torch.manual_seed(1)
-    model = PilotPolicy(PolicyConfig.from_variant(variant, **TINY, encoder_columns=columns))
+    model = PilotPolicy(PolicyConfig.from_variant(variant, **TINY, encoder_columns=columns,
+                                                  opening_head=opening))
     model.set_target_statistics(torch.rand(model.config.output_shape),
                                 0.5 + torch.rand(model.config.output_shape))
     checkpoint = save_checkpoint(model, tmp_path / "m.safetensors")

@@ -145,3 +145,22 @@ def test_bad_poses_raise():
     with pytest.raises(ValueError, match="unknown platform"):
         DepthCamera.for_platform("boat")
     assert DepthCamera.for_platform("fixedwing").max_range_m == 30.0
+
+
+def test_project_is_the_inverse_of_unproject():
+    """Each valid pixel's world point (unproject) projects back onto that pixel's centre at
+    its depth, from rolled and pitched poses."""
+    arena = make_arena("quadrotor", "dense", 3)
+    camera = DepthCamera()
+    h, w = camera.shape
+    rows, cols = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
+    for p, r in poses(arena, 3, seed=7):
+        depth = camera.render(arena, p, r)
+        points = camera.unproject(depth, p, r)
+        valid = np.isfinite(points[:, 0])
+        uv, z = camera.project(points[valid], p, r)
+        np.testing.assert_allclose(uv[:, 0], cols.reshape(-1)[valid], atol=1e-6)
+        np.testing.assert_allclose(uv[:, 1], rows.reshape(-1)[valid], atol=1e-6)
+        np.testing.assert_allclose(z, depth.reshape(-1)[valid], atol=1e-5)
+    _, z = camera.project([[-5.0, 0.0, 1.5]], [0.0, 0.0, 1.5], np.eye(3))
+    assert z[0] < 0  # behind the camera

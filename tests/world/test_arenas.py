@@ -351,3 +351,26 @@ def test_the_fixed_wing_refuses_a_start_speed():
     d["start_speed"] = 1.0
     with pytest.raises(ValueError, match="cruise speed"):
         Arena.from_dict(d)
+
+
+def test_wall_openings_are_the_gaps_the_walls_leave():
+    """wall_openings recovers each wall's opening: Narrow Gap's one 1.3 m square per wall
+    (2–3 walls), every point of its interior free and the wall solid just beside it; no
+    rows for an arena without walls; a varied-walls scene has 1–2 openings a wall."""
+    from pilot.world.arenas import wall_openings
+
+    for seed in range(5):
+        arena = make_arena("quadrotor", "narrow_gap", seed)
+        rows = wall_openings(arena)
+        assert 2 <= len(rows) <= 3 and len(set(rows[:, 0])) == len(rows)
+        np.testing.assert_allclose(rows[:, 3:], GAP_SIDE_M)
+        for x, y, z, width, height in rows:
+            inside = [[x, y + dy * width, z + dz * height] for dy in (-0.45, 0, 0.45)
+                      for dz in (-0.45, 0, 0.45)]
+            assert np.all(arena.sdf(np.array(inside)) > 0)
+            beside = [[x, y + 0.6 * width, z], [x, y, z + 0.6 * height]]
+            assert np.all(arena.sdf(np.array(beside)) < 0)
+    assert wall_openings(make_arena("quadrotor", "dense", 0)).shape == (0, 5)
+    per_wall = [np.unique(wall_openings(make_arena("quadrotor", "varied-walls", s))[:, 0],
+                          return_counts=True)[1] for s in range(30)]
+    assert set(np.concatenate(per_wall)) == {1, 2}

@@ -4,11 +4,12 @@ optional opening head (``PolicyConfig.opening_head``), written next to training 
 numbers (``TrainConfig.opening_targets``): the privileged arena stays out of the policy
 package (DESIGN §3).
 
-For step t of a store, the frame's opening is that of the nearest wall ahead of the vehicle
-(in world x) whose centre falls inside the image within the camera's range (0 < z ≤
-range), the one nearest the image centre where the wall has two; openings of farther
-walls, which the nearest one hides, and occlusion by other obstacles are not considered. Its target is the centre's image
-position, normalised so that the image spans [−1, 1] in both axes:
+For step t of a store, take the nearest wall ahead of the vehicle (the smallest wall x
+above the vehicle's, world) and those of its openings whose centre falls inside the image
+within the camera's range (0 < z ≤ range); the frame's opening is the one of them nearest
+the image centre. Farther walls, which the nearest one hides, and occlusion by other
+obstacles are not considered. The target is the centre's image position, normalised so
+that the image spans [−1, 1] in both axes:
 
     u_n = (u − (w − 1)/2) / ((w − 1)/2),  v_n = (v − (h − 1)/2) / ((h − 1)/2)
 

@@ -159,14 +159,15 @@ def wall_openings(arena: Arena) -> np.ndarray:
                    round(float(o.size[1]), 6))
             pieces.setdefault(key, []).append(o)
     rows = []
-    for (x, y, width), boxes in pieces.items():
+    for boxes in pieces.values():
         if len(boxes) != 2:  # a full-height piece beside the openings (or not a wall)
             continue
         below, above = sorted(boxes, key=lambda b: float(b.center[2]))
         bottom = float(below.center[2] + below.size[2] / 2)
         top = float(above.center[2] - above.size[2] / 2)
         if float(below.center[2] - below.size[2] / 2) == 0.0 and top > bottom:
-            rows.append((x, y, (bottom + top) / 2, width, top - bottom))
+            rows.append((float(below.center[0]), float(below.center[1]), (bottom + top) / 2,
+                         float(below.size[1]), top - bottom))
     return np.array(sorted(rows), dtype=np.float64).reshape(-1, 5)
 
 
