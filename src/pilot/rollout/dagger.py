@@ -24,9 +24,11 @@ loss as in every store.
 ``<out>`` holds ``config.json`` (what a resumed run must match), ``dagger.zarr`` and its
 ``dagger.log``, ``round-<r>/`` (a training run: ``model.safetensors``, ``history.jsonl``,
 TensorBoard; and ``model.onnx``, what round r + 1 flies), ``rounds.jsonl`` (one line per
-finished round: its SR, held-out SR and wall times) and ``tb/`` (curves across rounds).
-Running the same command again resumes: a finished round (a line in ``rounds.jsonl``) is
-never redone or rewritten; a round killed while flying continues after its last committed
+finished round: its SR, held-out SR and wall times) and ``tb/`` (curves across rounds);
+for a student with the opening head also ``dagger.openings.npy``, the DAgger steps' opening
+targets (:mod:`pilot.rollout.openings`), rewritten before each round trains. Running
+the same command again resumes: a finished round (a line in ``rounds.jsonl``) is never
+redone or rewritten; a round killed while flying continues after its last committed
 episode, one killed while training from its last finished epoch. A larger ``rounds``
 extends a finished run.
 
@@ -52,6 +54,7 @@ from pilot.data.store import DemoStore
 from pilot.errors import ConfigError
 from pilot.parallel import EXECUTORS, map_unordered
 from pilot.rollout.collect import cached_planner, in_order, settings_content
+from pilot.rollout.openings import save_opening_targets
 from pilot.rollout.record import StepRecorder, timed_plan
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
 from pilot.validation import check_choice, check_counts, read_config
@@ -60,6 +63,9 @@ from pilot.world import PLATFORMS, make_arena
 # settings that do not change the store or the rounds' students
 RUN_ONLY = ("rounds", "select", "workers", "executor", "ray_address", "progress", "out")
 SELECT = ("best_held_out", "last")
+#: the opening targets of the DAgger store (a policy with the opening head), rewritten
+#: before each round's training from every step the store then holds
+OPENINGS = "dagger.openings.npy"
 
 
 @dataclass(frozen=True)
@@ -196,10 +202,22 @@ def _train_config(config: DaggerConfig, round_: int):
     previous = config.init if round_ == 1 else str(
         out / f"round-{round_ - 1}" / "model.safetensors")
     base = TrainConfig.load(config.train)
+    openings = None
+    if base.opening_targets is not None:  # the opening head: the data's files, then DAgger's
+        if list(config.data) != _stores(base.dataset):
+            raise ConfigError(f"{config.train}: a policy with the opening head needs the "
+                              f"DAgger data to be its training dataset (whose "
+                              f"opening_targets it names), got {config.data}")
+        openings = [*base.opening_targets, str(out / OPENINGS)]
     return TrainConfig.load(
         config.train, epochs=config.epochs, learning_rate=config.learning_rate,
         dataset=[*config.data, str(out / "dagger.zarr")], out=str(out / f"round-{round_}"),
-        init=previous, success_only=[base.success_only] * len(config.data) + [False])
+        init=previous, success_only=[base.success_only] * len(config.data) + [False],
+        opening_targets=openings)
+
+
+def _stores(dataset: str | list[str]) -> list[str]:
+    return [dataset] if isinstance(dataset, str) else list(dataset)
 
 
 def dagger_episode(config: DaggerConfig, index: int, student: str, variant: str
@@ -339,7 +357,10 @@ def dagger(config: DaggerConfig) -> DaggerResult:
         flown = _fly_round(config, fingerprint, round_, str(previous))
         fly_s = time.perf_counter() - started
         started = time.perf_counter()
-        result = train(_train_config(config, round_), resume=True, progress=config.progress)
+        round_config = _train_config(config, round_)
+        if round_config.opening_targets is not None:  # of every DAgger step so far
+            save_opening_targets(str(out / "dagger.zarr"), str(out / OPENINGS))
+        result = train(round_config, resume=True, progress=config.progress)
         train_s = time.perf_counter() - started
         onnx = out / f"round-{round_}" / "model.onnx"
         export_onnx(result.checkpoint, onnx.with_suffix(".partial.onnx")).replace(onnx)
