@@ -75,6 +75,12 @@ def test_resume_refuses_a_changed_config_and_a_fresh_run_an_existing_dir(small_s
               progress=False)
     with pytest.raises(ValueError, match="already holds a run"):
         train(config(small_store, tmp_path / "run", 1), progress=False)
+    # a run saved before a config field existed resumes: the field reads as its default
+    saved = json.loads((tmp_path / "run" / "config.json").read_text())
+    del saved["train"]["opening_targets"], saved["policy"]["opening_head"]
+    (tmp_path / "run" / "config.json").write_text(json.dumps(saved))
+    resumed = train(config(small_store, tmp_path / "run", 1), resume=True, progress=False)
+    assert resumed.epochs == 1
 
 
 def test_trained_student_flies_an_evaluation_episode(small_store, tmp_path):

@@ -35,7 +35,7 @@ import json
 import math
 import time
 from contextlib import nullcontext
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -47,7 +47,7 @@ from pilot.data.store import DemoStore
 from pilot.errors import CheckpointError, ConfigError, NonFiniteError
 from pilot.policy import distributed
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
-from pilot.policy.config import TrainConfig
+from pilot.policy.config import PolicyConfig, TrainConfig
 from pilot.policy.distributed import Ranks
 from pilot.policy.loss import TERMS, PilotLoss
 from pilot.policy.model import PilotPolicy
@@ -147,8 +147,12 @@ def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
 
 def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
     """Refuse to resume with other settings; ``epochs`` may grow (train longer) under a
-    constant learning rate (a cosine schedule spans the epochs: changing them changes it)."""
+    constant learning rate (a cosine schedule spans the epochs: changing them changes it).
+    A field added to the configs after the run was saved reads as its default."""
     saved = json.loads((out / "config.json").read_text())
+    for part, cls in (("train", TrainConfig), ("policy", PolicyConfig)):
+        later = {f.name: f.default for f in fields(cls) if f.default is not MISSING}
+        saved[part] = {**later, **saved.get(part, {})}  # a field added since: its default
     free = RESUME_FREE + (() if resolved["train"]["lr_schedule"] == "cosine" else ("epochs",))
     ignore = lambda d: {**d, "train": {k: v for k, v in d["train"].items()  # noqa: E731
                                        if k not in free}}
