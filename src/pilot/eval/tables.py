@@ -439,6 +439,15 @@ def table_soup(root: Path = ROOT) -> str:
     return _validation_sr(runs, QUADROTOR_ARENAS, root)
 
 
+def table_walldemos(root: Path = ROOT) -> str:
+    """SR at the validation seeds in the six quadrotor arenas: the shipped generalist, and
+    round 2 of the DAgger run from the round 0 trained on the varied and varied-walls
+    demonstrations (``configs/dagger-varied-walldemos-seed0-cpu.yaml``)."""
+    runs = (("pilot", "shipped `pilot`"),
+            ("pilot-varied-walldemos-seed0-r2", "wall demonstrations + 2 DAgger rounds"))
+    return _validation_sr(runs, QUADROTOR_ARENAS, root)
+
+
 SYMMETRIC_RUNS = (("pilot", "shipped `pilot`"),
                   ("pilot-symmetric", "the same, `symmetric=true`"))
 
@@ -808,6 +817,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "mirror": table_mirror,
     "soup": table_soup,
     "symmetric": table_symmetric,
+    "walldemos": table_walldemos,
     "symmetric_fixedwing": table_symmetric_fixedwing,
     "walls_dagger": table_walls_dagger,
     "limits": table_limits,
