@@ -129,7 +129,7 @@ class PilotPolicy(nn.Module):
             embedding = feature
         #: the auxiliary opening head (``opening_head``): F_t without the velocity → the
         #: opening's normalised image position (u_n, v_n)
-        self.opening = (nn.Linear(feature - 3, 2) if c.opening_head else None)
+        self.opening = nn.Linear(feature - 3, 2) if c.opening_head else None
         outputs = 1
         for s in c.output_shape:
             outputs *= s

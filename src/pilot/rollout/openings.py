@@ -26,6 +26,8 @@ committed steps, one row per step in store order.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from pilot.data.store import DemoStore
@@ -69,8 +71,6 @@ def opening_targets(store: DemoStore) -> np.ndarray:
 def save_opening_targets(store_path: str, out: str) -> np.ndarray:
     """Compute a store's opening targets and write them to ``out`` (``.npy``, atomically);
     returns them."""
-    from pathlib import Path
-
     targets = opening_targets(DemoStore(store_path))
     path = Path(out)
     tmp = path.with_name(path.name + ".tmp.npy")
