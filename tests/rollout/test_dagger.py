@@ -112,6 +112,8 @@ def test_a_killed_round_resumes_to_the_store_of_an_uninterrupted_one(
     for (name, p), (_, q) in zip(x.state_dict().items(), y.state_dict().items(), strict=True):
         assert np.array_equal(p.numpy(), q.numpy()), name
     assert resumed.rounds[0]["sr_flown"] == whole.rounds[0]["sr_flown"]
+    # its times are the resuming process's share only, and the row says so
+    assert resumed.rounds[0]["resumed"] and not whole.rounds[0]["resumed"]
     last = dagger(config(small_store, student, tmp_path / "killed", select="last"))
     assert last.chosen["round"] == 1  # select is a run-only setting: no new round
     assert last.chosen["checkpoint"].endswith("round-1/model.safetensors")

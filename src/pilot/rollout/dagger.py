@@ -24,7 +24,9 @@ loss as in every store.
 ``<out>`` holds ``config.json`` (what a resumed run must match), ``dagger.zarr`` and its
 ``dagger.log``, ``round-<r>/`` (a training run: ``model.safetensors``, ``history.jsonl``,
 TensorBoard; and ``model.onnx``, what round r + 1 flies), ``rounds.jsonl`` (one line per
-finished round: its SR, held-out SR and wall times) and ``tb/`` (curves across rounds);
+finished round: its SR, held-out SR and wall times; ``resumed`` true where the round was
+begun by an earlier process, whose times are then this process's share only) and ``tb/``
+(curves across rounds);
 for a student with the opening head also ``dagger.openings.npy``, the DAgger steps' opening
 targets (:mod:`pilot.rollout.openings`), rewritten before each round trains. Running
 the same command again resumes: a finished round (a line in ``rounds.jsonl``) is never
@@ -291,7 +293,8 @@ def _check_run(out: Path, fingerprint: dict[str, Any]) -> None:
 
 def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: str
                ) -> dict[str, int]:
-    """Fly (or finish flying) round ``round_`` into the store; its episodes and successes."""
+    """Fly (or finish flying) round ``round_`` into the store; its episodes, successes and
+    whether an earlier process had flown some of them."""
     from tqdm import tqdm
 
     out = Path(config.out)
@@ -319,7 +322,8 @@ def _fly_round(config: DaggerConfig, fingerprint: dict, round_: int, student: st
             bar.update()
     outcomes = DemoStore(out / "dagger.zarr").read("episode_outcome")[first:last]
     return {"episodes": config.episodes,
-            "successes": int(np.sum(outcomes == OUTCOMES.index("success")))}
+            "successes": int(np.sum(outcomes == OUTCOMES.index("success"))),
+            "resumed": done > first}
 
 
 def _held_out_sr(config: DaggerConfig, student: str) -> float | None:
@@ -358,6 +362,7 @@ def dagger(config: DaggerConfig) -> DaggerResult:
         fly_s = time.perf_counter() - started
         started = time.perf_counter()
         round_config = _train_config(config, round_)
+        trained_before = (Path(round_config.out) / "history.jsonl").exists()
         if round_config.opening_targets is not None:  # of every DAgger step so far
             save_opening_targets(str(out / "dagger.zarr"), str(out / OPENINGS))
         result = train(round_config, resume=True, progress=config.progress)
@@ -374,7 +379,8 @@ def dagger(config: DaggerConfig) -> DaggerResult:
                "train_s": round(train_s, 1),
                "eval_s": round(time.perf_counter() - started, 1),
                "steps_total": int(DemoStore(out / "dagger.zarr").committed.steps),
-               "val_imitation": last.get("val_imitation")}
+               "val_imitation": last.get("val_imitation"),
+               "resumed": flown["resumed"] or trained_before}
         with open(out / "rounds.jsonl", "a") as f:  # the round's commit point
             f.write(json.dumps(row) + "\n")
         rows.append(row)
@@ -429,4 +435,5 @@ def _round_line(row: dict[str, Any]) -> str:
     return (f"round {row['round']}: β {row['beta']:.3g}, SR {row['sr_flown']:.0f} % flown "
             f"({row['episodes']} episodes), {held} held out; fly {row['fly_s']:.0f} s, train "
             f"{row['train_s']:.0f} s, eval {row['eval_s']:.0f} s"
+            + (" (resumed: this process's times)" if row.get("resumed") else "")
             + ("" if val is None or not math.isfinite(val) else f"; val imitation {val:.4f}"))
