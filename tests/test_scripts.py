@@ -44,3 +44,22 @@ def test_wall_openings_find_both_openings_of_a_two_opening_wall():
             counts.append(len(ys))
             assert np.all(np.diff(ys) > 1.5)  # two centres: half-widths ≥ 0.5 each + 0.5
     assert set(counts) == {1, 2}
+
+
+def test_first_opening_sides_bins_each_trial_by_its_first_walls_opening(tmp_path):
+    """The bins of a (written) evaluation's trials, cross-checked against narrow_gap_sides'
+    first wall (found between the pieces that reach beyond the bounds)."""
+    script, sides = _load("first_opening_sides"), _load("narrow_gap_sides")
+    seeds = range(5000, 5012)
+    outcomes = ["success" if s % 3 else "out_of_bounds" for s in seeds]
+    (tmp_path / "trials.jsonl").write_text("".join(
+        f'{{"seed": {s}, "outcome": "{o}"}}\n' for s, o in zip(seeds, outcomes, strict=True)))
+    counts = script.sides(tmp_path)
+    expected_trials, expected_successes = [0] * 6, [0] * 6
+    for s, o in zip(seeds, outcomes, strict=True):
+        y = sides.blocking_opening(s, -np.inf)[1]
+        i = int(np.digitize(y, script.EDGES_M[1:-1]))
+        expected_trials[i] += 1
+        expected_successes[i] += o == "success"
+    assert counts["trials"] == expected_trials and sum(counts["trials"]) == len(seeds)
+    assert counts["successes"] == expected_successes

@@ -383,8 +383,8 @@ def table_walls_dagger(root: Path = ROOT) -> str:
     without them (its control, and round 0 at a second training seed); that recipe at training
     seeds 2 to 5 with both DAgger rounds and the weight average of each run's rounds; its
     round 0 with the encoder's column-band pooling and with the opening head; its round 0 on
-    the varied and varied-walls demonstrations (training seeds 0 and 1), each one's DAgger
-    rounds and their weight average."""
+    the varied and varied-walls demonstrations (training seeds 0, 1 and 2), the DAgger rounds
+    of seeds 0 (rounds 1, 2 and 4) and 1 and the weight average of each one's rounds 0-2."""
     runs = (("pilot", "shipped (round 0)"),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
@@ -417,11 +417,14 @@ def table_walls_dagger(root: Path = ROOT) -> str:
             ("pilot-varied-walldemos-seed0-r1", "+ DAgger in varied, round 1, AMD"),
             ("pilot-varied-walldemos-seed0-r2", "+ DAgger in varied, round 2, AMD"),
             ("pilot-varied-walldemos-seed0-soup", "+ the weight average of rounds 0-2, AMD"),
+            ("pilot-varied-walldemos-seed0-r4", "+ DAgger in varied, round 4, AMD"),
             ("pilot-varied-walldemos-seed1",
              "varied + varied-walls demonstrations, training seed 1 (round 0), AMD"),
             ("pilot-varied-walldemos-seed1-r1", "+ DAgger in varied, round 1, AMD"),
             ("pilot-varied-walldemos-seed1-r2", "+ DAgger in varied, round 2, AMD"),
-            ("pilot-varied-walldemos-seed1-soup", "+ the weight average of rounds 0-2, AMD"))
+            ("pilot-varied-walldemos-seed1-soup", "+ the weight average of rounds 0-2, AMD"),
+            ("pilot-varied-walldemos-seed2",
+             "varied + varied-walls demonstrations, training seed 2 (round 0), AMD"))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
@@ -444,10 +447,12 @@ def table_soup(root: Path = ROOT) -> str:
 
 def table_walldemos(root: Path = ROOT) -> str:
     """SR at the validation seeds in the six quadrotor arenas: the shipped generalist, and
-    round 2 of the DAgger run from the round 0 trained on the varied and varied-walls
-    demonstrations (``configs/dagger-varied-walldemos-seed0-cpu.yaml``)."""
+    rounds 2 and 4 of the DAgger run from the round 0 trained on the varied and varied-walls
+    demonstrations (``configs/dagger-varied-walldemos-seed0-cpu.yaml``, extended by
+    ``configs/dagger-varied-walldemos-seed0-r4-cpu.yaml``)."""
     runs = (("pilot", "shipped `pilot`"),
-            ("pilot-varied-walldemos-seed0-r2", "wall demonstrations + 2 DAgger rounds"))
+            ("pilot-varied-walldemos-seed0-r2", "wall demonstrations + 2 DAgger rounds"),
+            ("pilot-varied-walldemos-seed0-r4", "wall demonstrations + 4 DAgger rounds"))
     return _validation_sr(runs, QUADROTOR_ARENAS, root)
 
 
@@ -515,8 +520,8 @@ def table_dagger_rounds(root: Path = ROOT) -> str:
     generalist from scratch with mirror images, ``varied-control``: the shipped recipe
     re-run beside it, both on the AMD VM; ``varied-seed2`` … ``varied-seed5``: that recipe
     at training seeds 2 to 5, two side by side there; ``varied-walldemos-seed0``: from the
-    round 0 trained on the varied and varied-walls demonstrations, aggregating both; and
-    ``varied-walldemos-seed1``, its training seed 1, whose round 2 was resumed after its
+    round 0 trained on the varied and varied-walls demonstrations, aggregating both, 4 rounds;
+    and ``varied-walldemos-seed1``, its training seed 1, whose round 2 was resumed after its
     flight, so its fly time is not in the log), the
     fixed-wing PILOT's (from the 1 m and the 18 m model) and PILOT-S's."""
     rows = []
