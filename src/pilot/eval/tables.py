@@ -384,7 +384,7 @@ def table_walls_dagger(root: Path = ROOT) -> str:
     seeds 2 to 5 with both DAgger rounds and the weight average of each run's rounds; its
     round 0 with the encoder's column-band pooling and with the opening head; its round 0 on
     the varied and varied-walls demonstrations (training seeds 0, 1 and 2), the DAgger rounds
-    of seeds 0 (rounds 1, 2 and 4) and 1 and the weight average of each one's rounds 0-2."""
+    of seeds 0 (rounds 1, 2 and 4), 1 and 2 and the weight average of each one's rounds 0-2."""
     runs = (("pilot", "shipped (round 0)"),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
@@ -424,7 +424,10 @@ def table_walls_dagger(root: Path = ROOT) -> str:
             ("pilot-varied-walldemos-seed1-r2", "+ DAgger in varied, round 2, AMD"),
             ("pilot-varied-walldemos-seed1-soup", "+ the weight average of rounds 0-2, AMD"),
             ("pilot-varied-walldemos-seed2",
-             "varied + varied-walls demonstrations, training seed 2 (round 0), AMD"))
+             "varied + varied-walls demonstrations, training seed 2 (round 0), AMD"),
+            ("pilot-varied-walldemos-seed2-r1", "+ DAgger in varied, round 1, AMD"),
+            ("pilot-varied-walldemos-seed2-r2", "+ DAgger in varied, round 2, AMD"),
+            ("pilot-varied-walldemos-seed2-soup", "+ the weight average of rounds 0-2, AMD"))
     rows = []
     for d, label in runs:
         s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
@@ -521,14 +524,14 @@ def table_dagger_rounds(root: Path = ROOT) -> str:
     re-run beside it, both on the AMD VM; ``varied-seed2`` … ``varied-seed5``: that recipe
     at training seeds 2 to 5, two side by side there; ``varied-walldemos-seed0``: from the
     round 0 trained on the varied and varied-walls demonstrations, aggregating both, 4 rounds;
-    and ``varied-walldemos-seed1``, its training seed 1, whose round 2 was resumed after its
-    flight, so its fly time is not in the log), the
+    ``varied-walldemos-seed1``, its training seed 1, whose round 2 was resumed after its
+    flight, so its fly time is not in the log, and ``varied-walldemos-seed2``), the
     fixed-wing PILOT's (from the 1 m and the 18 m model) and PILOT-S's."""
     rows = []
     for run in ("paper", "varied", "varied-walls", "varied-walls-seen", "varied-seen",
                 "varied-mirror", "varied-control", "varied-seed2", "varied-seed3",
                 "varied-seed4", "varied-seed5", "varied-walldemos-seed0", "varied-walldemos-seed1",
-                "fixedwing-pilot",
+                "varied-walldemos-seed2", "fixedwing-pilot",
                 "fixedwing-pilot-s",
                 "fixedwing-pilot-g18"):
         path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
