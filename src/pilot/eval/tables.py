@@ -367,12 +367,12 @@ def table_mirror(root: Path = ROOT) -> str:
 
 
 def _validation_sr(runs: Sequence[tuple[str, str]], arenas: Sequence[str], root: Path,
-                   platform: str = "quadrotor") -> str:
-    """A table of SR at the validation seeds (``results/validation-5000/<run>``): one row a
+                   platform: str = "quadrotor", seed: int = 5000) -> str:
+    """A table of SR at the validation seeds (``results/validation-<seed>/<run>``): one row a
     (run directory, label), one column an arena of ``platform``."""
-    rows = [[label, *(f"{load_summary(f'validation-5000/{d}', platform, a, root)['sr']:.0f}"
+    rows = [[label, *(f"{load_summary(f'validation-{seed}/{d}', platform, a, root)['sr']:.0f}"
                       for a in arenas)] for d, label in runs]
-    return _table(("`--seed 5000`", *(arena_label(platform, a) for a in arenas)), rows)
+    return _table((f"`--seed {seed}`", *(arena_label(platform, a) for a in arenas)), rows)
 
 
 def table_walls_dagger(root: Path = ROOT) -> str:
@@ -457,6 +457,15 @@ def table_walldemos(root: Path = ROOT) -> str:
             ("pilot-varied-walldemos-seed0-r2", "wall demonstrations + 2 DAgger rounds"),
             ("pilot-varied-walldemos-seed0-r4", "wall demonstrations + 4 DAgger rounds"))
     return _validation_sr(runs, QUADROTOR_ARENAS, root)
+
+
+def table_fresh_seeds(root: Path = ROOT) -> str:
+    """SR at the fresh validation seeds (``results/validation-6000``) in the six quadrotor
+    arenas: the shipped generalist and round 1 of the seed-2 wall-demonstration DAgger run
+    (``results/candidates/pilot-walldemos-seed2-r1``), flown for its declared ship rule."""
+    runs = (("pilot", "shipped `pilot`"),
+            ("pilot-varied-walldemos-seed2-r1", "wall demonstrations, seed 2, + 1 DAgger round"))
+    return _validation_sr(runs, QUADROTOR_ARENAS, root, seed=6000)
 
 
 SYMMETRIC_RUNS = (("pilot", "shipped `pilot`"),
@@ -832,6 +841,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "soup": table_soup,
     "symmetric": table_symmetric,
     "walldemos": table_walldemos,
+    "fresh_seeds": table_fresh_seeds,
     "symmetric_fixedwing": table_symmetric_fixedwing,
     "walls_dagger": table_walls_dagger,
     "limits": table_limits,
