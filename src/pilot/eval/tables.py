@@ -341,6 +341,18 @@ def table_generalization(root: Path = ROOT) -> str:
     return _table(("Evaluation arenas", *(label for _, label in STORY), "paper PILOT"), rows)
 
 
+def table_candidate(root: Path = ROOT) -> str:
+    """SR [95 % Wilson interval] at the evaluation seeds of the shipped generalist and of
+    the candidate that passed its ship rule (``results/pilot-walldemos-seed2-r1``), beside
+    the paper's PILOT, in the six quadrotor arenas."""
+    runs = ("pilot", "pilot-walldemos-seed2-r1")
+    rows = [[arena_label("quadrotor", a),
+             *(sr_interval(load_summary(d, "quadrotor", a, root)) for d in runs),
+             f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"] for a in QUADROTOR_ARENAS]
+    return _table(("Evaluation arenas", "pilot (shipped)", "seed 2, round 1 (next)",
+                   "paper PILOT"), rows)
+
+
 def table_geofence(root: Path = ROOT) -> str:
     """The shipped generalist with and without ``geofence=true`` in the six quadrotor arenas:
     SR [95 % Wilson interval] and the failures by kind."""
@@ -842,6 +854,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "symmetric": table_symmetric,
     "walldemos": table_walldemos,
     "fresh_seeds": table_fresh_seeds,
+    "candidate": table_candidate,
     "symmetric_fixedwing": table_symmetric_fixedwing,
     "walls_dagger": table_walls_dagger,
     "limits": table_limits,
