@@ -333,24 +333,24 @@ STORY = (("pilot-paper", "paper protocol"), ("pilot-paper-dagger", "paper + 3 DA
 def table_generalization(root: Path = ROOT) -> str:
     """SR [95 % Wilson interval] of the four students in the six quadrotor arenas, beside
     the paper's PILOT: what the scenes buy, and what DAgger buys."""
-    rows = []
-    for a in QUADROTOR_ARENAS:
-        cells = [sr_interval(load_summary(d, "quadrotor", a, root)) for d, _ in STORY]
-        rows.append([arena_label("quadrotor", a), *cells,
-                     f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"])
-    return _table(("Evaluation arenas", *(label for _, label in STORY), "paper PILOT"), rows)
+    return _beside_paper(STORY, root)
+
+
+def _beside_paper(runs: Sequence[tuple[str, str]], root: Path) -> str:
+    """SR [95 % Wilson interval] at the evaluation seeds of each (run directory, label),
+    one row a quadrotor arena, beside the paper's PILOT."""
+    rows = [[arena_label("quadrotor", a),
+             *(sr_interval(load_summary(d, "quadrotor", a, root)) for d, _ in runs),
+             f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"] for a in QUADROTOR_ARENAS]
+    return _table(("Evaluation arenas", *(label for _, label in runs), "paper PILOT"), rows)
 
 
 def table_candidate(root: Path = ROOT) -> str:
     """SR [95 % Wilson interval] at the evaluation seeds of the shipped generalist and of
     the candidate that passed its ship rule (``results/pilot-walldemos-seed2-r1``), beside
     the paper's PILOT, in the six quadrotor arenas."""
-    runs = ("pilot", "pilot-walldemos-seed2-r1")
-    rows = [[arena_label("quadrotor", a),
-             *(sr_interval(load_summary(d, "quadrotor", a, root)) for d in runs),
-             f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"] for a in QUADROTOR_ARENAS]
-    return _table(("Evaluation arenas", "pilot (shipped)", "seed 2, round 1 (next)",
-                   "paper PILOT"), rows)
+    return _beside_paper((("pilot", "pilot (shipped)"),
+                          ("pilot-walldemos-seed2-r1", "seed 2, round 1 (next)")), root)
 
 
 def table_geofence(root: Path = ROOT) -> str:
