@@ -24,9 +24,13 @@ ROOT = Path(__file__).resolve().parents[1]
 STAGES = (
     ("collect", "pilot collect --platform quadrotor --arena varied --episodes 500 --seed 0 "
                 "--workers 2 --perturb 0.5 --out data/quadrotor-varied.zarr --no-progress"),
-    ("train", "pilot train --config configs/pilot-varied-cpu.yaml --no-progress"),
-    ("dagger", "pilot dagger --config configs/dagger-varied-cpu.yaml --workers 2 "
-               "--no-progress"),
+    ("collect_walls", "pilot collect --platform quadrotor --arena varied-walls --episodes 500 "
+                      "--seed 0 --workers 2 --perturb 0.5 --out data/quadrotor-varied-walls.zarr "
+                      "--no-progress"),
+    ("train", "pilot train --config configs/pilot-varied-walldemos-seed2-cpu.yaml --no-progress"),
+    # the shipped student is round 1 of this run (docs/student.md)
+    ("dagger", "pilot dagger --config configs/dagger-varied-walldemos-seed2-cpu.yaml --rounds 1 "
+               "--workers 2 --no-progress"),
 )
 
 
