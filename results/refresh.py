@@ -67,6 +67,15 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "pilot": (["--planner", "pilot"], "quadrotor", QUADROTOR),
     "pilot-geofence": (["--planner", "pilot", "--planner-option", "geofence=true"], "quadrotor",
                        QUADROTOR),
+    # the generalist shipped as pilot until 2026-12-22 (results/candidates/pilot-varied-r2/)
+    **{f"pilot-varied-r2{suffix}": (["--planner", "pilot", "--checkpoint",
+                                     "results/candidates/pilot-varied-r2/pilot-quadrotor-cpu.onnx",
+                                     *options], "quadrotor", QUADROTOR)
+       for suffix, options in (("", []), ("-geofence", ["--planner-option", "geofence=true"]))},
+    # the shipped generalist's round 0 (configs/pilot-varied-walldemos-seed2-cpu.yaml)
+    "pilot-walldemos-seed2-r0": (["--planner", "pilot", "--checkpoint",
+                                  "runs/dagger-varied-walldemos-seed2-cpu/round-0.onnx"],
+                                 "quadrotor", QUADROTOR),
     "pilot-paper": (["--planner", "pilot-paper"], "quadrotor", QUADROTOR),
     "pilot-paper-nolimits": (["--planner", "pilot-paper", "--planner-option", "limits=false"],
                              "quadrotor", ("dense",)),

@@ -42,6 +42,10 @@ QUADROTOR_ARENAS = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap
 FIXEDWING_ARENAS = ("sparse", "moderate", "dense")
 FIXEDWING_HARD = ("sparse-hard", "moderate-hard", "dense-hard")  # the first wave's
 STUDENT = "pilot"  # the shipped student's directory under results/
+#: the label of ``results/validation-*/pilot/``'s quadrotor runs: the generalist shipped as
+#: ``pilot`` until 2026-12-22, kept as ``results/candidates/pilot-varied-r2/`` (its
+#: evaluation-seed runs: ``results/pilot-varied-r2/``)
+PREVIOUS = "`pilot-varied-r2` (shipped then)"
 
 BLOCK = re.compile(r"(<!-- table: ([\w-]+) -->\n)(.*?)(<!-- /table -->)", re.S)
 
@@ -324,15 +328,18 @@ def sr_interval(summary: dict[str, Any]) -> str:
     return f"{summary['sr']:.0f} [{lo:.0f}, {hi:.0f}]"
 
 
-#: the four students of the generalization story: (results directory, label)
+#: the students of the generalization story: (results directory, label)
 STORY = (("pilot-paper", "paper protocol"), ("pilot-paper-dagger", "paper + 3 DAgger rounds"),
-         ("pilot-varied", "varied scenes"), ("pilot", "varied + 2 rounds (shipped)"),
-         ("pilot-dagger-r5", "varied + 5 rounds"))
+         ("pilot-varied", "varied scenes"),
+         ("pilot-varied-r2", "varied + 2 rounds (shipped before)"),
+         ("pilot-dagger-r5", "varied + 5 rounds"),
+         ("pilot-walldemos-seed2-r0", "varied + walls scenes"),
+         (STUDENT, "varied + walls + 1 round (shipped)"))
 
 
 def table_generalization(root: Path = ROOT) -> str:
-    """SR [95 % Wilson interval] of the four students in the six quadrotor arenas, beside
-    the paper's PILOT: what the scenes buy, and what DAgger buys."""
+    """SR [95 % Wilson interval] of the students of :data:`STORY` in the six quadrotor
+    arenas, beside the paper's PILOT: what the scenes buy, and what DAgger buys."""
     return _beside_paper(STORY, root)
 
 
@@ -343,14 +350,6 @@ def _beside_paper(runs: Sequence[tuple[str, str]], root: Path) -> str:
              *(sr_interval(load_summary(d, "quadrotor", a, root)) for d, _ in runs),
              f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"] for a in QUADROTOR_ARENAS]
     return _table(("Evaluation arenas", *(label for _, label in runs), "paper PILOT"), rows)
-
-
-def table_candidate(root: Path = ROOT) -> str:
-    """SR [95 % Wilson interval] at the evaluation seeds of the shipped generalist and of
-    the candidate that passed its ship rule (``results/pilot-walldemos-seed2-r1``), beside
-    the paper's PILOT, in the six quadrotor arenas."""
-    return _beside_paper((("pilot", "pilot (shipped)"),
-                          ("pilot-walldemos-seed2-r1", "seed 2, round 1 (next)")), root)
 
 
 def table_geofence(root: Path = ROOT) -> str:
@@ -370,10 +369,10 @@ def table_geofence(root: Path = ROOT) -> str:
 
 
 def table_mirror(root: Path = ROOT) -> str:
-    """SR at the validation seeds (``results/validation-5000``) of the shipped generalist and
-    of its two fine-tunes, with and without mirror images."""
+    """SR at the validation seeds (``results/validation-5000``) of ``pilot-varied-r2`` (then
+    shipped) and of its two fine-tunes, with and without mirror images."""
     arenas = ("moderate", "dense", "tilted", "cube", "narrow_gap")
-    runs = (("pilot", "shipped"), ("pilot-varied-mirror", "fine-tuned with mirror images"),
+    runs = (("pilot", PREVIOUS), ("pilot-varied-mirror", "fine-tuned with mirror images"),
             ("pilot-varied-nomirror", "fine-tuned without them (control)"))
     return _validation_sr(runs, arenas, root)
 
@@ -389,15 +388,15 @@ def _validation_sr(runs: Sequence[tuple[str, str]], arenas: Sequence[str], root:
 
 def table_walls_dagger(root: Path = ROOT) -> str:
     """The Narrow Gap at the validation seeds (``results/validation-5000``), SR and the
-    failures by kind: the shipped generalist; its DAgger rounds in ``varied-walls`` with
+    failures by kind: ``pilot-varied-r2`` (then shipped); its DAgger rounds in ``varied-walls`` with
     privileged and with seen labels; the varied-scenes student made with the seen expert
-    throughout; the shipped recipe from scratch with mirror images; and that recipe re-run
+    throughout; its recipe from scratch with mirror images; and that recipe re-run
     without them (its control, and round 0 at a second training seed); that recipe at training
     seeds 2 to 5 with both DAgger rounds and the weight average of each run's rounds; its
     round 0 with the encoder's column-band pooling and with the opening head; its round 0 on
     the varied and varied-walls demonstrations (training seeds 0, 1 and 2), the DAgger rounds
     of seeds 0 (rounds 1, 2 and 4), 1 and 2 and the weight average of each one's rounds 0-2."""
-    runs = (("pilot", "shipped (round 0)"),
+    runs = (("pilot", PREVIOUS),
             ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
             ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
             ("pilot-walls-seen-r1", "+ DAgger in varied-walls, seen labels, round 1"),
@@ -410,20 +409,20 @@ def table_walls_dagger(root: Path = ROOT) -> str:
             ("pilot-varied-mirror-scratch", "varied scenes with mirror images (round 0), AMD"),
             ("pilot-varied-mirror-scratch-r1", "+ DAgger in varied, mirror images, round 1, AMD"),
             ("pilot-varied-mirror-scratch-r2", "+ DAgger in varied, mirror images, round 2, AMD"),
-            ("pilot-varied-control", "shipped recipe re-run (round 0), AMD"),
+            ("pilot-varied-control", "its recipe re-run (round 0), AMD"),
             ("pilot-varied-control-r1", "+ DAgger in varied, round 1, AMD"),
             ("pilot-varied-control-r2", "+ DAgger in varied, round 2, AMD"),
-            ("pilot-varied-seed1", "shipped recipe re-run, training seed 1 (round 0), AMD"),
+            ("pilot-varied-seed1", "its recipe re-run, training seed 1 (round 0), AMD"),
             *(row for s in (2, 3, 4, 5) for row in (
                 (f"pilot-varied-seed{s}",
-                 f"shipped recipe re-run, training seed {s} (round 0), AMD"),
+                 f"its recipe re-run, training seed {s} (round 0), AMD"),
                 (f"pilot-varied-seed{s}-r1", "+ DAgger in varied, round 1, AMD"),
                 (f"pilot-varied-seed{s}-r2", "+ DAgger in varied, round 2, AMD"),
                 (f"pilot-varied-seed{s}-soup", "+ the weight average of rounds 0-2, AMD"))),
             ("pilot-varied-columns-seed0",
-             "shipped recipe with column-band pooling, training seed 0 (round 0), AMD"),
+             "its recipe with column-band pooling, training seed 0 (round 0), AMD"),
             ("pilot-varied-opening-seed0",
-             "shipped recipe with the opening head, training seed 0 (round 0), AMD"),
+             "its recipe with the opening head, training seed 0 (round 0), AMD"),
             ("pilot-varied-walldemos-seed0",
              "varied + varied-walls demonstrations, training seed 0 (round 0), AMD"),
             ("pilot-varied-walldemos-seed0-r1", "+ DAgger in varied, round 1, AMD"),
@@ -451,9 +450,9 @@ def table_walls_dagger(root: Path = ROOT) -> str:
 
 def table_soup(root: Path = ROOT) -> str:
     """SR at the validation seeds (``results/validation-5000``) in the six quadrotor arenas:
-    the shipped generalist, and round 2 and the soup of rounds 0-2 of the shipped recipe's
+    ``pilot-varied-r2`` (then shipped), and round 2 and the soup of rounds 0-2 of its recipe's
     runs at training seeds 2 and 3."""
-    runs = (("pilot", "shipped (the recipe's first run, round 2)"),
+    runs = (("pilot", PREVIOUS),
             *(row for s in (2, 3) for row in (
                 (f"pilot-varied-seed{s}-r2", f"training seed {s}, round 2"),
                 (f"pilot-varied-seed{s}-soup", f"training seed {s}, soup of rounds 0-2"))))
@@ -461,11 +460,11 @@ def table_soup(root: Path = ROOT) -> str:
 
 
 def table_walldemos(root: Path = ROOT) -> str:
-    """SR at the validation seeds in the six quadrotor arenas: the shipped generalist, and
-    rounds 2 and 4 of the DAgger run from the round 0 trained on the varied and varied-walls
-    demonstrations (``configs/dagger-varied-walldemos-seed0-cpu.yaml``, extended by
+    """SR at the validation seeds in the six quadrotor arenas: ``pilot-varied-r2`` (then
+    shipped), and rounds 2 and 4 of the DAgger run from the round 0 trained on the varied and
+    varied-walls demonstrations (``configs/dagger-varied-walldemos-seed0-cpu.yaml``, extended by
     ``configs/dagger-varied-walldemos-seed0-r4-cpu.yaml``)."""
-    runs = (("pilot", "shipped `pilot`"),
+    runs = (("pilot", PREVIOUS),
             ("pilot-varied-walldemos-seed0-r2", "wall demonstrations + 2 DAgger rounds"),
             ("pilot-varied-walldemos-seed0-r4", "wall demonstrations + 4 DAgger rounds"))
     return _validation_sr(runs, QUADROTOR_ARENAS, root)
@@ -473,26 +472,28 @@ def table_walldemos(root: Path = ROOT) -> str:
 
 def table_fresh_seeds(root: Path = ROOT) -> str:
     """SR at the fresh validation seeds (``results/validation-6000``) in the six quadrotor
-    arenas: the shipped generalist and round 1 of the seed-2 wall-demonstration DAgger run
-    (``results/candidates/pilot-walldemos-seed2-r1``), flown for its declared ship rule."""
-    runs = (("pilot", "shipped `pilot`"),
-            ("pilot-varied-walldemos-seed2-r1", "wall demonstrations, seed 2, + 1 DAgger round"))
+    arenas: ``pilot-varied-r2`` (then shipped) and round 1 of the seed-2 wall-demonstration
+    DAgger run (shipped since), flown for the latter's declared ship rule."""
+    runs = (("pilot", PREVIOUS),
+            ("pilot-varied-walldemos-seed2-r1",
+             "wall demonstrations, seed 2, + 1 DAgger round (shipped since)"))
     return _validation_sr(runs, QUADROTOR_ARENAS, root, seed=6000)
 
 
-SYMMETRIC_RUNS = (("pilot", "shipped `pilot`"),
-                  ("pilot-symmetric", "the same, `symmetric=true`"))
+def _symmetric_runs(label: str) -> tuple[tuple[str, str], ...]:
+    return (("pilot", label), ("pilot-symmetric", "the same, `symmetric=true`"))
 
 
 def table_symmetric(root: Path = ROOT) -> str:
     """SR at the validation seeds of the shipped quadrotor generalist with and without
     ``symmetric=true`` (the mean of the network and its mirror image), six arenas."""
-    return _validation_sr(SYMMETRIC_RUNS, QUADROTOR_ARENAS, root)
+    return _validation_sr(_symmetric_runs(PREVIOUS), QUADROTOR_ARENAS, root)
 
 
 def table_symmetric_fixedwing(root: Path = ROOT) -> str:
     """The same for the shipped fixed-wing PILOT in its three arenas."""
-    return _validation_sr(SYMMETRIC_RUNS, FIXEDWING_ARENAS, root, "fixedwing")
+    return _validation_sr(_symmetric_runs("shipped `pilot`"), FIXEDWING_ARENAS, root,
+                          "fixedwing")
 
 
 def table_fixedwing_dagger(root: Path = ROOT) -> str:
@@ -541,7 +542,7 @@ def table_dagger_rounds(root: Path = ROOT) -> str:
     """Each DAgger round of the committed runs (``results/dagger/<run>.jsonl``, copies of
     the runs' ``rounds.jsonl``): the quadrotor's (``-seen``: labelled by the seen expert;
     ``varied-seen`` from its demonstrations too, the AMD VM's run; ``varied-mirror``: the
-    generalist from scratch with mirror images, ``varied-control``: the shipped recipe
+    generalist from scratch with mirror images, ``varied-control``: ``pilot-varied-r2``'s recipe
     re-run beside it, both on the AMD VM; ``varied-seed2`` … ``varied-seed5``: that recipe
     at training seeds 2 to 5, two side by side there; ``varied-walldemos-seed0``: from the
     round 0 trained on the varied and varied-walls demonstrations, aggregating both, 4 rounds;
@@ -854,7 +855,6 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "symmetric": table_symmetric,
     "walldemos": table_walldemos,
     "fresh_seeds": table_fresh_seeds,
-    "candidate": table_candidate,
     "symmetric_fixedwing": table_symmetric_fixedwing,
     "walls_dagger": table_walls_dagger,
     "limits": table_limits,

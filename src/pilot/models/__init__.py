@@ -7,8 +7,8 @@ and ``<stem>.json`` (the commands, data, config, seed and training time that mad
 
 Quadrotor:
 
-- ``pilot``: the generalist — varied training scenes, then DAgger with the expert as the
-  labeller; the default student.
+- ``pilot``: the generalist — varied training scenes (with walls), then DAgger with the
+  expert as the labeller; the default student.
 - ``pilot-paper``: the paper protocol — expert demonstrations (with DART noise) in the
   cylinder training arenas, as the paper trains PILOT.
 - ``pilot-s``, ``pilot-a``, ``pilot-h5``, ``pilot-h15``: the paper's ablations, each trained
