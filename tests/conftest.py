@@ -8,11 +8,22 @@ substring of its reason): only the disk-full tests, which need root to mount a t
 
 from __future__ import annotations
 
+import signal
+
 import pytest
 
 EXPECTED_SKIPS: tuple[str, ...] = (
     "needs root to mount a tmpfs",  # tests/test_disk_full.py: CI runs as root, so it runs
 )
+
+
+def pytest_configure(config):
+    """Children of a run started with SIGINT ignored (a non-interactive shell's background
+    job) inherit it ignored, and a ``pilot`` child then never sees Ctrl-C: the tests that
+    send it one would fail for the launch, not the code. A handler is reset to the default on
+    exec, so installing Python's own here gives each child the default disposition."""
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
