@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -161,12 +163,17 @@ def test_a_box_the_limits_cannot_keep_brakes_within_them_and_is_counted():
     assert plan.position(times)[:, 2].min() > 0.7 - 0.5
 
 
-def test_the_geofence_keeps_the_shipped_student_inside_the_flight_band():
-    """A validation trial (seed 5011, not an evaluation seed) in which the generalist
-    leaves the Cube arena through the floor it cannot see."""
+#: the generalist shipped until 2026-12-22 (results/candidates/README.md)
+PREVIOUS = str(Path(__file__).resolve().parents[2] / "results" / "candidates" /
+               "pilot-varied-r2" / "pilot-quadrotor-cpu.onnx")
+
+
+def test_the_geofence_keeps_a_student_inside_the_flight_band():
+    """A validation trial (seed 5011, not an evaluation seed) in which the generalist shipped
+    before leaves the Cube arena through the floor it cannot see."""
     arena = make_arena("quadrotor", "cube", 5011)
-    plain = run_episode(make("pilot"), arena, 5011)
-    fenced = run_episode(make("pilot", geofence=True), arena, 5011)
+    plain = run_episode(make("pilot", checkpoint=PREVIOUS), arena, 5011)
+    fenced = run_episode(make("pilot", checkpoint=PREVIOUS, geofence=True), arena, 5011)
     assert plain.outcome == "out_of_bounds" and plain.position[:, 2].min() < arena.bounds.z[0]
     assert fenced.outcome == "success"
     assert fenced.position[:, 2].min() > arena.bounds.z[0]
