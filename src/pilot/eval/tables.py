@@ -485,7 +485,7 @@ def _symmetric_runs(label: str) -> tuple[tuple[str, str], ...]:
 
 
 def table_symmetric(root: Path = ROOT) -> str:
-    """SR at the validation seeds of the shipped quadrotor generalist with and without
+    """SR at the validation seeds of ``pilot-varied-r2`` (then shipped) with and without
     ``symmetric=true`` (the mean of the network and its mirror image), six arenas."""
     return _validation_sr(_symmetric_runs(PREVIOUS), QUADROTOR_ARENAS, root)
 
