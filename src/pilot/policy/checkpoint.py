@@ -28,7 +28,7 @@ SHIPPED = SHIPPED_CHECKPOINT
 def save_checkpoint(model: PilotPolicy, path: str | Path,
                     training: dict[str, Any] | None = None) -> Path:
     """Write ``model`` atomically (a temporary file, then a rename)."""
-    from safetensors.torch import save_file
+    from safetensors.torch import save
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -38,7 +38,7 @@ def save_checkpoint(model: PilotPolicy, path: str | Path,
     tensors = {k: v.detach().contiguous().clone() for k, v in model.state_dict().items()}
     tmp = path.with_suffix(".tmp")
     try:
-        save_file(tensors, str(tmp), metadata=metadata)
+        tmp.write_bytes(save(tensors, metadata=metadata))  # save_file would make it 0600
         os.replace(tmp, path)
     except (OSError, RuntimeError) as err:  # a full disk; safetensors may raise either
         tmp.unlink(missing_ok=True)

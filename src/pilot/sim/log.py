@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -167,13 +166,13 @@ class EpisodeLog:
                 "max_speed": self.max_speed, "max_acceleration": self.max_acceleration,
                 "min_speed": self.min_speed, "under_speed_commands": self.under_speed_commands,
                 "events": self.events}
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")  # opened as any file: 0644
         try:
-            with os.fdopen(fd, "wb") as f:
+            with open(tmp, "wb") as f:
                 np.savez(f, meta=json.dumps(meta), **{k: getattr(self, k) for k in ARRAYS})
             os.replace(tmp, path)
         except BaseException:
-            Path(tmp).unlink(missing_ok=True)
+            tmp.unlink(missing_ok=True)
             raise
         return path
 
