@@ -84,3 +84,28 @@ def test_planner_events_are_totalled_and_absent_when_none(logs):
     logs[0].events = {"replan_attempt": 3, "emergency_stop": 1}
     logs[2].events = {"replan_attempt": 2}
     assert metrics.summarize(logs)["events"] == {"emergency_stop": 1, "replan_attempt": 5}
+
+
+def test_wilson_bounds_stay_inside_0_100_and_are_exact_at_the_ends():
+    """Every k ≤ n ≤ 500: 0 ≤ low ≤ 100 k/n ≤ high ≤ 100, low is 0 exactly when k = 0 and
+    high 100 exactly when k = n (floating point alone gives 99.99999999999999 for 10/10)."""
+    for n in range(1, 501):
+        for k in range(n + 1):
+            low, high = metrics.wilson(k, n)
+            assert 0.0 <= low <= 100 * k / n <= high <= 100.0, (k, n)
+            assert (low == 0.0) == (k == 0), (k, n, low)
+            assert (high == 100.0) == (k == n), (k, n, high)
+
+
+def test_wilson_bounds_solve_the_score_equation():
+    """Inside (0, 1) each bound p solves |k/n − p| = z √(p(1 − p)/n), an independent form."""
+    z = 1.959964
+    for k, n in ((1, 100), (50, 100), (98, 100), (3, 7), (9, 10)):
+        for p in (x / 100 for x in metrics.wilson(k, n)):
+            assert abs(k / n - p) == pytest.approx(z * (p * (1 - p) / n) ** 0.5, abs=1e-9)
+
+
+@pytest.mark.parametrize(("k", "n"), [(11, 10), (-1, 10), (0, 0)])
+def test_wilson_refuses_counts_outside_the_trials(k, n):
+    with pytest.raises(ValueError):
+        metrics.wilson(k, n)

@@ -131,10 +131,18 @@ def summarize(logs: Sequence[EpisodeLog]) -> dict:
 
 
 def wilson(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
-    """The 95 % Wilson score interval of a success rate, in % (Wilson 1927)."""
+    """The 95 % Wilson score interval of a success rate, in % (Wilson 1927), inside [0, 100].
+
+    The bounds at the ends are exact: 0 for 0 successes and 100 for ``trials`` successes (in
+    floating point ``centre ± half`` misses them by an ulp, which would read as "100 % is
+    outside the interval")."""
     if trials <= 0:
         raise ValueError("an interval needs at least one trial")
+    if not 0 <= successes <= trials:
+        raise ValueError(f"successes must be in [0, {trials}], got {successes}")
     p = successes / trials
     centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
     half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials**2)) / (1 + z * z / trials)
-    return 100 * max(centre - half, 0.0), 100 * min(centre + half, 1.0)
+    low = 0.0 if successes == 0 else 100 * min(max(centre - half, 0.0), p)
+    high = 100.0 if successes == trials else 100 * max(min(centre + half, 1.0), p)
+    return low, high
