@@ -356,6 +356,13 @@ def test_a_missing_chunk_is_found_by_the_cheap_check_too(store):
     assert DemoStore(store).check(full=False) == ["chunk meta/episode_outcome/c/0 is missing"]
 
 
+def test_a_store_path_that_does_not_exist(tmp_path, capsys):
+    path = tmp_path / "missing.zarr"
+    assert check_cli(path, capsys).endswith("no such dataset (make one with pilot collect)")
+    assert "no such dataset" in loader_error(path)
+    assert not path.exists()
+
+
 def test_a_store_path_that_is_a_file(tmp_path, capsys):
     path = tmp_path / "q.zarr"
     path.write_text("not a store")

@@ -223,7 +223,9 @@ class DemoStore:
         import zarr
 
         self.path = Path(path)
-        if self.path.exists() and not self.path.is_dir():
+        if not self.path.exists():
+            raise DatasetError(f"{self.path}: no such dataset (make one with pilot collect)")
+        if not self.path.is_dir():
             raise DatasetError(f"{self.path}: not a pilot dataset (a file, not a store "
                                f"directory)")
         if not (self.path / "zarr.json").is_file():
