@@ -108,7 +108,7 @@ CASES = [
     (["dagger", "--config", "{tmp}/dagger_no_init.yaml"], "no_such.safetensors: cannot read"),
     (["dagger", "--config", "{tmp}/dagger_arena.yaml"], "arena 'forest'"),
     (["dagger", "--config", "{tmp}/dagger_rounds.yaml", "--rounds", "2"],
-     "data/none.zarr: not a pilot dataset"),
+     "data/none.zarr: no such dataset"),
     # export
     (["export", "--checkpoint", "{tmp}/missing.safetensors", "--out", "{tmp}/m.onnx"],
      "missing.safetensors: no such checkpoint"),
