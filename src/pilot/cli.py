@@ -339,9 +339,33 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` names each option's default, except where there is none to name (an
+    unset option, a flag that is off)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default in (None, False, [], argparse.SUPPRESS):
+            return action.help
+        return super()._get_help_string(action)
+
+
+class Subcommands(argparse._SubParsersAction):
+    """Subcommands whose own ``--help`` opens with the line ``pilot --help`` lists them by."""
+
+    def add_parser(self, name: str, **kwargs):
+        if "help" in kwargs:
+            kwargs.setdefault("description", kwargs["help"])
+        return super().add_parser(name, **kwargs)
+
+
 class Parser(argparse.ArgumentParser):
     """argparse whose mistakes are a :class:`ConfigError` (one line, exit 2) instead of a
     usage block and exit 2 from inside ``parse_args``."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+        self.register("action", "parsers", Subcommands)
 
     def error(self, message: str):
         command = self.prog.removeprefix("pilot").strip()
@@ -350,12 +374,13 @@ class Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = Parser(prog="pilot", description=__doc__.splitlines()[0])
+    parser = Parser(prog="pilot", description="PILOT: learned, vision-based UAV motion "
+                    "planning. Run 'pilot COMMAND --help' for a command's options.")
     sub = parser.add_subparsers(dest="command", required=True)
     arena = sub.add_parser("arena", help="generate an arena: JSON, top view and depth image")
     arena.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")
     arena.add_argument("--name", default="dense", help="arena name (e.g. dense, narrow_gap)")
-    arena.add_argument("--seed", type=int, default=0)
+    arena.add_argument("--seed", type=int, default=0, help="the arena's seed")
     arena.add_argument("--out", default="out/arena", help="output directory")
     arena.add_argument("--no-noise", action="store_true", help="render the depth noise-free")
     arena.set_defaults(func=_cmd_arena)
@@ -364,7 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--planner", required=True, help="planner name (e.g. straight)")
     ev.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")
     ev.add_argument("--arena", default="dense", help="arena name, or a saved arena FILE.json")
-    ev.add_argument("--trials", type=int, default=100)
+    ev.add_argument("--trials", type=int, default=100, help="Monte Carlo trials")
     ev.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
     ev.add_argument("--workers", type=int, default=1, help="processes (results do not change)")
     ev.add_argument("--out", default="out/evaluate", help="output directory")
@@ -378,7 +403,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "the option's type")
     ev.add_argument("--vehicle-option", action="append", default=[], metavar="KEY=VALUE",
                     help="vehicle config field (repeatable), e.g. mode=point_mass")
-    ev.add_argument("--executor", default="process", choices=["process", "ray"])
+    ev.add_argument("--executor", default="process", choices=["process", "ray"],
+                    help="where the trials run")
     ev.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
     ev.add_argument("--overwrite", action="store_true", help="replace existing results")
     ev.add_argument("--resume", action="store_true", help="complete an interrupted run")
@@ -402,7 +428,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "Table III")
     pa.add_argument("--workers", type=int, default=2, help="processes per cell (results do "
                     "not change)")
-    pa.add_argument("--executor", default="process", choices=["process", "ray"])
+    pa.add_argument("--executor", default="process", choices=["process", "ray"],
+                    help="where the trials run")
     pa.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
     pa.add_argument("--resume", action="store_true", help="complete an interrupted run")
     pa.add_argument("--overwrite", action="store_true", help="replace an existing run")
@@ -437,7 +464,8 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--perturb", type=float, default=0.0, metavar="MPS",
                     help="DART drift noise on the flown plan, m/s per horizontal axis "
                     "(the expert's own plan is recorded)")
-    co.add_argument("--executor", default="process", choices=["process", "ray"])
+    co.add_argument("--executor", default="process", choices=["process", "ray"],
+                    help="where the trials run")
     co.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
     co.add_argument("--no-progress", action="store_true", help="no progress bar")
     co.set_defaults(func=_cmd_collect)
@@ -462,11 +490,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "training scenes")
     rl.add_argument("--out", required=True, help="run directory")
     rl.add_argument("--steps", type=int, default=RLConfig.total_steps, help="env steps in all")
-    rl.add_argument("--seed", type=int, default=RLConfig.seed)
+    rl.add_argument("--seed", type=int, default=RLConfig.seed, help="the run's root seed")
     rl.add_argument("--envs", type=int, default=RLConfig.envs, help="parallel envs (processes)")
     rl.add_argument("--eval-every", type=int, default=RLConfig.eval_every_steps,
                     help="env steps between held-out evaluations")
-    rl.add_argument("--eval-episodes", type=int, default=RLConfig.eval_episodes)
+    rl.add_argument("--eval-episodes", type=int, default=RLConfig.eval_episodes,
+                    help="held-out episodes of each evaluation")
     rl.add_argument("--resume", action="store_true", help="continue an interrupted run")
     rl.add_argument("--no-progress", action="store_true", help="no progress bar")
     rl.set_defaults(func=_cmd_train_rl)
@@ -479,19 +508,21 @@ def build_parser() -> argparse.ArgumentParser:
     da.add_argument("--rounds", type=int, help="override the config's rounds (more extends "
                     "a finished run)")
     da.add_argument("--workers", type=int, help="processes (the store does not change)")
-    da.add_argument("--executor", choices=["process", "ray"])
+    da.add_argument("--executor", choices=["process", "ray"], help="where the episodes run "
+                    "(default: the config's)")
     da.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
     da.add_argument("--no-progress", action="store_true", help="no progress bars")
     da.set_defaults(func=_cmd_dagger)
 
     de = sub.add_parser("demo", help="the shipped student beside the expert, with a figure")
     de.add_argument("--out", default="pilot-demo", help="output directory")
-    de.add_argument("--trials", type=int, default=5)
+    de.add_argument("--trials", type=int, default=5, help="trials of each planner")
     de.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
     de.add_argument("--arena", default="dense", help="quadrotor arena name")
     de.add_argument("--checkpoint", help="a student: .onnx, or .safetensors with "
                     "pilot-uav[train] (default: the shipped model)")
-    de.add_argument("--workers", type=int, default=1)
+    de.add_argument("--workers", type=int, default=1, help="processes (results do not "
+                    "change)")
     de.add_argument("--no-progress", action="store_true", help="no progress bar")
     de.set_defaults(func=_cmd_demo)
 
