@@ -1,0 +1,19 @@
+# Ablation: the shipped recipe without DART noise (data/quadrotor.zarr, no --perturb).
+#
+#   pilot collect --platform quadrotor --arena train --episodes 400 --seed 0 --workers 2 \
+#       --out data/quadrotor.zarr
+#   pilot train --config lab/first-student/configs/pilot-cpu-nodart.yaml
+dataset: data/quadrotor.zarr
+out: runs/pilot-cpu
+preset: cpu
+policy: {variant: pilot}
+epochs: 12
+batch_size: 64        # samples (paper Table II)
+window: 8             # consecutive steps per sequence; 8 sequences per batch
+learning_rate: 0.0005 # paper: 1e-4 constant over 200 epochs; our CPU budget allows ~12
+lr_schedule: cosine   # to 0 over the run
+validation_fraction: 0.1
+success_only: true
+seed: 0
+loss: {lower: 0.1, upper: 0.1, continuity: 0.1, obstacle: 1.0}  # see README (lambda sweep)
+threads: 1             # the machine is shared; 2 threads stall when another process runs
