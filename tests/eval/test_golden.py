@@ -1,15 +1,20 @@
 """The regression guard: arenas, an expert plan, the shipped student's plans on a recorded
 observation sequence and a 4-trial summary equal tests/golden/golden.json. A change that
-moves them on purpose re-records it: ``python -m pilot.eval.golden --update``."""
+moves them on purpose re-records it: ``python tests/golden/golden.py --update``."""
 
+import importlib.util
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from pilot.eval import golden
+_SPEC = importlib.util.spec_from_file_location(
+    "pilot_golden", Path(__file__).resolve().parents[1] / "golden" / "golden.py")
+golden = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(golden)
 
-UPDATE = "the golden set moved; if that is intended: python -m pilot.eval.golden --update"
+UPDATE = "the golden set moved; if that is intended: python tests/golden/golden.py --update"
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +39,7 @@ def test_the_shipped_student_plans_the_same_on_the_recorded_sequence(recorded):
 
 def test_a_four_trial_summary_is_unchanged(recorded):
     """Outcomes exactly, metrics to 2 %: closed-loop flights differ across CPU models
-    (pilot.eval.golden)."""
+    (tests/golden/golden.py)."""
     now, then = golden.summary(), recorded["summary"]
     assert now["outcomes"] == then["outcomes"], UPDATE
     for key in golden.SUMMARY_KEYS:

@@ -1,5 +1,7 @@
 """The regression guard: a small golden set that a change moving every table cannot pass.
 
+A test helper, not part of the package: it lives beside the files it records.
+
 ``tests/golden/golden.json`` holds:
 
 - ``arenas``: the sha256 of the JSON of a few named arenas (both platforms, several seeds);
@@ -16,7 +18,7 @@
   D2NO 0.5243 against 0.5224 m between the AMD and the Intel VM), so the test compares the
   outcomes exactly and the metrics to 2 %.
 
-``python -m pilot.eval.golden --update`` re-records all of it (the observations only when
+``python tests/golden/golden.py --update`` re-records all of it (the observations only when
 they are missing or with ``--observations``); ``tests/eval/test_golden.py`` compares. A
 deliberate change that moves them is one command and a diff in review.
 """
@@ -36,8 +38,7 @@ import numpy as np
 
 from pilot.planners.base import Observation
 
-ROOT = Path(__file__).resolve().parents[3]
-GOLDEN_DIR = ROOT / "tests" / "golden"
+GOLDEN_DIR = Path(__file__).resolve().parent
 ARENAS = (("quadrotor", "sparse", 1000), ("quadrotor", "dense", 1000),
           ("quadrotor", "dense", 1001), ("quadrotor", "tilted", 1000),
           ("quadrotor", "cube", 1000), ("quadrotor", "narrow_gap", 1000),
@@ -153,7 +154,7 @@ def compute(directory: Path = GOLDEN_DIR) -> dict[str, Any]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m pilot.eval.golden",
+    parser = argparse.ArgumentParser(prog="python tests/golden/golden.py",
                                      description="re-record the regression guard's golden set")
     parser.add_argument("--update", action="store_true", help="rewrite golden.json")
     parser.add_argument("--observations", action="store_true",
