@@ -1,4 +1,4 @@
-"""The one exception family for bad input (DESIGN §13).
+"""The one exception family for bad input (docs/design.md §13).
 
 Every error a user can cause — a malformed config or option, an unknown name, a missing,
 corrupt or incompatible file, an observation of the wrong shape or units — is a

@@ -1,4 +1,4 @@
-"""The MPC expert's parameters (paper Table III and DESIGN §9), per platform."""
+"""The MPC expert's parameters (paper Table III and docs/design.md §9), per platform."""
 
 from __future__ import annotations
 
@@ -82,7 +82,7 @@ class MPCExpertConfig:
             camera has shown so far in the episode, unknown space free; its guide is searched
             again whenever a newly seen point comes within ``guide_clearance_m`` + the
             spacing of it — :mod:`pilot.expert.seen`; a labeller that answers with what the
-            student could know, issue 15).
+            student could know).
         max_iter, eps: OSQP's iteration cap and absolute/relative tolerances; max_iter None:
             4000 with ``nearest``, 20 000 with ``all`` (its thousands of rows, many nearly
             parallel at a wall, need more ADMM iterations: at 4000 the Narrow Gap runs

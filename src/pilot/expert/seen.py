@@ -1,4 +1,4 @@
-"""What the vehicle's depth camera has seen: the expert's ``knowledge="seen"`` (issue 15).
+"""What the vehicle's depth camera has seen: the expert's ``knowledge="seen"``.
 
 The privileged expert plans with every obstacle of the arena, including the parts of a wall
 its camera has never shown, so at a wall whose opening is out of view its plan turns toward

@@ -1,7 +1,7 @@
 """Occupancy from depth frames and odometry: the map that non-privileged planners build.
 
 One design serves both baselines, as EGO-Planner's ``grid_map.cpp`` and NavRL's
-``occupancyMap.cpp`` share it (``shared/baselines.md`` §2): per frame, every pixel's ray is
+``occupancyMap.cpp`` share it (docs/baselines.md): per frame, every pixel's ray is
 traversed from its end back to the camera (Amanatides–Woo), its end voxel records a *hit*
 (a return within ``max_ray_m``) or a *miss* (no return, or a ray truncated at
 ``max_ray_m``), the voxels it crosses record misses; each touched voxel then takes one
@@ -45,7 +45,7 @@ def logit(p: float) -> float:
 
 @dataclass(frozen=True)
 class MapConfig:
-    """A map preset (upstream defaults, ``shared/baselines.md`` §2.2).
+    """A map preset (upstream defaults, docs/baselines.md).
 
     Attributes:
         resolution_m: voxel edge (m).

@@ -1,4 +1,4 @@
-"""The PILOT student: network, loss, training, checkpoints (DESIGN §10). Needs torch."""
+"""The PILOT student: network, loss, training, checkpoints (docs/design.md §10). Needs torch."""
 
 from pilot.policy.checkpoint import SHIPPED, CheckpointError, load_checkpoint, save_checkpoint
 from pilot.policy.config import PRESETS, VARIANTS, LossWeights, PolicyConfig, TrainConfig

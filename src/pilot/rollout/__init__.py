@@ -1,9 +1,9 @@
 """Jobs that fly planners and record what they did: ``pilot collect`` (the expert's
 demonstrations into a :class:`pilot.data.DemoStore`).
 
-Above the simulator, the planners and the data layer; below only the CLI. (DESIGN §3 put
-collection in ``pilot.data``; it moved here so that the data layer, which training reads,
-imports no simulator and no planner: ``data`` → ``planners`` → ``policy`` → ``data`` was a
+Above the simulator, the planners and the data layer; below only the CLI. (Collection
+lives here, not in ``pilot.data``, so that the data layer, which training reads, imports
+no simulator and no planner: ``data`` → ``planners`` → ``policy`` → ``data`` would be a
 package cycle.)
 """
 

@@ -2,7 +2,7 @@
 :class:`pilot.sim.navrl_env.NavRLEnv` (torch and ``stable-baselines3``: ``pilot-uav[train]``).
 
 The library is Stable-Baselines3's ``PPO`` with NavRL's Beta policy
-(:mod:`pilot.baselines.navrl.ppo`); the settings are ``shared/baselines.md`` §4.9's 2-core
+(:mod:`pilot.baselines.navrl.ppo`); the settings are docs/baselines.md's 2-core
 scale-down of NavRL's ``ppo.yaml``: 8 envs × 256 steps an iteration, 4 epochs of 16
 minibatches (128), Adam 5 × 10⁻⁴, clip 0.1, γ = 0.94 (NavRL's 0.99 at 62.5 Hz, the same
 1.6 s horizon at 10 Hz), λ = 0.95, grad norm 5, entropy 10⁻³/3 and value 1/3 (NavRL's loss

@@ -1,4 +1,4 @@
-"""A simulated Intel RealSense D435i depth camera (DESIGN §6).
+"""A simulated Intel RealSense D435i depth camera (docs/design.md §6).
 
 The camera is a pinhole model whose intrinsics are the D435i's 848×480 ones scaled to the
 *network resolution* (default 64×112, rows × cols), so the full-size image is never made.
@@ -34,7 +34,7 @@ NATIVE_WIDTH, NATIVE_HEIGHT = 848, 480
 NATIVE_FX = NATIVE_FY = 424.2
 NATIVE_CX, NATIVE_CY = 423.4, 240.0
 #: Sensor range per platform (m): the D435i's ~7 m, and a platform-scaled 30 m for the
-#: fixed-wing, whose ~6 m turn radius at 10 m/s needs more warning (DESIGN §6).
+#: fixed-wing, whose ~6 m turn radius at 10 m/s needs more warning (docs/design.md §6).
 PLATFORM_RANGE_M = {"quadrotor": 7.0, "fixedwing": 30.0}
 
 

@@ -1,4 +1,4 @@
-"""The episode loop: the one place that steps time (DESIGN §2, §4, §5).
+"""The episode loop: the one place that steps time (docs/design.md §2, §4, §5).
 
 Physics runs at the vehicle's rate (quadrotor 200 Hz, fixed-wing 100 Hz); every
 ``1 / planning_hz`` s the depth camera renders, the k-frame history advances and the planner
@@ -39,7 +39,7 @@ __all__ = ["OUTCOMES", "Episode", "EpisodeConfig", "run_episode"]
 
 @dataclass(frozen=True)
 class EpisodeConfig:
-    """How a trial is flown. Defaults follow DESIGN §4–§8.
+    """How a trial is flown. Defaults follow docs/design.md §4–§8.
 
     Attributes:
         planning_hz: plans (and depth frames) per second; must divide the physics rate.

@@ -1,5 +1,5 @@
-"""NavRL's training environment over the harness's episode loop (``shared/baselines.md``
-§4.5, §4.9): a Gymnasium env with NavRL's observation, action and reward, at 10 Hz.
+"""NavRL's training environment over the harness's episode loop (docs/baselines.md): a
+Gymnasium env with NavRL's observation, action and reward, at 10 Hz.
 
 - Observation float32[152] and action float32[3] ∈ [0, 1] as
   :mod:`pilot.baselines.navrl.observation` defines them; the action becomes a velocity

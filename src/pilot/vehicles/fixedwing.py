@@ -1,4 +1,4 @@
-"""Fixed-wing aircraft: a unicycle at constant altitude tracked by L1 guidance (DESIGN §7).
+"""Fixed-wing aircraft: a unicycle at constant altitude tracked by L1 guidance (docs/design.md §7).
 
     ẋ = V cos ψ,  ẏ = V sin ψ,  ψ̇ = a_lat / V,  V ∈ [8, 12] m/s,  |a_lat| ≤ 16 m/s²
 

@@ -1,5 +1,5 @@
 """Quadrotor: a rigid body tracked by the Lee–Leok–McClamroch SE(3) geometric controller,
-or a point mass with a first-order acceleration lag for quick runs (DESIGN §7).
+or a point mass with a first-order acceleration lag for quick runs (docs/design.md §7).
 
 Rigid body (250-size): m = 0.75 kg, J = diag(2.5e-3, 2.1e-3, 4.3e-3) kg·m²; collective
 thrust limited to ``thrust_to_weight`` × m g and body rates to ``max_body_rate`` (rad/s).

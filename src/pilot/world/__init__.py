@@ -1,4 +1,4 @@
-"""Obstacle primitives and arenas (DESIGN §5): exact SDF, ray casting, surface sampling."""
+"""Obstacle primitives and arenas (docs/design.md §5): exact SDF, ray casting, surface sampling."""
 
 from pilot.world.arena import PLATFORMS, Arena, Bounds
 from pilot.world.arenas import arena_names, make_arena

@@ -1,4 +1,5 @@
-"""The evaluation and training arenas of DESIGN §5, as pure functions of (platform, name, seed).
+"""The evaluation and training arenas (docs/design.md §5), pure functions of (platform, name,
+seed).
 
 Quadrotor: start (0, U[-1, 1], 1.5), goal (20, U[-1, 1], 1.5); obstacles in x ∈ [3, 17],
 y ∈ [-6, 6]; bounds x ∈ [-2, 22], y ∈ [-8, 8], z ∈ [0.5, 3.0] (the flight band); obstacles
@@ -8,8 +9,8 @@ Fixed-wing: altitude 10 m; start (0, U[-5, 5]), goal (100, U[-5, 5]); obstacles 
 x ∈ [10, 90], y ∈ [-30, 30]; bounds x ∈ [-10, 110], y ∈ [-40, 40], z ∈ [5, 15];
 cylinders 30 m tall keep 5 m from start and goal (our choice: the turn radius is ~6 m).
 Sparse / Moderate / Dense hold 1/600, 1/400, 1/250 cylinders per m² (calibrated to the
-paper's TL and D2NO); ``sparse-hard`` / ``moderate-hard`` / ``dense-hard`` are the first
-wave's 1/250, 1/125, 1/50, each seed the same arena as before (``ArenaSpec.stream``).
+paper's TL and D2NO); ``sparse-hard`` / ``moderate-hard`` / ``dense-hard`` are the
+paper's stated 1/250, 1/125, 1/50, each on its own stream (``ArenaSpec.stream``).
 
 Obstacle count = round(density × obstacle-region area). Obstacles may overlap (uniform
 placement, as a Poisson scene would). Each (platform, name, seed) seeds its own stream, so
@@ -254,16 +255,16 @@ ARENAS: dict[str, dict[str, ArenaSpec]] = {
         "train": ArenaSpec(vertical_cylinder, (1 / 7, 1 / 5)),
         "varied": ArenaSpec("varied", (0.0, 0.0)),
         # the varied scenes (their stream) with start and goal at the evaluation arenas'
-        # 1.5 m: the goal's relative height then tells the student its altitude (issue 15)
+        # 1.5 m: the goal's relative height then tells the student its altitude
         "varied-level": ArenaSpec("varied", (0.0, 0.0), stream="varied",
                                   endpoint_z=(1.5, 1.5)),
         # the varied family with 2 or 3 walls in every scene (its own stream): DAgger's
-        # scenes for a student that stops at walls (issue 15)
+        # scenes for a student that stops at walls
         "varied-walls": ArenaSpec("varied", (0.0, 0.0), walls_p=(0.0, 0.0, 0.5, 0.5)),
     },
     # Sparse / Moderate / Dense calibrated so that the expert's TL and D2NO land near the
-    # paper's Table VI (benchmarks/calibrate_fixedwing.py, docs/arenas.md); the first-wave
-    # arenas, far more obstructed, stay as the -hard ones (their own streams: unchanged)
+    # paper's Table VI (benchmarks/calibrate_fixedwing.py, docs/arenas.md); the paper's
+    # stated densities, far more obstructed, stay as the -hard ones (their own streams)
     "fixedwing": {
         "sparse": ArenaSpec(vertical_cylinder, (1 / 600, 1 / 600), stream="sparse/calibrated"),
         "moderate": ArenaSpec(vertical_cylinder, (1 / 400, 1 / 400),
@@ -274,7 +275,7 @@ ARENAS: dict[str, dict[str, ArenaSpec]] = {
         "dense-hard": ArenaSpec(vertical_cylinder, (1 / 50, 1 / 50), stream="dense"),
         "train": ArenaSpec(vertical_cylinder, (1 / 400, 1 / 250)),
         # the train arenas' obstacles, the aircraft starting 20–70 m before the goal up to
-        # 90° off its bearing: final approaches with the goal to the side (issue 16)
+        # 90° off its bearing: final approaches with the goal to the side
         "train-approach": ArenaSpec(vertical_cylinder, (1 / 400, 1 / 250),
                                     approach=(30.0, 80.0, math.radians(90.0))),
     },

@@ -6,7 +6,7 @@ carries a list of {p, v} pairs (a point on an obstacle's free side and the direc
 of it) found by A* around the obstacles that the spline crosses (``init_control_points``,
 and again mid-optimisation when a control point enters a new obstacle: the *rebound*).
 
-Costs (``shared/baselines.md`` §3.5; no Δt scaling of smoothness, per-axis feasibility):
+Costs (docs/baselines.md; no Δt scaling of smoothness, per-axis feasibility):
 
 - smoothness ``J_s = Σ ‖Q_{i+3} − 3Q_{i+2} + 3Q_{i+1} − Q_i‖²``;
 - collision: for each pair of Q_i (3 ≤ i ≤ N−4), ``c = s_f − (Q_i − p)·v`` costs ``c³``

@@ -2,7 +2,7 @@
 student sees and builds its own map.
 
 Each ``plan`` call (10 Hz) does what upstream's ROS nodes do in 0.1 s
-(``shared/baselines.md`` §3.1): integrate the newest depth frame into the :class:`VoxelMap`
+(docs/baselines.md): integrate the newest depth frame into the :class:`VoxelMap`
 (EGO preset), run the trajectory's collision check (upstream: 20 Hz), then tick the replan
 FSM up to ``fsm_ticks`` times (upstream: 100 Hz) — GEN_NEW_TRAJ, REPLAN_TRAJ, EXEC_TRAJ,
 EMERGENCY_STOP — and return the current B-spline re-timed to "now" as the harness's

@@ -1,4 +1,4 @@
-"""NavRL's actor-critic network in plain PyTorch (``shared/baselines.md`` §4.3; torch only).
+"""NavRL's actor-critic network in plain PyTorch (docs/baselines.md; torch only).
 
 Layout, as ``ppo.py`` / ``utils.make_mlp`` build it (177,388 parameters, as the released
 ``checkpoint_13000``):

@@ -1,4 +1,4 @@
-"""NavRL's observation and reward (``shared/baselines.md`` §4.1, §4.5), shared by the
+"""NavRL's observation and reward (docs/baselines.md), shared by the
 training environment (:mod:`pilot.sim.navrl_env`) and the planner.
 
 **Goal frame g**, fixed per trial: x_g = the start → goal direction levelled (z = 0),

@@ -1,5 +1,5 @@
 """``navrl``: a NavRL-style planner (Xu et al., RA-L 2025), non-privileged: its 144 rays
-march through a voxel map it builds from depth and odometry (``shared/baselines.md`` §4.7).
+march through a voxel map it builds from depth and odometry (docs/baselines.md).
 
 Each ``plan`` call (10 Hz):
 

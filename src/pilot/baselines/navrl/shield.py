@@ -1,4 +1,4 @@
-"""NavRL's safety shield (``safeAction.cpp:getSafeAction``, ``shared/baselines.md`` §4.8): a
+"""NavRL's safety shield (``safeAction.cpp:getSafeAction``, docs/baselines.md): a
 velocity-obstacle correction of the policy's velocity, on OSQP.
 
 1. Cluster the rays' hit points (DBSCAN, ``min_points`` 2, radius ``cluster_radius_m``
