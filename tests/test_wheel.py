@@ -1,0 +1,76 @@
+"""The package stands alone: its wheel, installed into a fresh virtual environment and run
+from an empty directory, flies the shipped student and redraws a paper run, reading nothing
+of the source checkout (no ``results/``, ``docs/``, ``tests/`` or ``lab/`` beside it)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import venv
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    """(venv python, an empty working directory, the wheel): the wheel installed without
+    its dependencies into a venv that sees this interpreter's (so nothing is downloaded),
+    the checkout's own ``src`` hidden from it."""
+    tmp = tmp_path_factory.mktemp("wheel")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+                    "-q", "-w", str(tmp / "dist"), str(ROOT)], check=True)
+    wheel = next((tmp / "dist").glob("pilot_uav-*.whl"))
+    venv.EnvBuilder(system_site_packages=True, with_pip=False).create(tmp / "venv")
+    python = tmp / "venv" / "bin" / "python"
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "-q",
+                    "--no-deps", "--no-index", str(wheel)], check=True)
+    work = tmp / "empty"
+    work.mkdir()
+    return python, work, wheel
+
+
+def _run(installed, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    python, work, _ = installed
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    return subprocess.run([str(python), *args], cwd=work, env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_the_wheel_holds_the_package_and_nothing_of_the_checkout(installed):
+    names = zipfile.ZipFile(installed[2]).namelist()
+    assert any(n.startswith("pilot/models/") and n.endswith(".onnx") for n in names)
+    assert not [n for n in names if n.split("/")[0] in ("lab", "tools", "tests", "results",
+                                                         "docs", "benchmarks")]
+    found = _run(installed, "-c", "import pilot; print(pilot.__file__)")
+    assert found.returncode == 0, found.stderr
+    assert str(installed[0].parents[1]) in found.stdout and str(ROOT) not in found.stdout
+
+
+def test_demo_and_evaluate_run_from_an_empty_directory(installed):
+    python, work, _ = installed
+    pilot = [str(python), "-m", "pilot.cli"]
+    demo = _run(installed, *pilot[1:], "demo", "--trials", "1", "--out", "demo",
+                "--no-progress")
+    assert demo.returncode == 0, demo.stderr
+    assert (work / "demo" / "demo.png").stat().st_size > 0
+    run = _run(installed, *pilot[1:], "evaluate", "--planner", "pilot", "--arena", "sparse",
+               "--trials", "1", "--out", "ev", "--no-progress")
+    assert run.returncode == 0, run.stderr
+    assert (work / "ev" / "summary.json").is_file()
+
+
+def test_paper_from_redraws_a_run_from_an_empty_directory(installed):
+    _, work, _ = installed
+    shutil.copytree(ROOT / "results" / "paper", work / "paper-run")
+    redraw = _run(installed, "-m", "pilot.cli", "paper", "--from", "paper-run", "--out",
+                  "redrawn", "--no-progress")
+    assert redraw.returncode == 0, redraw.stderr
+    assert (work / "redrawn" / "report.md").is_file()
+    assert sorted(p.name for p in (work / "redrawn" / "tables").iterdir())
