@@ -1,4 +1,4 @@
-"""The import rules of DESIGN §3, enforced two ways.
+"""The import rules of docs/design.md §3, enforced two ways.
 
 Statically (every ``import`` in the source, those inside functions included, so a lazy
 import cannot hide a dependency): which ``pilot`` packages each package uses, and that
@@ -121,7 +121,7 @@ def test_low_layers_stay_low():
 
 
 def test_mapping_and_baselines_see_only_the_observation():
-    # DESIGN §3: no arena, no expert and no simulator state reaches a non-privileged planner
+    # docs/design.md §3: no arena, no expert and no simulator state reaches a non-privileged planner
     assert uses("mapping") <= {"errors", "validation", "geometry"}, uses("mapping")
     assert not uses("baselines") & {"world", "expert", "sim", "policy", "rollout", "eval"}, \
         uses("baselines")

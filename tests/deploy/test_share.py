@@ -123,7 +123,7 @@ def test_channel_scale_finds_an_exact_rescaling_and_refuses_another_function():
 
 
 def test_the_shipped_models_keep_one_copy_of_their_weights_under_20_mb():
-    """Issue 16's size target: every shipped export reads its weights from its own
+    """The size target: every shipped export reads its weights from its own
     checkpoint, and all shipped files together stay under 20 MB."""
     total = 0
     for platform, name in [*SHIPPED, *SHIPPED_BASELINES]:

@@ -1,4 +1,4 @@
-"""The voxel map's update rules (shared/baselines.md §2): occupancy latency, clearing,
+"""The voxel map's update rules (docs/baselines.md): occupancy latency, clearing,
 inflation, out-of-map and unknown space, bad pixels, and agreement with the rendered scene."""
 
 from __future__ import annotations

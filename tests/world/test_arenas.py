@@ -240,7 +240,7 @@ EVALUATION_DIGESTS = {
     "quadrotor/cube": "be676e258173c074", "quadrotor/narrow_gap": "92f5cccada7700b4",
     "fixedwing/sparse": "56f6bacb20108006", "fixedwing/moderate": "60d34200b3074607",
     "fixedwing/dense": "bf871eb7c0afc30e",
-    # the first wave's fixed-wing arenas under their new names, digested under the old name
+    # the paper's stated fixed-wing densities under their -hard names, digested under the old name
     # (the only field that changed): the same obstacles, start and goal as before
     "fixedwing/sparse-hard": "87567de3410c92a6", "fixedwing/moderate-hard": "4b8ddcced058c9db",
     "fixedwing/dense-hard": "e9251894b1f56d4d"}

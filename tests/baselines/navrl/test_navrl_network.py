@@ -10,7 +10,7 @@ import torch
 from pilot.baselines.navrl.network import NAVRL_KEYS, NavRLNetwork, export_onnx, load_network
 from pilot.errors import CheckpointError
 
-#: the released ``checkpoint_13000``'s entries (``shared/baselines.md`` §4.3)
+#: the released ``checkpoint_13000``'s entries (docs/baselines.md)
 RELEASED_PARAMETERS = 177_388
 
 
