@@ -10,7 +10,7 @@ from pilot.cli import main
 from pilot.errors import ConfigError
 from pilot.eval import paper_report
 from pilot.eval.paper import PARTS, ROWS, PaperConfig, cell_dir, run
-from pilot.eval.paper_report import CLAIMS, Claim, load_run, render, verdict
+from pilot.eval.paper_report import CLAIMS, Claim, load_run, paper_vs_interval, render, verdict
 from pilot.eval.tables import ROOT
 
 TOY = dict(trials=1, only=("traj_vx_vy", "table1", "table2"), workers=1, progress=False)
@@ -117,6 +117,14 @@ def test_from_a_directory_that_is_no_run_is_one_line(capsys, tmp_path):
 def _s(successes: int, trials: int = 100, **metrics) -> dict:
     return {"sr": 100 * successes / trials, "trials": trials, **metrics,
             "outcomes": {"success": successes}}
+
+
+@pytest.mark.parametrize("trials", [4, 10, 14, 19, 24, 69, 75, 100])
+def test_a_perfect_or_empty_score_holds_the_papers_100_or_0(trials):
+    """All n trials flown: the paper's 100 % is inside our interval, whatever n (float
+    rounding once put the upper bound at 99.99999999999999 and the row "paper above")."""
+    assert paper_vs_interval(100.0, _s(trials, trials)) == "inside"
+    assert paper_vs_interval(0.0, _s(0, trials)) == "inside"
 
 
 @pytest.mark.parametrize("a, b, word", [
