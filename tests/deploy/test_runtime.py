@@ -9,7 +9,6 @@ import torch
 from pilot.cli import main
 from pilot.deploy import Runtime, RuntimeInputError
 from pilot.deploy.export import export_onnx, last_output_taps, weights_sha256
-from pilot.deploy.runtime import LATER_FIELDS
 from pilot.planners import make
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
 from pilot.policy.config import PolicyConfig
@@ -62,18 +61,12 @@ def test_onnxruntime_agrees_with_torch_streaming(exported):
                                planner.network.step(depth, velocity, goal), atol=1e-4)
 
 
-@pytest.mark.parametrize(("variant", "columns", "opening"),
-                         [("pilot-h5", 1, False), ("pilot-h15", 1, False),
-                          ("pilot-a", 1, False), ("pilot", 7, False), ("pilot", 1, True)])
-def test_every_history_target_and_pooling_streams_like_torch(variant, columns, opening,
-                                                             tmp_path):
+@pytest.mark.parametrize("variant", ["pilot-h5", "pilot-h15", "pilot-a"])
+def test_every_history_and_target_streams_like_torch(variant, tmp_path):
     """The export evaluates the TCN only where the newest output needs it; for k = 5 the
-    taps reach the causal padding in every layer, for k = 15 in none. ``columns``: the
-    encoder's column-band pooling (``encoder_columns``); ``opening``: a policy with the
-    opening head, which the export leaves out."""
+    taps reach the causal padding in every layer, for k = 15 in none."""
     torch.manual_seed(1)
-    model = PilotPolicy(PolicyConfig.from_variant(variant, **TINY, encoder_columns=columns,
-                                                  opening_head=opening))
+    model = PilotPolicy(PolicyConfig.from_variant(variant, **TINY))
     model.set_target_statistics(torch.rand(model.config.output_shape),
                                 0.5 + torch.rand(model.config.output_shape))
     checkpoint = save_checkpoint(model, tmp_path / "m.safetensors")
@@ -181,11 +174,6 @@ def test_export_cli_and_onnx_backend(exported, tmp_path, capsys):
     assert main(["evaluate", "--planner", "pilot", "--checkpoint", str(checkpoint),
                  "--backend", "onnx", "--arena", "sparse", "--trials", "1", "--out", str(out),
                  "--no-progress"]) == 0
-
-
-def test_fields_later_than_an_export_read_as_their_defaults():
-    defaults = PolicyConfig()
-    assert all(getattr(defaults, k) == v for k, v in LATER_FIELDS.items())
 
 
 def test_shipped_onnx_is_the_shipped_model():

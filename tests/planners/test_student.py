@@ -4,7 +4,6 @@ checkpoints; PILOT-A's acceleration integration and its world-frame plans."""
 from __future__ import annotations
 
 import dataclasses
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -21,7 +20,6 @@ from pilot.sim import Episode, EpisodeConfig, run_episode
 from pilot.world import make_arena
 
 TINY = {"encoder_width": 4, "tcn_channels": 16, "mlp_hidden": 32}
-FLIP = np.array([1.0, -1.0, 1.0])  # the mirror, written here independently of the planner
 BACKENDS = ("torch", "onnx")
 #: onnxruntime against eager torch (the export folds the normalisation into the weights)
 ATOL = {"torch": 1e-5, "onnx": 1e-4}
@@ -308,53 +306,3 @@ def test_pilot_a_backends_agree_and_fit_any_output_within_the_fit_error(tmp_path
     unrotated = integrate_finely(observation.position_w, observation.velocity_w, output_h,
                                  0.1, times)
     assert np.abs(positions["torch"] - unrotated).max() > 5e-3
-
-
-def _mirror(observation):
-    """The heading-frame inputs of the mirror image: depth flipped left–right, y negated."""
-    return SimpleNamespace(depth_m=observation.depth_m[:, :, ::-1].copy(),
-                           velocity_h=observation.velocity_h * FLIP,
-                           goal_h=observation.goal_h * FLIP)
-
-
-@pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("variant", ["pilot", "pilot-a"])
-def test_symmetric_inference_is_the_mean_of_two_streams_and_mirror_equivariant(
-        tmp_path, backend, variant):
-    torch.manual_seed(1)
-    path = save_checkpoint(PilotPolicy(PolicyConfig.from_variant(variant, **TINY)),
-                           tmp_path / "m.safetensors")
-    make_student = lambda **o: make(variant, checkpoint=str(path), backend=backend, **o)  # noqa: E731
-    symmetric, symmetric_of_mirror = make_student(symmetric=True), make_student(symmetric=True)
-    plain, plain_of_mirror = make_student(), make_student()  # the two streams, independently
-    flyer = make("straight")
-    episode = Episode(make_arena("quadrotor", "dense", 4), 4)
-    observation = episode.reset()
-    for planner in (symmetric, symmetric_of_mirror, plain, plain_of_mirror, flyer):
-        planner.reset(episode.context())
-    for _ in range(12):  # past the history length: both ring buffers wrap
-        mirrored = _mirror(observation)
-        out = symmetric._network_output(observation)
-        streams = 0.5 * (plain.network.step(observation.depth_m[-1], observation.velocity_h,
-                                            observation.goal_h)
-                         + plain_of_mirror.network.step(mirrored.depth_m[-1],
-                                                        mirrored.velocity_h,
-                                                        mirrored.goal_h) * FLIP)
-        np.testing.assert_allclose(out, streams, atol=1e-6)
-        # S(M x) = M S(x): the policy is left–right symmetric
-        np.testing.assert_allclose(symmetric_of_mirror._network_output(mirrored), out * FLIP,
-                                   atol=ATOL[backend])
-        assert np.abs(out[..., 1]).max() > 0  # not trivially symmetric (y ≡ 0)
-        observation = episode.advance(flyer.plan(observation))
-        assert observation is not None
-
-
-def test_a_symmetric_student_flies_the_fixedwing(tmp_path):
-    torch.manual_seed(2)
-    config = PolicyConfig.from_variant("pilot", **TINY, plan_dim=2, max_depth_m=30.0,
-                                       max_speed_mps=12.0, platform="fixedwing")
-    path = save_checkpoint(PilotPolicy(config), tmp_path / "fw.safetensors")
-    planner = make("pilot", checkpoint=str(path), symmetric=True)
-    log = run_episode(planner, make_arena("fixedwing", "sparse", 0), 0,
-                      config=EpisodeConfig(time_limit_factor=0.05))
-    assert log.outcome is not None and len(log.plan_compute_s) > 3

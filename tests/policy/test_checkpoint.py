@@ -1,59 +1,50 @@
-"""Checkpoint averaging: the mean of the weights, one config only."""
+"""Checkpoints of removed experiments' fields: neutral values load, others are refused."""
 
 from __future__ import annotations
+
+import json
 
 import pytest
 import torch
 
 from pilot.errors import CheckpointError
-from pilot.policy.checkpoint import average_checkpoints, load_checkpoint, save_checkpoint
-from pilot.policy.config import PolicyConfig
+from pilot.models import SHIPPED, shipped_files
+from pilot.policy.checkpoint import load_checkpoint, read_metadata, save_checkpoint
+from pilot.policy.config import RETIRED, PolicyConfig
 from pilot.policy.model import PilotPolicy
 
 TINY = {"encoder_width": 4, "tcn_channels": 16, "mlp_hidden": 32}
 
 
-def _saved(tmp_path, name: str, seed: int, **fields) -> str:
-    torch.manual_seed(seed)
-    model = PilotPolicy(PolicyConfig.from_variant("pilot", **{**TINY, **fields}))
-    model.set_target_statistics(torch.randn(3, 6, 3).numpy(), torch.rand(3, 6, 3).numpy() + 0.5)
-    for module in model.modules():  # BatchNorm statistics as after training
-        if isinstance(module, torch.nn.BatchNorm2d):
-            module.running_mean.normal_()
-            module.running_var.uniform_(0.5, 2.0)
-            module.num_batches_tracked.fill_(seed + 1)
-    return str(save_checkpoint(model, tmp_path / f"{name}.safetensors"))
+def _rewrite_config(path, **fields) -> None:
+    """Re-save ``path`` with ``fields`` added to the policy config in its header."""
+    from safetensors.torch import load_file, save_file
+
+    metadata = read_metadata(path)
+    config = {**json.loads(metadata["policy_config"]), **fields}
+    save_file(load_file(str(path)), str(path),
+              metadata={**metadata, "policy_config": json.dumps(config)})
 
 
-def test_the_average_is_the_mean_of_every_float_tensor_and_keeps_the_counters(tmp_path):
-    paths = [_saved(tmp_path, name, seed) for name, seed in (("a", 0), ("b", 1), ("c", 2))]
-    out = average_checkpoints(paths, tmp_path / "soup.safetensors")
-    states = [load_checkpoint(p)[0].state_dict() for p in paths]
-    soup, training = load_checkpoint(out)
-    assert training == {"average_of": paths}
-    for name, tensor in soup.state_dict().items():
-        if tensor.is_floating_point():
-            expected = sum(state[name].double() for state in states) / 3
-            torch.testing.assert_close(tensor.double(), expected, rtol=0, atol=1e-6)
-        else:  # BatchNorm step counters: the first checkpoint's
-            assert torch.equal(tensor, states[0][name])
-    assert any(not torch.equal(states[0][n], states[1][n]) for n in states[0])
+@pytest.mark.parametrize("key", sorted(SHIPPED))
+def test_no_shipped_checkpoint_uses_a_removed_experiment(key):
+    """Every shipped model's config holds the retired fields at their neutral values (or
+    not at all), so the shipped files load as they are."""
+    path = shipped_files(key[1], key[0])["safetensors"]
+    stored = json.loads(read_metadata(path)["policy_config"])
+    for name, neutral in RETIRED["policy"].items():
+        assert stored.get(name, neutral) == neutral, name
+    model, _ = load_checkpoint(path)
+    assert model.config.platform == key[0]
 
 
-def test_a_checkpoint_averaged_with_itself_flies_the_same_plans(tmp_path):
-    path = _saved(tmp_path, "a", 0)
-    out = average_checkpoints([path, path], tmp_path / "soup.safetensors")
-    model, soup = load_checkpoint(path)[0], load_checkpoint(out)[0]
-    depth = torch.rand(2, model.config.history, 64, 112) * 7
-    velocity, goal = torch.randn(2, model.config.history, 3), torch.randn(2, 3) * 10
-    torch.testing.assert_close(soup(depth, velocity, goal), model(depth, velocity, goal),
-                               rtol=0, atol=1e-6)
-
-
-def test_checkpoints_of_other_configs_or_none_cannot_be_averaged(tmp_path):
-    a, b = _saved(tmp_path, "a", 0), _saved(tmp_path, "b", 1, mlp_hidden=16)
-    with pytest.raises(CheckpointError, match=r"b\.safetensors: its policy config differs"):
-        average_checkpoints([a, b], tmp_path / "soup.safetensors")
-    with pytest.raises(CheckpointError, match="no checkpoints"):
-        average_checkpoints([], tmp_path / "soup.safetensors")
-    assert not (tmp_path / "soup.safetensors").exists()
+def test_a_checkpoint_with_retired_fields_loads_at_the_neutral_value_only(tmp_path):
+    torch.manual_seed(0)
+    model = PilotPolicy(PolicyConfig.from_variant("pilot", **TINY))
+    path = save_checkpoint(model, tmp_path / "m.safetensors")
+    _rewrite_config(path, encoder_columns=1, opening_head=False)
+    loaded, _ = load_checkpoint(path)
+    assert loaded.config == model.config
+    _rewrite_config(path, encoder_columns=7)
+    with pytest.raises(CheckpointError, match=r"encoder_columns=7 is a removed experiment"):
+        load_checkpoint(path)

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from pilot.errors import ConfigError
-from pilot.policy.config import VARIANTS, PolicyConfig, encoder_map_width
+from pilot.policy.config import VARIANTS, PolicyConfig
 from pilot.policy.model import TCN, PilotPolicy, goal_feature
 
 TINY = {"encoder_width": 4, "tcn_channels": 16, "mlp_hidden": 32}
@@ -53,33 +52,9 @@ def test_cpu_preset_keeps_the_last_stage_at_4x7_and_its_weights_in_a_core_l2():
     assert 4 * sum(p.numel() for p in model.parameters()) < 2_000_000  # bytes
 
 
-@pytest.mark.parametrize(("image_width", "stride"), [(112, 16), (112, 32), (100, 16), (64, 32)])
-def test_encoder_map_width_is_the_last_feature_maps(image_width, stride):
-    config = PolicyConfig.from_variant("pilot", **TINY, depth_width=image_width,
-                                       encoder_output_stride=stride)
-    maps = PilotPolicy(config).encoder[:-2](torch.zeros(1, 1, 64, image_width))
-    assert maps.shape[-1] == encoder_map_width(image_width, stride)
-
-
-def test_column_pooling_is_the_band_means_of_the_last_feature_map():
-    config = PolicyConfig.from_variant("pilot", **TINY, encoder_columns=7)
-    model = PilotPolicy(config).eval()
-    depth, velocity, _ = inputs(config, batch=3, frames=1)
-    with torch.no_grad():
-        features = model.encode(depth[:, 0], velocity[:, 0])
-        maps = model.encoder[:-2]((depth[:, 0] / config.max_depth_m).unsqueeze(1))
-    channels = 4 * TINY["encoder_width"]
-    assert model.feature_dim == channels * 7 + 3 == features.shape[-1]
-    bands = features[:, :-3].reshape(3, channels, 7)  # channel-major
-    torch.testing.assert_close(bands, maps.mean(dim=2), atol=1e-5, rtol=1e-5)
-    assert not torch.allclose(bands[..., 0], bands[..., -1])  # the bands differ: it keeps where
-    with pytest.raises(ConfigError, match=r"encoder_columns .3. must divide .*\(7 px"):
-        PolicyConfig.from_variant("pilot", encoder_columns=3)
-
-
 def test_checkpoints_without_the_layout_fields_load_as_the_standard_layout():
     stored = PolicyConfig().to_dict()
-    for name in ("encoder_last_multiplier", "encoder_output_stride", "encoder_columns"):
+    for name in ("encoder_last_multiplier", "encoder_output_stride"):
         del stored[name]  # as in a header written before the fields existed
     model = PilotPolicy(PolicyConfig.from_dict(stored)).eval()
     maps = model.encoder[:-2](torch.zeros(1, 1, 64, 112))

@@ -75,9 +75,12 @@ def test_resume_refuses_a_changed_config_and_a_fresh_run_an_existing_dir(small_s
               progress=False)
     with pytest.raises(ValueError, match="already holds a run"):
         train(config(small_store, tmp_path / "run", 1), progress=False)
-    # a run saved before a config field existed resumes: the field reads as its default
+    # a run saved before a config field existed resumes (the field reads as its default),
+    # and so does one saved with a removed experiment's field at its neutral value
     saved = json.loads((tmp_path / "run" / "config.json").read_text())
-    del saved["train"]["opening_targets"], saved["policy"]["opening_head"]
+    del saved["train"]["mirror"]
+    saved["train"]["opening_targets"] = None
+    saved["policy"].update(opening_head=False, encoder_columns=1)
     (tmp_path / "run" / "config.json").write_text(json.dumps(saved))
     resumed = train(config(small_store, tmp_path / "run", 1), resume=True, progress=False)
     assert resumed.epochs == 1
@@ -276,37 +279,3 @@ def test_mirror_puts_the_mirror_images_in_the_target_statistics(small_store,
     torch.testing.assert_close(mean_b[:, [0, 2]], mean_a[:, [0, 2]])
     with pytest.raises(ValueError, match="mirror must be true or false"):
         TrainConfig(policy=TINY, mirror="yes")
-
-
-def test_the_opening_head_trains_on_its_targets_and_stays_out_of_the_plan(walls_store,
-                                                                          tmp_path):
-    """A policy with the opening head logs the opening term, moves the head's weights, and
-    plans exactly as the same weights without the head do (the plan does not read it); the
-    config needs the targets with the head and refuses them without it."""
-    from pilot.policy.model import PilotPolicy
-    from pilot.rollout.openings import save_opening_targets
-
-    targets = str(tmp_path / "o.npy")
-    save_opening_targets(str(walls_store), targets)
-    head = {**TINY, "opening_head": True}
-    run = train(TrainConfig(dataset=str(walls_store), out=str(tmp_path / "run"), policy=head,
-                            epochs=1, batch_size=16, window=4, validation_fraction=0.5,
-                            threads=1, seed=0, opening_targets=[targets]), progress=False)
-    row = run.history[-1]
-    assert row["train_opening"] > 0 and row["val_opening"] > 0
-    model, _ = load_checkpoint(run.checkpoint)
-    torch.manual_seed(0)
-    fresh = PilotPolicy(model.config)
-    assert not torch.equal(fresh.opening.weight, model.opening.weight)
-    plain = PilotPolicy(type(model.config)(**{**model.config.to_dict(), "opening_head": False}))
-    plain.load_state_dict({k: v for k, v in model.state_dict().items()
-                           if not k.startswith("opening.")})
-    model.eval(), plain.eval()
-    depth = torch.rand(2, model.config.history, 64, 112) * 7
-    velocity, goal = torch.randn(2, model.config.history, 3), torch.randn(2, 3) * 5
-    torch.testing.assert_close(model(depth, velocity, goal), plain(depth, velocity, goal),
-                               rtol=0, atol=0)
-    with pytest.raises(ValueError, match="opening_targets must be one file per dataset"):
-        TrainConfig(dataset=str(walls_store), policy=head)
-    with pytest.raises(ValueError, match="opening_targets must be one file per dataset"):
-        TrainConfig(dataset=str(walls_store), policy=TINY, opening_targets=[targets])

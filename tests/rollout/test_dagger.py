@@ -147,34 +147,3 @@ def test_a_pilot_s_student_is_flown_and_retrained_as_pilot_s(small_store, tmp_pa
     assert result.rounds[0]["episodes"] == 1 and result.rounds[0]["sr_held_out"] is not None
     model, _ = load_checkpoint(tmp_path / "run" / "round-1" / "model.safetensors")
     assert model.config.variant == "pilot-s"
-
-
-def test_a_student_with_the_opening_head_gets_the_dagger_steps_targets(walls_store,
-                                                                       tmp_path):
-    """The rounds of a student with the opening head train on the data's targets and on
-    those of every DAgger step, written before each round trains (here the DAgger episodes
-    fly varied-walls, so some of their frames show an opening)."""
-    from pilot.rollout.openings import opening_targets, save_opening_targets
-
-    targets = tmp_path / "w.npy"
-    save_opening_targets(str(walls_store), str(targets))
-    yaml = tmp_path / "tiny.yaml"
-    yaml.write_text(TINY_YAML.replace("mlp_hidden: 32}", "mlp_hidden: 32, opening_head: true}")
-                    + f"dataset: {walls_store}\nopening_targets: [{targets}]\n")
-    init = train(TrainConfig.load(yaml, out=str(tmp_path / "init")), progress=False)
-    out = tmp_path / "run"
-    result = dagger(DaggerConfig(data=[str(walls_store)], init=str(init.checkpoint),
-                                 train=str(yaml), out=str(out), arena="varied-walls",
-                                 rounds=1, episodes=2, epochs=1, eval_episodes=0,
-                                 progress=False))
-    saved = np.load(out / "dagger.openings.npy")
-    np.testing.assert_array_equal(saved, opening_targets(DemoStore(out / "dagger.zarr")))
-    assert np.isfinite(saved[:, 0]).any()
-    run = json.loads((out / "round-1" / "config.json").read_text())["train"]
-    assert run["opening_targets"] == [str(targets), str(out / "dagger.openings.npy")]
-    assert result.rounds[0]["round"] == 1
-    other = DaggerConfig(data=[str(walls_store), str(walls_store)], init=str(init.checkpoint),
-                         train=str(yaml), out=str(tmp_path / "other"), rounds=1, episodes=2,
-                         epochs=1, eval_episodes=0, progress=False)
-    with pytest.raises(ValueError, match="needs the DAgger data to be its training dataset"):
-        dagger_module._train_config(other, 1)

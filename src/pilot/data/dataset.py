@@ -21,10 +21,6 @@ key                               shape             meaning
 ``headings_h``                    [J, n]            min-speed headings (zeros: none)
 ================================  ================  ==============================================
 
-:class:`WindowDataset` given ``openings`` adds ``opening_uv`` [W + k − 1, 2]: each frame's
-opening in the image (NaN rows: none; :mod:`pilot.rollout.openings` makes the files), the
-target of the opening head.
-
 The polytope right-hand sides and the minimum speed are the same for every step:
 :attr:`DemoDataset.bounds`. The arrays are read into memory once, chunk by chunk, after the
 cheap part of :meth:`~pilot.data.store.DemoStore.check` (attributes, array presence, dtypes
@@ -61,8 +57,6 @@ def mirror(sample: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     scene under the same limits; offsets and validity are unchanged."""
     out = dict(sample)
     out["depth_m"] = sample["depth_m"].flip(-1)
-    if "opening_uv" in out:  # image coordinates: the column axis flips
-        out["opening_uv"] = out["opening_uv"] * torch.tensor([-1.0, 1.0])
     for key in VECTORS:
         if key in out:
             flipped = out[key].clone()
@@ -184,45 +178,22 @@ class WindowDataset(DemoDataset):
     ``valid`` [W] (0 where the expert fell back: leave those out of the loss). Each episode
     is tiled from its start; its last window is shifted back to end at the episode's end
     (episodes shorter than ``window`` are left out). With ``mirror`` the dataset is doubled:
-    item ``len/2 + i`` is item ``i``'s mirror image (:func:`mirror`). With ``openings``
-    (one ``.npy`` file per store, float32[steps, 2]) each item also holds ``opening_uv``
-    (module doc).
+    item ``len/2 + i`` is item ``i``'s mirror image (:func:`mirror`).
     """
 
     def __init__(self, path: str | Path | list, history: int = 10, window: int = 8,
                  episodes=None, success_only: bool | list[bool] = False,
-                 mirror: bool = False, openings: list | None = None) -> None:
+                 mirror: bool = False) -> None:
         super().__init__(path, history, episodes, success_only, skip_fallbacks=False)
         if not isinstance(window, int) or window < 1:
             raise ConfigError(f"window must be a positive integer, got {window!r}")
         self.window, self.mirror = window, bool(mirror)
-        #: float32[N, 2] every step's opening target (NaN: none), or None
-        self.opening_uv = None if openings is None else self._openings(list(openings))
         firsts = []
         for e in self.episodes:
             s, t = int(self.starts[e]), int(self.ends[e])
             if t - s >= window:
                 firsts += [min(a, t - window) for a in range(s, t, window)]
         self.firsts = np.asarray(sorted(set(firsts)), dtype=np.int64)
-
-    def _openings(self, files: list) -> np.ndarray:
-        """The opening targets of every store, concatenated; ConfigError naming the file
-        when one is missing, unreadable or not float32[steps, 2] for its store."""
-        if len(files) != len(self.stores):
-            raise ConfigError(f"{len(files)} opening-target files for {len(self.stores)} "
-                              f"stores")
-        parts = []
-        for file, store in zip(files, self.stores, strict=True):
-            try:
-                part = np.load(file, allow_pickle=False)
-            except (OSError, ValueError) as err:
-                raise ConfigError(f"{file}: cannot read opening targets ({err})") from None
-            steps = store.committed.steps
-            if part.dtype != np.float32 or part.shape != (steps, 2):
-                raise ConfigError(f"{file}: opening targets must be float32[{steps}, 2] for "
-                                  f"{store.path}, got {part.dtype}{list(part.shape)}")
-            parts.append(part)
-        return np.concatenate(parts)
 
     def __len__(self) -> int:
         return len(self.firsts) * (2 if self.mirror else 1)
@@ -250,8 +221,6 @@ class WindowDataset(DemoDataset):
             "goal_h": torch.from_numpy(goal),
             "valid": torch.from_numpy((~self.fallback[steps]).astype(np.float32)),
         }
-        if self.opening_uv is not None:
-            sample["opening_uv"] = torch.from_numpy(self.opening_uv[frames])
         for name, values in self.per_step.items():
             sample[name] = torch.from_numpy(values[steps].astype(np.float32))
         return sample

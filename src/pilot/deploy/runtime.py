@@ -36,9 +36,6 @@ UNIT_FACTOR = 10.0
 #: bounds on the vector inputs beyond which a value is taken for a unit or frame mistake
 MAX_SPEED_MPS = 100.0
 MAX_GOAL_M = 1.0e5
-#: policy-config fields added after models were exported and shipped, with the value that
-#: every export written before them has (``PolicyConfig``'s default)
-LATER_FIELDS: dict[str, Any] = {"encoder_columns": 1, "opening_head": False}
 
 
 def _vector(name: str, x, limit: float) -> np.ndarray:
@@ -128,7 +125,7 @@ class Runtime:
         check_format(self.path, meta, ONNX_FORMAT, ONNX_SCHEMA_VERSION, "pilot ONNX export",
                      RuntimeInputError)
         try:
-            self.config: dict[str, Any] = {**LATER_FIELDS, **json.loads(meta["policy_config"])}
+            self.config: dict[str, Any] = json.loads(meta["policy_config"])
             self._depth_shape = (int(self.config["depth_height"]),
                                  int(self.config["depth_width"]))
             float(self.config["max_depth_m"])

@@ -31,15 +31,6 @@ be. The network itself never sees it. The box is soft (:mod:`pilot.planners.limi
 step on which no plan within the limits keeps it brakes as hard as they allow and is
 counted (the event ``geofence_outside``).
 
-``symmetric=true`` (off by default) flies the mean of the network and its mirror image: a
-second stream of the same network is given each step's depth image flipped left–right and
-the heading-frame velocity and goal negated in y, its output (control points or
-accelerations, heading frame) is negated in y again and averaged with the first stream's.
-The policy is then exactly left–right symmetric: a network that favours one side of a wall
-(docs/student.md) is made to weigh both. It costs a second network step per plan. Measured
-on the shipped models it does not help (the Narrow Gap at the validation seeds: 70 against
-79 %; docs/student.md), so it stays off.
-
 Shipped models, by platform and planner name (:data:`pilot.models.SHIPPED`): for the
 quadrotor ``pilot`` is the generalist (varied scenes + DAgger), ``pilot-paper`` the
 paper-protocol student (expert demonstrations in the cylinder training arenas, as the paper
@@ -90,7 +81,6 @@ class StudentOptions:
         limits: project each plan into the dynamic limits (:mod:`pilot.planners.limits`).
         geofence: the projection also keeps the plan inside the episode's region (needs
             ``limits``).
-        symmetric: fly the mean of the network and its mirror image (the module docstring).
     """
 
     checkpoint: str | None = None
@@ -98,7 +88,6 @@ class StudentOptions:
     backend: str = "onnx"
     limits: bool = True
     geofence: bool = False
-    symmetric: bool = False
 
     def __post_init__(self) -> None:
         check_choice(self.backend, BACKENDS, "backend")
@@ -179,14 +168,12 @@ class StudentPlanner(Planner):
     name: ClassVar[str] = "pilot"
     variant: ClassVar[str] = "pilot"
     options_type: ClassVar[type] = StudentOptions
-    mirror_network: Runtime | TorchStep | None = None  # ``symmetric``'s second stream
 
     def __init__(self, checkpoint: str | None = None, threads: int = 1,
-                 backend: str = "onnx", limits: bool = True, geofence: bool = False,
-                 symmetric: bool = False) -> None:
-        StudentOptions(checkpoint, threads, backend, limits, geofence, symmetric)  # checks
+                 backend: str = "onnx", limits: bool = True, geofence: bool = False) -> None:
+        StudentOptions(checkpoint, threads, backend, limits, geofence)  # checks
         self.threads, self.backend, self.limits = threads, backend, bool(limits)
-        self.geofence, self.symmetric = bool(geofence), bool(symmetric)
+        self.geofence = bool(geofence)
         self.shipped = checkpoint is None  # follow the platform of each trial
         self._projection: DynamicProjection | None = None
         self._keep: list = []  # temporary export directories
@@ -207,10 +194,6 @@ class StudentPlanner(Planner):
         else:
             self.network = onnx_runtime(checkpoint, self.variant, self.threads, self._keep)
         self.config: dict[str, Any] = self.network.config
-        if self.symmetric:  # the same model (or just exported graph), its own state
-            self.mirror_network = (TorchStep(checkpoint, self.variant, self.threads)
-                                   if self.backend == "torch"
-                                   else Runtime(self.network.path, threads=self.threads))
 
     def reset(self, context: EpisodeContext) -> None:
         super().reset(context)
@@ -226,8 +209,6 @@ class StudentPlanner(Planner):
             raise CheckpointError(f"{self.checkpoint}: trained for the {c['platform']}, not "
                                   f"the {context.platform}")
         self.network.reset()
-        if self.mirror_network is not None:
-            self.mirror_network.reset()
         self._previous = None
         if self.limits:
             box = region_box(context) if self.geofence else None
@@ -238,7 +219,8 @@ class StudentPlanner(Planner):
         self._fit_times = np.linspace(0.0, horizon, 4 * b.num_points)
 
     def plan(self, observation: Observation, privileged: Arena | None = None) -> Plan:
-        output = self._network_output(observation)
+        depth = observation.depth_m[-1]
+        output = self.network.step(depth, observation.velocity_h, observation.goal_h)
         n = self.context.basis.dim
         r_wh = observation.rotation_wh[:n, :n]
         p0 = observation.position_w[:n]
@@ -254,18 +236,6 @@ class StudentPlanner(Planner):
         if self.limits:
             points = self._project(points, observation, info)
         return Plan(trajectory=PiecewiseBezier(points, basis.segment_duration), info=info)
-
-    def _network_output(self, observation: Observation) -> np.ndarray:
-        """The network's heading-frame output for the newest frame; with ``symmetric`` the
-        mean of it and the mirror stream's, mirrored back (negated in y)."""
-        depth = observation.depth_m[-1]
-        output = self.network.step(depth, observation.velocity_h, observation.goal_h)
-        if self.mirror_network is None:
-            return output
-        mirrored = self.mirror_network.step(depth[:, ::-1].copy(),
-                                            observation.velocity_h * FLIP_Y,
-                                            observation.goal_h * FLIP_Y)
-        return 0.5 * (output + mirrored * FLIP_Y[:output.shape[-1]])
 
     def _project(self, points: np.ndarray, observation: Observation,
                  info: dict[str, Any]) -> np.ndarray:

@@ -102,28 +102,3 @@ def load_checkpoint(path: str | Path, expect: dict[str, Any] | None = None
         raise CheckpointError(f"{path}: non-finite weights in {len(bad)} tensor(s), e.g. "
                               f"{bad[0]} (a diverged training run?)")
     return model.eval(), json.loads(metadata.get("training", "{}"))
-
-
-def average_checkpoints(paths: list[str | Path], out: str | Path) -> Path:
-    """Write the uniform average of the checkpoints ``paths`` (a weight "soup", Wortsman et
-    al. 2022) to ``out``: every floating-point tensor (weights, BatchNorm statistics, target
-    statistics) is the mean over the checkpoints; integer ones (BatchNorm step counters)
-    are the first's. Meant for fine-tunes of one run (DAgger rounds), whose weights can be
-    expected in one basin (not checked); the checkpoints must share one policy config
-    (:class:`CheckpointError` names the first that differs)."""
-    import torch
-
-    if not paths:
-        raise CheckpointError("average_checkpoints: no checkpoints given")
-    models = [load_checkpoint(path)[0] for path in paths]
-    first = models[0].config.to_dict()
-    for path, model in zip(paths[1:], models[1:], strict=True):
-        if model.config.to_dict() != first:
-            raise CheckpointError(f"{path}: its policy config differs from {paths[0]}'s; "
-                                  f"only checkpoints of one config can be averaged")
-    states = [model.state_dict() for model in models]
-    average = {name: (torch.stack([state[name] for state in states]).mean(0)
-                      if tensor.is_floating_point() else tensor)
-               for name, tensor in states[0].items()}
-    models[0].load_state_dict(average)
-    return save_checkpoint(models[0], out, {"average_of": [str(p) for p in paths]})

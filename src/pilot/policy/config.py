@@ -57,17 +57,26 @@ PRESETS: dict[str, dict[str, Any]] = {
             "tcn_channels": 64},
 }
 TARGETS = ("control_points", "acceleration")
+#: fields of experiments that were removed from the package (lab/narrow-gap/code/README.md),
+#: with the value that leaves the network as it is without them: a stored config (a
+#: checkpoint's, a run's) that carries one at this value loads; any other value is refused
+RETIRED: dict[str, dict[str, Any]] = {
+    "policy": {"encoder_columns": 1, "opening_head": False},
+    "train": {"opening_targets": None},
+}
+
+
+def drop_retired(part: str, d: dict[str, Any], where: str) -> dict[str, Any]:
+    """``d`` (the ``part`` "policy" or "train" of a stored config) without the
+    :data:`RETIRED` fields at their neutral values; ConfigError naming ``where`` for one at
+    another value (a model of a removed experiment)."""
+    out = dict(d)
+    for name, neutral in RETIRED[part].items():
+        if name in out and out.pop(name) != neutral:
+            raise ConfigError(f"{where}: {name}={d[name]!r} is a removed experiment "
+                              f"(lab/narrow-gap/code); this pilot builds {name}={neutral!r} only")
+    return out
 TEMPORAL = ("tcn", "none")
-
-
-def encoder_map_width(image_width: int, output_stride: int) -> int:
-    """Columns of the ResNet-18's last feature map for an image ``image_width`` px wide: the
-    7×7/2 stem, the 3×3/2 max pool and the stride-2 3×3 convolutions (padded) of stages 2, 3
-    and (output stride 32) 4."""
-    width = (image_width - 1) // 2 + 1  # stem: kernel 7, stride 2, padding 3
-    for _ in range(3 if output_stride == 16 else 4):  # max pool, then the strided stages
-        width = (width - 1) // 2 + 1
-    return width
 
 
 @dataclass(frozen=True)
@@ -89,16 +98,6 @@ class PolicyConfig:
             standard network; its features F_t have this many channels).
         encoder_output_stride: 32 (the standard network) or 16 (the last stage at stride 1,
             keeping its input's resolution).
-        encoder_columns: column bins of the encoder's final pooling. 1: global average
-            pooling (the standard network), F_t says what the image holds but only weakly
-            where; c > 1 averages each of c column bands of the last feature map (over all
-            rows) and concatenates them, so F_t has c × the channels and keeps where across
-            the image a feature is (e.g. an opening's side). Must divide the map's width
-            (:func:`encoder_map_width`: 7 for the CPU preset at 112 px).
-        opening_head: a linear head on each frame's encoder features that is trained to say
-            where a wall's opening is in the frame (``TrainConfig.opening_targets``; loss
-            ``opening``): an auxiliary task that makes F_t carry the opening's place. It
-            is not part of the plan, nor of the ONNX export.
         tcn_channels, tcn_kernel: TCN width and kernel size.
         mlp_hidden: units of each of the 2 hidden MLP layers.
         segments, degree, segment_duration_s: the plan's Bézier shape (M, m, T_s).
@@ -119,8 +118,6 @@ class PolicyConfig:
     encoder_width: int = 16
     encoder_last_multiplier: int = 8
     encoder_output_stride: int = 32
-    encoder_columns: int = 1
-    opening_head: bool = False
     tcn_channels: int = 128
     tcn_kernel: int = 3
     mlp_hidden: int = 256
@@ -142,18 +139,9 @@ class PolicyConfig:
                                   f"got {value!r}")
             if f.type == "float" and not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"PolicyConfig.{f.name} must be > 0, got {value!r}")
-        if not isinstance(self.opening_head, bool):
-            raise ConfigError(f"PolicyConfig.opening_head must be true or false, got "
-                              f"{self.opening_head!r}")
         if self.encoder_output_stride not in (16, 32):
             raise ConfigError(f"PolicyConfig.encoder_output_stride must be 16 or 32, got "
                               f"{self.encoder_output_stride!r}")
-        width = encoder_map_width(self.depth_width, self.encoder_output_stride)
-        if width % self.encoder_columns:
-            raise ConfigError(f"PolicyConfig.encoder_columns ({self.encoder_columns}) must "
-                              f"divide the encoder's last feature map width ({width} px at "
-                              f"{self.depth_width} px and output stride "
-                              f"{self.encoder_output_stride})")
         if self.temporal == "none" and self.history != 1:
             raise ConfigError("a policy without a TCN sees one frame: history must be 1")
         field_ = 1 + (self.tcn_kernel - 1) * 7  # dilations 1 + 2 + 4
@@ -178,7 +166,8 @@ class PolicyConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> PolicyConfig:
+    def from_dict(cls, d: dict[str, Any], where: str = "policy config") -> PolicyConfig:
+        d = drop_retired("policy", d, where)
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(d) - known)
         if unknown:
@@ -196,9 +185,6 @@ class LossWeights:
     upper: float = 0.1
     continuity: float = 0.1
     obstacle: float = 1.0
-    #: the opening head's Smooth-L1 on normalised image coordinates (used only by a policy
-    #: with ``opening_head``)
-    opening: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -228,9 +214,6 @@ class TrainConfig:
         mirror: also train on every window's left–right mirror image
             (:func:`pilot.data.dataset.mirror`; an epoch then holds twice the windows),
             so that no preference for one side is in the data (docs/student.md).
-        opening_targets: for a policy with ``opening_head``, one ``.npy`` file per store of
-            ``dataset`` (:mod:`pilot.rollout.openings`, ``scripts/opening_targets.py``);
-            None otherwise.
 
     Under ``torchrun --nproc_per_node N`` the run is data-parallel
     (:mod:`pilot.policy.distributed`): ``batch_size`` stays the global batch.
@@ -255,7 +238,6 @@ class TrainConfig:
     device: str = "auto"
     workers: int = 0
     mirror: bool = False
-    opening_targets: list[str] | None = None
 
     def __post_init__(self) -> None:
         datasets = [self.dataset] if isinstance(self.dataset, str) else self.dataset
@@ -289,14 +271,6 @@ class TrainConfig:
         for name, value in asdict(weights).items():
             if field_number(value, f"loss.{name}") < 0:
                 raise ConfigError(f"loss.{name} must be ≥ 0, got {value!r}")
-        head = self.policy_config().opening_head
-        files = self.opening_targets
-        if head != (files is not None) or (files is not None and not (
-                isinstance(files, list) and len(files) == len(datasets)
-                and all(isinstance(f, str) and f for f in files))):
-            raise ConfigError(f"opening_targets must be one file per dataset store for a "
-                              f"policy with opening_head and absent otherwise, got "
-                              f"{files!r} (opening_head: {head})")
 
     def policy_config(self, platform: str = "quadrotor") -> PolicyConfig:
         """The policy for data of ``platform`` (its :data:`PLATFORM_POLICY`, then

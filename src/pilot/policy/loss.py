@@ -20,10 +20,6 @@ displacements that cause them (× T_s/m and × T_s²/(m(m−1)), metres), so tha
 is in metres like the imitation term: in raw m/s² the acceleration rows (80 × the
 control-point error) drowned the imitation gradient and the network learnt nothing.
 
-- ``opening`` (a policy with the opening head only): Smooth-L1 between the head's output
-  and each frame's opening target (normalised image coordinates), mean over the frames
-  that show an opening (0 when none does).
-
 For ``pilot-a`` the imitation is on the H acceleration commands and the constraint terms
 are not used (the plan is formed after the network).
 """
@@ -38,7 +34,7 @@ from pilot.geometry.bezier import BezierBasis
 from pilot.geometry.bezier_torch import TorchBezierMaps
 from pilot.policy.config import LossWeights, PolicyConfig
 
-TERMS = ("imitation", "lower", "upper", "continuity", "obstacle", "opening")
+TERMS = ("imitation", "lower", "upper", "continuity", "obstacle")
 
 
 class PilotLoss:
@@ -93,15 +89,6 @@ class PilotLoss:
         obstacle = F.relu(margin).mean((-1, -2))
         return {"lower": lower.mean(), "upper": (upper_v + upper_a).mean(),
                 "continuity": continuity.mean(), "obstacle": obstacle.mean()}
-
-    @staticmethod
-    def opening(predicted: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-        """The opening term: predicted and target float[..., 2] (NaN target rows: no
-        opening in that frame, left out)."""
-        shown = torch.isfinite(target[..., 0])
-        if not shown.any():
-            return predicted.sum() * 0.0  # keeps the head in the graph (DDP)
-        return F.smooth_l1_loss(predicted[shown], target[shown])
 
     def __call__(self, prediction: torch.Tensor, batch: dict[str, torch.Tensor]
                  ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:

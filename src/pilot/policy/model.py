@@ -1,4 +1,4 @@
-"""The PILOT student network (paper §III-C/D, DESIGN §10).
+"""The PILOT student network (paper §III-C/D, docs/design.md §10).
 
 ::
 
@@ -41,10 +41,9 @@ CHANNELS_LAST_MIN_WIDTH = 8
 
 
 def resnet18_encoder(width: int = 64, last_multiplier: int = 8,
-                     output_stride: int = 32, columns: int = 1) -> nn.Sequential:
-    """ResNet-18 on one-channel images → float[B, last_multiplier·width·columns]: the last
-    feature map averaged over all rows and over ``columns`` equal column bands (1: global
-    average pooling), channel-major. Stage channels width, 2·width, 4·width,
+                     output_stride: int = 32) -> nn.Sequential:
+    """ResNet-18 on one-channel images → float[B, last_multiplier·width] (global average
+    pooling of the last feature map). Stage channels width, 2·width, 4·width,
     last_multiplier·width; the last stage at stride 2 (output stride 32, the standard
     network) or 1 (output stride 16)."""
     layers: list[nn.Module] = [nn.Conv2d(1, width, 7, 2, 3, bias=False), nn.BatchNorm2d(width),
@@ -58,7 +57,7 @@ def resnet18_encoder(width: int = 64, last_multiplier: int = 8,
                                  nn.BatchNorm2d(planes))
         layers += [BasicBlock(inplanes, planes, stride, down), BasicBlock(planes, planes)]
         inplanes = planes
-    layers += [nn.AdaptiveAvgPool2d((1, columns)), nn.Flatten()]
+    layers += [nn.AdaptiveAvgPool2d(1), nn.Flatten()]
     return nn.Sequential(*layers)
 
 
@@ -113,23 +112,19 @@ class PilotPolicy(nn.Module):
         super().__init__()
         self.config = c = config
         self.encoder = resnet18_encoder(c.encoder_width, c.encoder_last_multiplier,
-                                        c.encoder_output_stride, c.encoder_columns)
+                                        c.encoder_output_stride)
         #: channels_last, the fast CPU path, from CHANNELS_LAST_MIN_WIDTH on
         self.memory_format = (torch.channels_last if c.encoder_width >= CHANNELS_LAST_MIN_WIDTH
                               else torch.contiguous_format)
         self.encoder = self.encoder.to(memory_format=self.memory_format)
         #: D, the size of F̄ (encoder features and the 3 velocity components)
-        self.feature_dim = feature = (c.encoder_last_multiplier * c.encoder_width
-                                      * c.encoder_columns + 3)
+        self.feature_dim = feature = c.encoder_last_multiplier * c.encoder_width + 3
         if c.temporal == "tcn":
             self.tcn = TCN(feature, c.tcn_channels, c.tcn_kernel)
             embedding = c.tcn_channels
         else:
             self.tcn = None
             embedding = feature
-        #: the auxiliary opening head (``opening_head``): F_t without the velocity → the
-        #: opening's normalised image position (u_n, v_n)
-        self.opening = nn.Linear(feature - 3, 2) if c.opening_head else None
         outputs = 1
         for s in c.output_shape:
             outputs *= s
@@ -174,14 +169,12 @@ class PilotPolicy(nn.Module):
         return self.head(features.reshape(B, k, -1), goal_h)
 
     def forward_windows(self, depth_m: torch.Tensor, velocity_h: torch.Tensor,
-                        goal_h: torch.Tensor, openings: bool = False):
+                        goal_h: torch.Tensor) -> torch.Tensor:
         """Every step of windows of consecutive steps, each frame encoded once.
 
         depth float[B, W + k − 1, H, W] and velocity float[B, W + k − 1, 3] (the k − 1
         steps before the window, then the window), goal float[B, W, 3] → float[B, W,
-        *output_shape]; equal to ``forward`` on each step's own k frames. With
-        ``openings`` (a policy with the opening head): (that, the head's float[B, W + k − 1,
-        2] for every frame).
+        *output_shape]; equal to ``forward`` on each step's own k frames.
         """
         B, T = depth_m.shape[:2]
         k = self.config.history
@@ -191,9 +184,4 @@ class PilotPolicy(nn.Module):
         windows = features.unfold(1, k, 1)  # [B, W, D, k]
         windows = windows.permute(0, 1, 3, 2).reshape(B * W, k, -1)
         out = self.head(windows, goal_h.reshape(B * W, 3))
-        out = out.reshape(B, W, *self.config.output_shape)
-        if not openings:
-            return out
-        if self.opening is None:
-            raise ConfigError("this policy has no opening head (PolicyConfig.opening_head)")
-        return out, self.opening(features[..., :-3])
+        return out.reshape(B, W, *self.config.output_shape)

@@ -47,7 +47,7 @@ from pilot.data.store import DemoStore
 from pilot.errors import CheckpointError, ConfigError, NonFiniteError
 from pilot.policy import distributed
 from pilot.policy.checkpoint import load_checkpoint, save_checkpoint
-from pilot.policy.config import PolicyConfig, TrainConfig
+from pilot.policy.config import PolicyConfig, TrainConfig, drop_retired
 from pilot.policy.distributed import Ranks
 from pilot.policy.loss import TERMS, PilotLoss
 from pilot.policy.model import PilotPolicy
@@ -107,9 +107,7 @@ class _Windows(torch.nn.Module):
         self.policy = policy
 
     def forward(self, depth_m, velocity_h, goal_h):
-        """The plans, or (plans, opening-head outputs) for a policy with the head."""
-        return self.policy.forward_windows(depth_m, velocity_h, goal_h,
-                                           openings=self.policy.opening is not None)
+        return self.policy.forward_windows(depth_m, velocity_h, goal_h)
 
 
 def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
@@ -125,17 +123,11 @@ def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
     autocast = torch.autocast(device, dtype=torch.bfloat16) if bf16 else nullcontext()
     with autocast:
         prediction = model(batch["depth_m"], batch["velocity_h"], batch["goal_h"])
-    openings = None
-    if isinstance(prediction, tuple):  # the opening head's outputs, every frame
-        prediction, openings = prediction
     valid = batch["valid"].flatten() > 0
     prediction = prediction.float().flatten(0, 1)[valid]
     targets = {key: value.flatten(0, 1)[valid] for key, value in batch.items()
-               if key not in ("depth_m", "velocity_h", "goal_h", "valid", "opening_uv")}
+               if key not in ("depth_m", "velocity_h", "goal_h", "valid")}
     total, terms = loss_fn(prediction, targets)
-    if openings is not None:
-        terms["opening"] = opening = loss_fn.opening(openings.float(), batch["opening_uv"])
-        total = total + loss_fn.weights.opening * opening
     if ranks is not None and ranks.world > 1:
         mine = valid.sum().to(torch.float32)
         share = mine / ranks.sum(mine)
@@ -152,7 +144,8 @@ def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
     saved = json.loads((out / "config.json").read_text())
     for part, cls in (("train", TrainConfig), ("policy", PolicyConfig)):
         later = {f.name: f.default for f in fields(cls) if f.default is not MISSING}
-        saved[part] = {**later, **saved.get(part, {})}  # a field added since: its default
+        kept = drop_retired(part, saved.get(part, {}), str(out / "config.json"))
+        saved[part] = {**later, **kept}  # a field added since: its default
     free = RESUME_FREE + (() if resolved["train"]["lr_schedule"] == "cosine" else ("epochs",))
     ignore = lambda d: {**d, "train": {k: v for k, v in d["train"].items()  # noqa: E731
                                        if k not in free}}
@@ -192,7 +185,7 @@ def _train(config: TrainConfig, ranks: Ranks, resume: bool, progress: bool) -> T
     torch.manual_seed(config.seed)
 
     every = WindowDataset(config.dataset, policy_config.history, config.window,
-                          success_only=config.success_only, openings=config.opening_targets)
+                          success_only=config.success_only)
     splits = [[part + a for part in split_episodes(int(b - a), config.validation_fraction)]
               for a, b in zip(every.store_episodes[:-1], every.store_episodes[1:], strict=True)]
     train_ep = np.concatenate([t for t, _ in splits])

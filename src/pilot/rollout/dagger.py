@@ -26,9 +26,7 @@ loss as in every store.
 TensorBoard; and ``model.onnx``, what round r + 1 flies), ``rounds.jsonl`` (one line per
 finished round: its SR, held-out SR and wall times; ``resumed`` true where the round was
 begun by an earlier process, whose times are then this process's share only) and ``tb/``
-(curves across rounds);
-for a student with the opening head also ``dagger.openings.npy``, the DAgger steps' opening
-targets (:mod:`pilot.rollout.openings`), rewritten before each round trains. Running
+(curves across rounds). Running
 the same command again resumes: a finished round (a line in ``rounds.jsonl``) is never
 redone or rewritten; a round killed while flying continues after its last committed
 episode, one killed while training from its last finished epoch. A larger ``rounds``
@@ -56,7 +54,6 @@ from pilot.data.store import DemoStore
 from pilot.errors import ConfigError
 from pilot.parallel import EXECUTORS, map_unordered
 from pilot.rollout.collect import cached_planner, in_order, settings_content
-from pilot.rollout.openings import save_opening_targets
 from pilot.rollout.record import StepRecorder, timed_plan
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
 from pilot.validation import check_choice, check_counts, read_config
@@ -65,9 +62,6 @@ from pilot.world import PLATFORMS, make_arena
 # settings that do not change the store or the rounds' students
 RUN_ONLY = ("rounds", "select", "workers", "executor", "ray_address", "progress", "out")
 SELECT = ("best_held_out", "last")
-#: the opening targets of the DAgger store (a policy with the opening head), rewritten
-#: before each round's training from every step the store then holds
-OPENINGS = "dagger.openings.npy"
 
 
 @dataclass(frozen=True)
@@ -204,22 +198,10 @@ def _train_config(config: DaggerConfig, round_: int):
     previous = config.init if round_ == 1 else str(
         out / f"round-{round_ - 1}" / "model.safetensors")
     base = TrainConfig.load(config.train)
-    openings = None
-    if base.opening_targets is not None:  # the opening head: the data's files, then DAgger's
-        if list(config.data) != _stores(base.dataset):
-            raise ConfigError(f"{config.train}: a policy with the opening head needs the "
-                              f"DAgger data to be its training dataset (whose "
-                              f"opening_targets it names), got {config.data}")
-        openings = [*base.opening_targets, str(out / OPENINGS)]
     return TrainConfig.load(
         config.train, epochs=config.epochs, learning_rate=config.learning_rate,
         dataset=[*config.data, str(out / "dagger.zarr")], out=str(out / f"round-{round_}"),
-        init=previous, success_only=[base.success_only] * len(config.data) + [False],
-        opening_targets=openings)
-
-
-def _stores(dataset: str | list[str]) -> list[str]:
-    return [dataset] if isinstance(dataset, str) else list(dataset)
+        init=previous, success_only=[base.success_only] * len(config.data) + [False])
 
 
 def dagger_episode(config: DaggerConfig, index: int, student: str, variant: str
@@ -363,8 +345,6 @@ def dagger(config: DaggerConfig) -> DaggerResult:
         started = time.perf_counter()
         round_config = _train_config(config, round_)
         trained_before = (Path(round_config.out) / "history.jsonl").exists()
-        if round_config.opening_targets is not None:  # of every DAgger step so far
-            save_opening_targets(str(out / "dagger.zarr"), str(out / OPENINGS))
         result = train(round_config, resume=True, progress=config.progress)
         train_s = time.perf_counter() - started
         onnx = out / f"round-{round_}" / "model.onnx"
