@@ -11,8 +11,8 @@ from pilot.errors import ConfigError
 from pilot.eval import paper_report
 from pilot.eval.paper import PARTS, ROWS, PaperConfig, cell_dir, run
 from pilot.eval.paper_report import CLAIMS, Claim, load_run, paper_vs_interval, render, verdict
-from pilot.eval.tables import ROOT
 
+ROOT = Path(__file__).resolve().parents[2]
 TOY = dict(trials=1, only=("traj_vx_vy", "table1", "table2"), workers=1, progress=False)
 
 
@@ -25,7 +25,7 @@ def toy(tmp_path_factory) -> Path:
 
 
 def test_every_part_names_known_rows_and_the_paper_has_each_rows_numbers():
-    from pilot.eval.tables import PAPER
+    from pilot.eval.paper_numbers import PAPER
 
     for part in PARTS.values():
         for row, platform, arena in part.cells:
