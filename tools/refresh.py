@@ -1,10 +1,12 @@
-"""Re-make committed result runs: ``python results/refresh.py LABEL [ARENA ...]``.
+"""Re-make committed result runs: ``python tools/refresh.py LABEL [ARENA ...]``.
 
 Each LABEL below is one planner setting; each run is ``pilot evaluate`` with 100 trials at
 ``--seed 1000`` into ``out/<label>/<platform>_<arena>``, whose ``summary.json``,
-``config.json`` and ``table.md`` are then copied to ``results/<label>/…`` and whose wall
-time, start time and load average are recorded in ``results/machine.json`` (with the
-commit the run was made from). ``python -m pilot.eval.tables`` then re-renders the docs.
+``config.json`` and ``table.md`` are then copied to ``<where>/<label>/…`` and whose wall
+time, start time and load average are recorded in ``<where>/machine.json`` (with the
+commit the run was made from). ``<where>`` is ``results`` for the shipped planners' runs and
+the experiment's ``lab/<name>/results`` for the others (:data:`LAB`). ``python
+tools/tables.py`` then re-renders the docs and the lab's READMEs.
 """
 
 from __future__ import annotations
@@ -40,18 +42,19 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     # the shipped fixed-wing students: goal feature at 18 m (configs/*-fixedwing-g18-cpu.yaml)
     "pilot-fixedwing": (["--planner", "pilot"], "fixedwing", FIXEDWING),
     "pilot-s-fixedwing": (["--planner", "pilot-s"], "fixedwing", FIXEDWING),
-    # the fixed-wing DAgger rounds (configs/dagger-pilot{,-s}-fixedwing-cpu.yaml; round 0
-    # is the shipped model, its rows pilot-fixedwing and pilot-s-fixedwing)
+    # the fixed-wing DAgger rounds from the 1 m students
+    # (lab/fixedwing-dagger/configs/dagger-pilot{,-s}-fixedwing-cpu.yaml)
     **{f"{v}-fwdagger-r{r}-fixedwing": (["--planner", v, "--checkpoint",
                                          f"runs/dagger-{v}-fixedwing-cpu/round-{r}/model.onnx"],
                                         "fixedwing", FIXEDWING)
        for v in ("pilot", "pilot-s") for r in (1, 2, 3)},
-    # DAgger round 2 from the shipped 18 m PILOT (configs/dagger-pilot-fixedwing-g18-cpu.yaml;
-    # not shipped: its rule at --seed 5000 failed by one Dense trial)
+    # DAgger round 2 from the shipped 18 m PILOT (not shipped: its rule at --seed 5000 failed
+    # by one Dense trial; lab/fixedwing-dagger/configs/dagger-pilot-fixedwing-g18-cpu.yaml)
     "pilot-g18-fwdagger-r2-fixedwing": (["--planner", "pilot", "--checkpoint",
                                          "runs/dagger-pilot-fixedwing-g18-cpu/round-2/model.onnx"],
                                         "fixedwing", FIXEDWING),
-    # fine-tuned on late approaches (configs/pilot{,-s}-fixedwing-approach-cpu.yaml)
+    # fine-tuned on late approaches
+    # (lab/fixedwing-dagger/configs/pilot{,-s}-fixedwing-approach-cpu.yaml)
     **{f"{v}-approach-fixedwing": (["--planner", v, "--checkpoint",
                                     f"runs/{v}-fixedwing-approach-cpu/model.onnx"],
                                    "fixedwing", FIXEDWING) for v in ("pilot", "pilot-s")},
@@ -67,9 +70,9 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "pilot": (["--planner", "pilot"], "quadrotor", QUADROTOR),
     "pilot-geofence": (["--planner", "pilot", "--planner-option", "geofence=true"], "quadrotor",
                        QUADROTOR),
-    # the generalist shipped as pilot until 2026-12-22 (results/candidates/pilot-varied-r2/)
+    # the generalist shipped as pilot until 2026-12-22 (lab/candidates/pilot-varied-r2/)
     **{f"pilot-varied-r2{suffix}": (["--planner", "pilot", "--checkpoint",
-                                     "results/candidates/pilot-varied-r2/pilot-quadrotor-cpu.onnx",
+                                     "lab/candidates/pilot-varied-r2/pilot-quadrotor-cpu.onnx",
                                      *options], "quadrotor", QUADROTOR)
        for suffix, options in (("", []), ("-geofence", ["--planner-option", "geofence=true"]))},
     # the shipped generalist's round 0 (configs/pilot-varied-walldemos-seed2-cpu.yaml)
@@ -115,6 +118,26 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
 }
 
 
+#: the run directories of experiments (not shipped planners) → their lab folder's results
+LAB: dict[str, str] = {
+    **{d: "lab/generalization/results" for d in (
+        "pilot-varied-r2", "pilot-walldemos-seed2-r0", "pilot-paper-dagger", "pilot-varied",
+        "pilot-dagger-r5")},
+    "pilot-varied-r2-geofence": "lab/geofence/results",
+    "pilot-varied-seen": "lab/seen-expert/results",
+    "pilot-varied-level": "lab/varied-level/results",
+    "pilot-paper-seed1": "lab/paper-ablations/results",
+    **{d: "lab/fixedwing-goal-radius/results" for d in (
+        "pilot-g18-seed1", "pilot-s-g18-seed1", "pilot-g1", "pilot-s-g1")},
+    **{d: "lab/fixedwing-dagger/results" for d in (
+        *(f"{v}-fwdagger-r{r}" for v in ("pilot", "pilot-s") for r in (1, 2, 3)),
+        "pilot-g18-fwdagger-r2", "pilot-approach", "pilot-s-approach")},
+    **{d: "lab/ego-tuning/results" for d in (
+        "ego-inflate2", "ego-strict", "ego-radius25", "ego-pool200", "ego-cap200k")},
+    **{d: "lab/navrl-inflation/results" for d in ("navrl-inflate0", "navrl-inflate0-noshield")},
+}
+
+
 def refresh(label: str, arenas: tuple[str, ...], workers: int = 2) -> None:
     args, platform, default = RUNS[label]
     directory = label.removesuffix("-fixedwing")
@@ -128,11 +151,12 @@ def refresh(label: str, arenas: tuple[str, ...], workers: int = 2) -> None:
                         "--no-progress", "--overwrite", "--out", str(out)], cwd=ROOT,
                        check=True)
         wall = time.time() - started
-        target = ROOT / "results" / directory / f"{platform}_{arena}"
+        where = ROOT / LAB.get(directory, "results")
+        target = where / directory / f"{platform}_{arena}"
         target.mkdir(parents=True, exist_ok=True)
         for name in ("summary.json", "config.json", "table.md"):
             shutil.copy(out / name, target / name)
-        path = ROOT / "results" / "machine.json"
+        path = where / "machine.json"
         machine = json.loads(path.read_text())
         machine["runs"][f"{directory}/{platform}_{arena}"] = {
             "wall_s": round(wall, 1), "commit": commit, "cpu": cpu_model(),
@@ -143,5 +167,5 @@ def refresh(label: str, arenas: tuple[str, ...], workers: int = 2) -> None:
 
 if __name__ == "__main__":
     if len(sys.argv) < 2 or sys.argv[1] not in RUNS:
-        sys.exit(f"usage: python results/refresh.py {{{','.join(RUNS)}}} [ARENA ...]")
+        sys.exit(f"usage: python tools/refresh.py {{{','.join(RUNS)}}} [ARENA ...]")
     refresh(sys.argv[1], tuple(sys.argv[2:]))

@@ -1,4 +1,4 @@
-"""Ship the NavRL-style policy: ``python results/ship_navrl.py RUN [--stem STEM]``.
+"""Ship the NavRL-style policy: ``python tools/ship_navrl.py RUN [--stem STEM]``.
 
 Copies ``RUN/best.safetensors`` (the best held-out success rate of ``pilot train-rl``) to
 ``src/pilot/models/STEM.safetensors``, exports ``STEM.onnx`` (the deterministic actor,
@@ -14,12 +14,15 @@ import argparse
 import hashlib
 import json
 import shutil
+import sys
 from pathlib import Path
-
-from ship import MODELS, ROOT, cpu
 
 from pilot.baselines.navrl.network import export_onnx, load_network
 from pilot.deploy.share import share_weights
+
+# results/ship.py (the students' shipping program) holds the shared helpers
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "results"))
+from ship import MODELS, ROOT, cpu
 
 
 def training_scalars(run: Path) -> dict[str, list[tuple[int, float]]]:
@@ -91,7 +94,7 @@ def main() -> None:
         "protocol": "NavRL-style PPO (Stable-Baselines3, Beta policy) on exact ray casts in "
                     "the varied training scenes; best held-out success rate kept",
         "commands": [f"pilot train-rl --out {args.run} {flags}",
-                     f"python results/ship_navrl.py {args.run}",
+                     f"python tools/ship_navrl.py {args.run}",
                      f"(in it) python -m pilot.deploy.share src/pilot/models/{onnx.name}"],
         "training": {**config, "wall_s": history[-1]["wall_s"],
                      "steps_per_s": round(history[-1]["steps"] / history[-1]["wall_s"], 1)},

@@ -1,11 +1,11 @@
 """Copy a ``pilot paper`` run's kept files into ``results/paper`` and redraw it there:
-``python results/ship_paper.py [RUN]`` (default ``out/paper``, made by
+``python tools/ship_paper.py [RUN]`` (default ``out/paper``, made by
 ``pilot paper --out out/paper --workers 2``).
 
 Kept: ``paper.json``, ``cells.json`` and each cell's ``config.json``, ``summary.json``,
 ``trials.jsonl`` and ``figure.json``; not the per-step arrays (``trials/``) or the cells' own
 figures. Then ``pilot paper --from results/paper`` writes the tables, figures and report, and
-``python -m pilot.eval.tables`` the docs.
+``python tools/tables.py`` the docs.
 """
 
 from __future__ import annotations

@@ -1,11 +1,8 @@
-"""Every table of the docs, rendered from committed files, and a check that the docs agree.
+"""Every generated table of the docs and the lab, declared as data, and the check that the
+markdown agrees with its files (a development tool of the source checkout, not in the wheel).
 
-The sources: ``results/<planner>/<platform>_<arena>/summary.json`` (one evaluation run each,
-with its ``config.json``; ``results/machine.json`` holds the machine and each run's wall
-time), ``benchmarks/results/*.json``, the paper's Table III and VI (:data:`PAPER`) and a few
-of the code's own constants (the arenas, the demonstration schema).
-
-A generated table sits in ``README.md`` or ``docs/*.md`` between two markers::
+A generated table sits in ``README.md``, ``results/README.md``, ``docs/*.md`` or
+``lab/**/README.md`` between two markers::
 
     <!-- table: expert -->
 
@@ -13,12 +10,20 @@ A generated table sits in ``README.md`` or ``docs/*.md`` between two markers::
 
     <!-- /table -->
 
-``python -m pilot.eval.tables`` rewrites every such block in place from the files;
-``python -m pilot.eval.tables --check`` writes nothing and exits 1, naming each block that
-differs from what the files give (or that names no known table, which a rewrite leaves as
-it is and also exits 1 for). The tests run the check,
-and also fail on any markdown table outside a block, so no figure in the docs goes stale
-silently.
+:data:`TABLES` declares each table by what it shows, not by code: a list of evaluation runs
+(a run folder — ``results/<planner>`` or a lab experiment's ``lab/<name>/results/<run>`` —
+a label and the columns to show, in one of a few layouts: :class:`Full`,
+:class:`BesidePaper`, :class:`Grid`, :class:`ByArena`, :class:`ByRun`), a JSON file and its
+fields (:class:`Json`: the benchmarks' ``benchmarks/results/*.json``, a model's provenance
+JSON), the DAgger logs of runs (:class:`DaggerRounds`), or, for the few tables that are the
+code's own constants (the arenas, the store schema, the ROS 2 topics) or the ``pilot paper``
+run's, a function (:class:`Computed`). The product's docs render from ``results/``,
+``benchmarks/results/`` and the package; the lab's READMEs from their own folders too.
+
+``python tools/tables.py`` rewrites every block in place; ``python tools/tables.py
+--check`` writes nothing and exits 1 naming each block that differs from its files (or
+that names no known table, which a rewrite leaves as it is and also exits 1 for).
+``tests/test_docs_tables.py`` runs the check and fails on any markdown table outside a block.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ import math
 import re
 import sys
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -36,43 +42,49 @@ from pilot.eval.metrics import wilson
 from pilot.eval.paper_numbers import PAPER
 from pilot.eval.report import arena_label, table_markdown
 
-#: the repository root of a source checkout (src/pilot/eval/tables.py → four levels up)
-ROOT = Path(__file__).resolve().parents[3]
+#: the repository root (this file is tools/tables.py)
+ROOT = Path(__file__).resolve().parents[1]
 QUADROTOR_ARENAS = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap")
 FIXEDWING_ARENAS = ("sparse", "moderate", "dense")
-FIXEDWING_HARD = ("sparse-hard", "moderate-hard", "dense-hard")  # the first wave's
-STUDENT = "pilot"  # the shipped student's directory under results/
-#: the label of ``results/validation-*/pilot/``'s quadrotor runs: the generalist shipped as
-#: ``pilot`` until 2026-12-22, kept as ``results/candidates/pilot-varied-r2/`` (its
-#: evaluation-seed runs: ``results/pilot-varied-r2/``)
-PREVIOUS = "`pilot-varied-r2` (shipped then)"
+#: the fixed-wing arenas before the calibration, kept as ``*-hard`` (docs/arenas.md)
+FIXEDWING_HARD = ("sparse-hard", "moderate-hard", "dense-hard")
+SEVERAL = ("sparse", "moderate", "dense")  # Tables IV and V
 
 BLOCK = re.compile(r"(<!-- table: ([\w-]+) -->\n)(.*?)(<!-- /table -->)", re.S)
 
 
 # -- reading the files ------------------------------------------------------------------------
 
-def run_dir(planner: str, platform: str, arena: str, root: Path = ROOT) -> Path:
-    """Where one committed run lives."""
-    return Path(root) / "results" / planner / f"{platform}_{arena}"
+def load_summary(folder: str, platform: str, arena: str, root: Path = ROOT) -> dict[str, Any]:
+    """``<folder>/<platform>_<arena>/summary.json`` (``folder`` relative to the root)."""
+    return json.loads((Path(root) / folder / f"{platform}_{arena}" / "summary.json").read_text())
 
 
-def load_summary(planner: str, platform: str, arena: str, root: Path = ROOT) -> dict[str, Any]:
-    """A committed run's ``summary.json`` (a missing file raises FileNotFoundError)."""
-    return json.loads((run_dir(planner, platform, arena, root) / "summary.json").read_text())
-
-
-def committed_runs(root: Path = ROOT) -> list[Path]:
-    """Every committed run directory (those holding a ``summary.json``), sorted."""
-    return sorted(p.parent for p in (Path(root) / "results").glob("*/*/summary.json"))
-
-
-def load_machine(root: Path = ROOT) -> dict[str, Any]:
-    return json.loads((Path(root) / "results" / "machine.json").read_text())
+def load_json(path: str, root: Path = ROOT) -> Any:
+    return json.loads((Path(root) / path).read_text())
 
 
 def load_benchmark(name: str, root: Path = ROOT) -> dict[str, Any]:
-    return json.loads((Path(root) / "benchmarks" / "results" / f"{name}.json").read_text())
+    return load_json(f"benchmarks/results/{name}.json", root)
+
+
+def committed_runs(root: Path = ROOT) -> list[Path]:
+    """Every committed evaluation run made by ``tools/refresh.py`` (a ``summary.json`` in
+    ``results/<label>/<platform>_<arena>/`` or ``lab/<experiment>/results/<label>/…``),
+    sorted."""
+    root = Path(root)
+    found = [*root.glob("results/*/*/summary.json"), *root.glob("lab/*/results/*/*/summary.json")]
+    return sorted(p.parent for p in found)
+
+
+def validation_runs(root: Path = ROOT) -> list[Path]:
+    """The runs at the validation seeds (``lab/validation-seeds/validation-<seed>/<run>/…``)."""
+    return sorted(p.parent for p in Path(root).glob("lab/validation-seeds/*/*/*/summary.json"))
+
+
+def machine_file(run: Path) -> Path:
+    """The ``machine.json`` that records a committed run: the one of its results folder."""
+    return run.parent.parent / "machine.json"
 
 
 # -- formatting -------------------------------------------------------------------------------
@@ -86,240 +98,18 @@ def sig(x: float | None, digits: int = 3) -> str:
     return f"{x:#.{digits}g}".rstrip(".")
 
 
-def _f3(x: float | None) -> str:
+def f3(x: float | None) -> str:
     return "-" if x is None else f"{x:.3f}"
 
 
-def _table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+def pct(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2f}"
+
+
+def markdown(head: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines) + "\n"
-
-
-def _relabel(summary: dict[str, Any], planner: str | None = None) -> dict[str, Any]:
-    """A copy whose arena (and planner) read as the docs name them in ``table_markdown``."""
-    out = dict(summary, arena=arena_label(summary["platform"], summary["arena"]))
-    if planner is not None:
-        out["planner"] = planner
-    return out
-
-
-# -- the tables -------------------------------------------------------------------------------
-
-def table_expert(root: Path = ROOT) -> str:
-    """The expert (``nearest``) in the twelve arenas: every metric, as ``table_markdown``."""
-    runs = [("quadrotor", a) for a in QUADROTOR_ARENAS]
-    runs += [("fixedwing", a) for a in FIXEDWING_ARENAS + FIXEDWING_HARD]
-    return table_markdown([_relabel(load_summary("expert", p, a, root)) for p, a in runs])
-
-
-def table_student(root: Path = ROOT) -> str:
-    """The two shipped students (onnx backend) in the six quadrotor arenas, every metric."""
-    return table_markdown([_relabel(load_summary(d, "quadrotor", a, root), label)
-                           for a in QUADROTOR_ARENAS
-                           for d, label in ((STUDENT, "pilot (shipped)"),
-                                            ("pilot-paper", "pilot-paper"))])
-
-
-def table_straight(root: Path = ROOT) -> str:
-    """The harness check: ``straight`` on quadrotor Sparse."""
-    return table_markdown([load_summary("straight", "quadrotor", "sparse", root)])
-
-
-def _paper_rows(platform: str, arena: str, ours: Sequence[tuple[str, dict]],
-                paper: Sequence[str], interval: bool = False,
-                extra: Callable[[dict | None], list[str]] | None = None) -> list[list[str]]:
-    """One arena's rows: ours (SR with its 95 % interval when ``interval``), then the
-    paper's; ``extra`` adds columns (None for a paper row)."""
-    more = extra or (lambda s: [])
-    rows = [[name, sr_interval(s) if interval else f"{s['sr']:.0f}", _f3(s["d2no"]),
-             _f3(s["tl"]), _f3(s["ct_ms"]), *more(s)] for name, s in ours]
-    for algorithm in paper:
-        sr, d2no, tl, ct = PAPER[platform][arena][algorithm]
-        rows.append([f"paper {algorithm}", f"{sr:.0f}", _f3(d2no), _f3(tl), _f3(ct),
-                     *more(None)])
-    label = arena_label(platform, arena)
-    return [[label if i == 0 else "", *row] for i, row in enumerate(rows)]
-
-
-HEAD = ("Evaluation arenas", "Algorithms", "SR (%)", "D2NO (m)", "TL (m)", "CT (ms)")
-
-
-def table_headline(root: Path = ROOT) -> str:
-    """Quadrotor, six arenas, SR: our expert, the shipped generalist (with its 95 % interval
-    and CT) and the paper-protocol student beside the paper's MPC and PILOT (Table III)."""
-    rows = []
-    for a in QUADROTOR_ARENAS:
-        expert = load_summary("expert", "quadrotor", a, root)
-        shipped = load_summary(STUDENT, "quadrotor", a, root)
-        paper_protocol = load_summary("pilot-paper", "quadrotor", a, root)
-        rows.append([arena_label("quadrotor", a), f"{expert['sr']:.0f}", sr_interval(shipped),
-                     _f3(shipped["ct_ms"]), f"{paper_protocol['sr']:.0f}",
-                     f"{PAPER['quadrotor'][a]['MPC'][0]:.0f}",
-                     f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"])
-    return _table(("Evaluation arenas", "expert", "pilot (shipped) [95 % CI]",
-                   "pilot CT (ms)", "pilot-paper", "paper MPC", "paper PILOT"), rows)
-
-
-def table_quadrotor_paper(root: Path = ROOT) -> str:
-    """Quadrotor, six arenas: our expert and both shipped students beside the paper's MPC
-    and PILOT (Table III), with D2NO, TL and CT."""
-    rows = []
-    for a in QUADROTOR_ARENAS:
-        ours = [(label, load_summary(d, "quadrotor", a, root))
-                for d, label in (("expert", "expert"), (STUDENT, "pilot (shipped)"),
-                                 ("pilot-paper", "pilot-paper"))]
-        rows += _paper_rows("quadrotor", a, ours, ("MPC", "PILOT"))
-    return _table(HEAD, rows)
-
-
-HEAD_CI = ("Evaluation arenas", "Algorithms", "SR (%) [95 % CI]", "D2NO (m)", "TL (m)",
-           "CT (ms)")
-
-
-def _ablation(platform: str, arenas: Sequence[str], runs: Sequence[tuple[str, str]],
-              paper: Sequence[str], root: Path, extra_head: Sequence[str] = (),
-              extra: Callable[[dict | None], list[str]] | None = None) -> str:
-    """Our runs ``(results directory, label)`` beside the paper's rows, in each arena."""
-    rows = []
-    for a in arenas:
-        ours = [(label, load_summary(d, platform, a, root)) for d, label in runs]
-        rows += _paper_rows(platform, a, ours, paper, interval=True, extra=extra)
-    return _table((*HEAD_CI, *extra_head), rows)
-
-
-#: the paper-protocol students: PILOT is the shipped pilot-paper (k = 10); each ablation is
-#: trained as it was, on the same command's demonstrations
-PILOT_PAPER = ("pilot-paper", "PILOT (pilot-paper)")
-#: the same recipe with training seed 1 (configs/pilot-seed1-cpu.yaml, and for the fixed-wing
-#: configs/pilot-fixedwing-seed1-cpu.yaml; not shipped): where an ordering of the paper does
-#: not reproduce, the issue asks for a second training seed
-PILOT_SEED1 = ("pilot-paper-seed1", "PILOT, training seed 1")
-
-
-def table_ablation_s(root: Path = ROOT) -> str:
-    """Table III's MPC, PILOT and PILOT-S rows: ours beside the paper's."""
-    return _ablation("quadrotor", QUADROTOR_ARENAS,
-                     (("expert", "MPC (expert)"), PILOT_PAPER, PILOT_SEED1,
-                      ("pilot-s", "PILOT-S")),
-                     ("MPC", "PILOT", "PILOT-S"), root)
-
-
-def table_ablation_history(root: Path = ROOT) -> str:
-    """Table IV: the history length k = 5, 10, 15 in Sparse, Moderate and Dense."""
-    return _ablation("quadrotor", ("sparse", "moderate", "dense"),
-                     (("pilot-h5", "PILOT-H5"), PILOT_PAPER, PILOT_SEED1,
-                      ("pilot-h15", "PILOT-H15")),
-                     ("PILOT-H5", "PILOT", "PILOT-H15"), root)
-
-
-def _smoothness(s: dict | None) -> list[str]:
-    if s is None:
-        return ["-", "-", "-", "-"]
-    return [sig(s["ths_mean"]), sig(s["ths_var"]), sig(s["tcs_mean"]), sig(s["tcs_var"])]
-
-
-def table_ablation_acceleration(root: Path = ROOT) -> str:
-    """Table V: PILOT against PILOT-A (accelerations instead of control points), with THS
-    and TCS (the paper gives those only as a figure)."""
-    return _ablation("quadrotor", ("sparse", "moderate", "dense"),
-                     (PILOT_PAPER, PILOT_SEED1, ("pilot-a", "PILOT-A")), ("PILOT", "PILOT-A"),
-                     root,
-                     ("THS μ", "THS σ²", "TCS μ", "TCS σ²"), _smoothness)
-
-
-def _events(s: dict | None) -> list[str]:
-    """The failures (collisions / timeouts / out of bounds) and, per trial, the ego
-    planner's emergency stops, failed replan attempts and A* failures."""
-    if s is None or "events" not in s:
-        return ["-", "-", "-", "-"]
-    e, n, o = s["events"], s["trials"], s["outcomes"]
-    return [f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}",
-            *(f"{e.get(k, 0) / n:.2f}" for k in ("emergency_stop", "replan_failed",
-                                                 "astar_failed"))]
-
-
-EGO_RUNS = (("ego", "EGO-style (ours, Python)"),
-            ("ego-inflate2", "EGO-style, 2-voxel inflation"),
-            ("ego-strict", "EGO-style, norm limits (strict_limits)"),
-            ("ego-radius25", "EGO-style, vehicle radius 0.25 m"),
-            ("ego-pool200", "EGO-style, A* pool 200 (±10 m)"),
-            ("ego-cap200k", "EGO-style, A* cap 200 000 expansions"), PILOT_PAPER,
-            (STUDENT, "pilot (shipped)"))
-
-
-#: runs flown in some arenas only (the A* tests are Narrow Gap questions; the radius one asks
-#: about the arenas where ours beats the paper's EGO)
-EGO_ARENAS = {"ego-pool200": ("narrow_gap",), "ego-cap200k": ("narrow_gap",),
-              "ego-radius25": QUADROTOR_ARENAS[:5]}
-
-
-def table_ego(root: Path = ROOT) -> str:
-    """The EGO-style baseline (``ego``, Python + numba; and with its inflation covering the
-    vehicle) in the six quadrotor arenas beside our paper-protocol and shipped students and
-    the paper's EGO-Planner (C++) and PILOT."""
-    rows = []
-    for a in QUADROTOR_ARENAS:
-        ours = [(label, load_summary(d, "quadrotor", a, root)) for d, label in EGO_RUNS
-                if a in EGO_ARENAS.get(d, (a,))]
-        rows += _paper_rows("quadrotor", a, ours, ("EGO-Planner", "PILOT"), interval=True,
-                            extra=_events)
-    return _table((*HEAD_CI, "collided / timed out / left", "emergency stops / trial",
-                   "failed replans / trial", "A* failures / trial"), rows)
-
-
-def _navrl_events(s: dict | None) -> list[str]:
-    """The failures and, per trial, the navrl planner's gated-off steps (straight at the
-    goal), shield solves and shield failures."""
-    keys = ("direct", "shield", "shield_failed")
-    if s is None or "events" not in s:
-        return ["-", "-", "-", "-"]
-    e, n, o = s["events"], s["trials"], s["outcomes"]
-    counts = [f"{e.get(k, 0) / n:.1f}" for k in keys] if s.get("planner") == "navrl" \
-        else ["-"] * len(keys)
-    return [f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}", *counts]
-
-
-NAVRL_RUNS = (("navrl", "NavRL-style (ours)"),
-              ("navrl-inflate0", "NavRL-style, map inflation 0"),
-              ("navrl-inflate0-noshield", "NavRL-style, map inflation 0, no shield"),
-              ("ego", "EGO-style (ours, Python)"), PILOT_PAPER, (STUDENT, "pilot (shipped)"))
-
-
-def table_navrl(root: Path = ROOT) -> str:
-    """The NavRL-style baseline (``navrl``: NavRL's map inflation, and none, with and
-    without its shield) in the six
-    quadrotor arenas beside our EGO-style baseline and students and the paper's NavRL,
-    EGO-Planner and PILOT."""
-    rows = []
-    for a in QUADROTOR_ARENAS:
-        ours = [(label, load_summary(d, "quadrotor", a, root)) for d, label in NAVRL_RUNS]
-        rows += _paper_rows("quadrotor", a, ours, ("NavRL", "EGO-Planner", "PILOT"),
-                            interval=True, extra=_navrl_events)
-    return _table((*HEAD_CI, "collided / timed out / left", "gated-off steps / trial",
-                   "shield solves / trial", "shield failures / trial"), rows)
-
-
-def _stall(s: dict | None) -> list[str]:
-    if s is None:
-        return ["-", "-"]
-    return [_pct(s.get("under_speed_pct")), _pct(s.get("under_speed_cmd_pct"))]
-
-
-def table_fixedwing_students(root: Path = ROOT) -> str:
-    """Table VI: the fixed-wing MPC, PILOT and PILOT-S in the calibrated arenas (the shipped
-    students, goal feature at 18 m, each with a second training seed; and the first ones, at
-    1 m, with a second training seed of that PILOT), with the share of flight time below the
-    8 m/s stall bound (flown, and asked for by the plan)."""
-    return _ablation("fixedwing", FIXEDWING_ARENAS,
-                     (("expert", "MPC (expert)"), ("pilot", "PILOT"),
-                      ("pilot-g18-seed1", "PILOT, training seed 1"), ("pilot-s", "PILOT-S"),
-                      ("pilot-s-g18-seed1", "PILOT-S, training seed 1"),
-                      ("pilot-g1", "PILOT, goal at 1 m"),
-                      ("pilot-paper-seed1", "PILOT, goal at 1 m, training seed 1"),
-                      ("pilot-s-g1", "PILOT-S, goal at 1 m")),
-                     ("MPC", "PILOT", "PILOT-S"), root,
-                     ("flown < 8 m/s (%)", "planned < 8 m/s (%)"), _stall)
 
 
 def sr_interval(summary: dict[str, Any]) -> str:
@@ -328,437 +118,254 @@ def sr_interval(summary: dict[str, Any]) -> str:
     return f"{summary['sr']:.0f} [{lo:.0f}, {hi:.0f}]"
 
 
-#: the students of the generalization story: (results directory, label)
-STORY = (("pilot-paper", "paper protocol"), ("pilot-paper-dagger", "paper + 3 DAgger rounds"),
-         ("pilot-varied", "varied scenes"),
-         ("pilot-varied-r2", "varied + 2 rounds (shipped before)"),
-         ("pilot-dagger-r5", "varied + 5 rounds"),
-         ("pilot-walldemos-seed2-r0", "varied + walls scenes"),
-         (STUDENT, "varied + walls + 1 round (shipped)"))
-
-
-def table_generalization(root: Path = ROOT) -> str:
-    """SR [95 % Wilson interval] of the students of :data:`STORY` in the six quadrotor
-    arenas, beside the paper's PILOT: what the scenes buy, and what DAgger buys."""
-    return _beside_paper(STORY, root)
-
-
-def _beside_paper(runs: Sequence[tuple[str, str]], root: Path) -> str:
-    """SR [95 % Wilson interval] at the evaluation seeds of each (run directory, label),
-    one row a quadrotor arena, beside the paper's PILOT."""
-    rows = [[arena_label("quadrotor", a),
-             *(sr_interval(load_summary(d, "quadrotor", a, root)) for d, _ in runs),
-             f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"] for a in QUADROTOR_ARENAS]
-    return _table(("Evaluation arenas", *(label for _, label in runs), "paper PILOT"), rows)
-
-
-def table_geofence(root: Path = ROOT) -> str:
-    """The shipped generalist with and without ``geofence=true`` in the six quadrotor arenas:
-    SR [95 % Wilson interval] and the failures by kind."""
-    rows = []
-    for a in QUADROTOR_ARENAS:
-        cells = []
-        for d in ("pilot", "pilot-geofence"):
-            s = load_summary(d, "quadrotor", a, root)
-            o = s["outcomes"]
-            cells += [sr_interval(s), f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}"]
-        rows.append([arena_label("quadrotor", a), *cells,
-                     f"{PAPER['quadrotor'][a]['PILOT'][0]:.0f}"])
-    return _table(("Evaluation arenas", "pilot (shipped)", "collision / timeout / out",
-                   "geofence=true", "collision / timeout / out", "paper PILOT"), rows)
-
-
-def table_mirror(root: Path = ROOT) -> str:
-    """SR at the validation seeds (``results/validation-5000``) of ``pilot-varied-r2`` (then
-    shipped) and of its two fine-tunes, with and without mirror images."""
-    arenas = ("moderate", "dense", "tilted", "cube", "narrow_gap")
-    runs = (("pilot", PREVIOUS), ("pilot-varied-mirror", "fine-tuned with mirror images"),
-            ("pilot-varied-nomirror", "fine-tuned without them (control)"))
-    return _validation_sr(runs, arenas, root)
-
-
-def _validation_sr(runs: Sequence[tuple[str, str]], arenas: Sequence[str], root: Path,
-                   platform: str = "quadrotor", seed: int = 5000) -> str:
-    """A table of SR at the validation seeds (``results/validation-<seed>/<run>``): one row a
-    (run directory, label), one column an arena of ``platform``."""
-    rows = [[label, *(f"{load_summary(f'validation-{seed}/{d}', platform, a, root)['sr']:.0f}"
-                      for a in arenas)] for d, label in runs]
-    return _table((f"`--seed {seed}`", *(arena_label(platform, a) for a in arenas)), rows)
-
-
-def table_walls_dagger(root: Path = ROOT) -> str:
-    """The Narrow Gap at the validation seeds (``results/validation-5000``), SR and the
-    failures by kind: ``pilot-varied-r2`` (then shipped); its DAgger rounds in ``varied-walls`` with
-    privileged and with seen labels; the varied-scenes student made with the seen expert
-    throughout; its recipe from scratch with mirror images; and that recipe re-run
-    without them (its control, and round 0 at a second training seed); that recipe at training
-    seeds 2 to 5 with both DAgger rounds and the weight average of each run's rounds; its
-    round 0 with the encoder's column-band pooling and with the opening head; its round 0 on
-    the varied and varied-walls demonstrations (training seeds 0, 1 and 2), the DAgger rounds
-    of seeds 0 (rounds 1, 2 and 4), 1 and 2 and the weight average of each one's rounds 0-2."""
-    runs = (("pilot", PREVIOUS),
-            ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
-            ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
-            ("pilot-walls-seen-r1", "+ DAgger in varied-walls, seen labels, round 1"),
-            ("pilot-walls-seen-r2", "+ DAgger in varied-walls, seen labels, round 2"),
-            ("pilot-varied-seen", "varied scenes, seen demonstrations (round 0), Intel"),
-            ("pilot-varied-seen-r1", "+ DAgger in varied, seen labels, round 1, Intel"),
-            ("pilot-varied-seen-amd", "varied scenes, seen demonstrations (round 0), AMD"),
-            ("pilot-varied-seen-amd-r1", "+ DAgger in varied, seen labels, round 1, AMD"),
-            ("pilot-varied-seen-amd-r2", "+ DAgger in varied, seen labels, round 2, AMD"),
-            ("pilot-varied-mirror-scratch", "varied scenes with mirror images (round 0), AMD"),
-            ("pilot-varied-mirror-scratch-r1", "+ DAgger in varied, mirror images, round 1, AMD"),
-            ("pilot-varied-mirror-scratch-r2", "+ DAgger in varied, mirror images, round 2, AMD"),
-            ("pilot-varied-control", "its recipe re-run (round 0), AMD"),
-            ("pilot-varied-control-r1", "+ DAgger in varied, round 1, AMD"),
-            ("pilot-varied-control-r2", "+ DAgger in varied, round 2, AMD"),
-            ("pilot-varied-seed1", "its recipe re-run, training seed 1 (round 0), AMD"),
-            *(row for s in (2, 3, 4, 5) for row in (
-                (f"pilot-varied-seed{s}",
-                 f"its recipe re-run, training seed {s} (round 0), AMD"),
-                (f"pilot-varied-seed{s}-r1", "+ DAgger in varied, round 1, AMD"),
-                (f"pilot-varied-seed{s}-r2", "+ DAgger in varied, round 2, AMD"),
-                (f"pilot-varied-seed{s}-soup", "+ the weight average of rounds 0-2, AMD"))),
-            ("pilot-varied-columns-seed0",
-             "its recipe with column-band pooling, training seed 0 (round 0), AMD"),
-            ("pilot-varied-opening-seed0",
-             "its recipe with the opening head, training seed 0 (round 0), AMD"),
-            ("pilot-varied-walldemos-seed0",
-             "varied + varied-walls demonstrations, training seed 0 (round 0), AMD"),
-            ("pilot-varied-walldemos-seed0-r1", "+ DAgger in varied, round 1, AMD"),
-            ("pilot-varied-walldemos-seed0-r2", "+ DAgger in varied, round 2, AMD"),
-            ("pilot-varied-walldemos-seed0-soup", "+ the weight average of rounds 0-2, AMD"),
-            ("pilot-varied-walldemos-seed0-r4", "+ DAgger in varied, round 4, AMD"),
-            ("pilot-varied-walldemos-seed1",
-             "varied + varied-walls demonstrations, training seed 1 (round 0), AMD"),
-            ("pilot-varied-walldemos-seed1-r1", "+ DAgger in varied, round 1, AMD"),
-            ("pilot-varied-walldemos-seed1-r2", "+ DAgger in varied, round 2, AMD"),
-            ("pilot-varied-walldemos-seed1-soup", "+ the weight average of rounds 0-2, AMD"),
-            ("pilot-varied-walldemos-seed2",
-             "varied + varied-walls demonstrations, training seed 2 (round 0), AMD"),
-            ("pilot-varied-walldemos-seed2-r1", "+ DAgger in varied, round 1, AMD"),
-            ("pilot-varied-walldemos-seed2-r2", "+ DAgger in varied, round 2, AMD"),
-            ("pilot-varied-walldemos-seed2-soup", "+ the weight average of rounds 0-2, AMD"))
-    rows = []
-    for d, label in runs:
-        s = load_summary(f"validation-5000/{d}", "quadrotor", "narrow_gap", root)
-        o = s["outcomes"]
-        rows.append([label, f"{s['sr']:.0f}",
-                     f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}"])
-    return _table(("`--seed 5000`", "Narrow Gap SR (%)", "collision / timeout / out"), rows)
-
-
-def table_soup(root: Path = ROOT) -> str:
-    """SR at the validation seeds (``results/validation-5000``) in the six quadrotor arenas:
-    ``pilot-varied-r2`` (then shipped), and round 2 and the soup of rounds 0-2 of its recipe's
-    runs at training seeds 2 and 3."""
-    runs = (("pilot", PREVIOUS),
-            *(row for s in (2, 3) for row in (
-                (f"pilot-varied-seed{s}-r2", f"training seed {s}, round 2"),
-                (f"pilot-varied-seed{s}-soup", f"training seed {s}, soup of rounds 0-2"))))
-    return _validation_sr(runs, QUADROTOR_ARENAS, root)
-
-
-def table_walldemos(root: Path = ROOT) -> str:
-    """SR at the validation seeds in the six quadrotor arenas: ``pilot-varied-r2`` (then
-    shipped), and rounds 2 and 4 of the DAgger run from the round 0 trained on the varied and
-    varied-walls demonstrations (``configs/dagger-varied-walldemos-seed0-cpu.yaml``, extended by
-    ``configs/dagger-varied-walldemos-seed0-r4-cpu.yaml``)."""
-    runs = (("pilot", PREVIOUS),
-            ("pilot-varied-walldemos-seed0-r2", "wall demonstrations + 2 DAgger rounds"),
-            ("pilot-varied-walldemos-seed0-r4", "wall demonstrations + 4 DAgger rounds"))
-    return _validation_sr(runs, QUADROTOR_ARENAS, root)
-
-
-def table_fresh_seeds(root: Path = ROOT) -> str:
-    """SR at the fresh validation seeds (``results/validation-6000``) in the six quadrotor
-    arenas: ``pilot-varied-r2`` (then shipped) and round 1 of the seed-2 wall-demonstration
-    DAgger run (shipped since), flown for the latter's declared ship rule."""
-    runs = (("pilot", PREVIOUS),
-            ("pilot-varied-walldemos-seed2-r1",
-             "wall demonstrations, seed 2, + 1 DAgger round (shipped since)"))
-    return _validation_sr(runs, QUADROTOR_ARENAS, root, seed=6000)
-
-
-def _symmetric_runs(label: str) -> tuple[tuple[str, str], ...]:
-    return (("pilot", label), ("pilot-symmetric", "the same, `symmetric=true`"))
-
-
-def table_symmetric(root: Path = ROOT) -> str:
-    """SR at the validation seeds of ``pilot-varied-r2`` (then shipped) with and without
-    ``symmetric=true`` (the mean of the network and its mirror image), six arenas."""
-    return _validation_sr(_symmetric_runs(PREVIOUS), QUADROTOR_ARENAS, root)
-
-
-def table_symmetric_fixedwing(root: Path = ROOT) -> str:
-    """The same for the shipped fixed-wing PILOT in its three arenas."""
-    return _validation_sr(_symmetric_runs("shipped `pilot`"), FIXEDWING_ARENAS, root,
-                          "fixedwing")
-
-
-def table_fixedwing_dagger(root: Path = ROOT) -> str:
-    """SR [95 % Wilson interval] of the fixed-wing PILOT and PILOT-S in the three calibrated
-    arenas: the first shipped models (goal feature saturated at 1 m), after each DAgger round
-    from them, fine-tuned from them on the late approaches of ``train-approach``, the
-    shipped models (the goal feature saturated at 18 m) and PILOT's second DAgger round from
-    the shipped one."""
-    stages = [("-g1", "1 m, shipped before"), ("-fwdagger-r1", "1 m + DAgger 1"),
-              ("-fwdagger-r2", "1 m + DAgger 2"), ("-fwdagger-r3", "1 m + DAgger 3"),
-              ("-approach", "1 m + approaches"), ("", "18 m, shipped")]
-    runs = [(v + suffix, f"{'PILOT' if v == 'pilot' else 'PILOT-S'}, {label}")
-            for v in ("pilot", "pilot-s") for suffix, label in stages]
-    runs.insert(len(stages), ("pilot-g18-fwdagger-r2", "PILOT, 18 m + DAgger 2"))
-    rows = [[label, *(sr_interval(load_summary(d, "fixedwing", a, root))
-                      for a in FIXEDWING_ARENAS)] for d, label in runs]
-    rows.append(["paper PILOT", *(f"{PAPER['fixedwing'][a]['PILOT'][0]:.0f}"
-                                  for a in FIXEDWING_ARENAS)])
-    return _table(("SR (%) [95 % CI]", *(arena_label("fixedwing", a)
-                                         for a in FIXEDWING_ARENAS)), rows)
-
-
-def _pct(x: float | None) -> str:
-    return "-" if x is None else f"{x:.2f}"
-
-
-#: the runs of the limits table: (results directory, label)
-LIMITS = (("expert", "expert"), ("pilot-paper-nolimits", "paper protocol, limits=false"),
-          ("pilot-paper", "paper protocol (limits projected)"),
-          ("pilot", "pilot (shipped, limits projected)"))
-
-
-def table_limits(root: Path = ROOT) -> str:
-    """Dense: the share of flight time above the speed and acceleration limits (flown,
-    mean over all 100 trials), with SR and CT."""
-    rows = []
-    for d, label in LIMITS:
-        s = load_summary(d, "quadrotor", "dense", root)
-        rows.append([label, sr_interval(s), _f3(s["ct_ms"]), _pct(s.get("over_speed_pct")),
-                     _pct(s.get("over_accel_pct"))])
-    return _table(("Dense, 100 trials", "SR (%) [95 % CI]", "CT (ms)",
-                   "time over 3 m/s (%)", "time over 4 m/s² (%)"), rows)
-
-
-def table_dagger_rounds(root: Path = ROOT) -> str:
-    """Each DAgger round of the committed runs (``results/dagger/<run>.jsonl``, copies of
-    the runs' ``rounds.jsonl``): the quadrotor's (``-seen``: labelled by the seen expert;
-    ``varied-seen`` from its demonstrations too, the AMD VM's run; ``varied-mirror``: the
-    generalist from scratch with mirror images, ``varied-control``: ``pilot-varied-r2``'s recipe
-    re-run beside it, both on the AMD VM; ``varied-seed2`` … ``varied-seed5``: that recipe
-    at training seeds 2 to 5, two side by side there; ``varied-walldemos-seed0``: from the
-    round 0 trained on the varied and varied-walls demonstrations, aggregating both, 4 rounds;
-    ``varied-walldemos-seed1``, its training seed 1, whose round 2 was resumed after its
-    flight, so its fly time is not in the log, and ``varied-walldemos-seed2``), the
-    fixed-wing PILOT's (from the 1 m and the 18 m model) and PILOT-S's."""
-    rows = []
-    for run in ("paper", "varied", "varied-walls", "varied-walls-seen", "varied-seen",
-                "varied-mirror", "varied-control", "varied-seed2", "varied-seed3",
-                "varied-seed4", "varied-seed5", "varied-walldemos-seed0", "varied-walldemos-seed1",
-                "varied-walldemos-seed2", "fixedwing-pilot",
-                "fixedwing-pilot-s",
-                "fixedwing-pilot-g18"):
-        path = Path(root) / "results" / "dagger" / f"{run}.jsonl"
-        for line in path.read_text().splitlines():
-            r = json.loads(line)
-            held = "-" if r["sr_held_out"] is None else f"{r['sr_held_out']:.0f}"
-            rows.append([run, str(r["round"]), f"{r['beta']:.3g}", str(r["episodes"]),
-                         f"{r['sr_flown']:.0f}", held, str(r["steps_total"]),
-                         f"{r['fly_s']:.0f}", f"{r['train_s']:.0f}",
-                         sig(r["val_imitation"])])
-    return _table(("run", "round", "β", "episodes", "SR flown (%)", "SR held out (%)",
-                   "DAgger steps", "fly (s)", "train (s)", "val imitation"), rows)
-
-
-def table_pipeline(root: Path = ROOT) -> str:
-    """The wall time of each stage that made the shipped generalist
-    (``benchmarks/results/bench_generalist.json``)."""
-    d = load_benchmark("bench_generalist", root)
-    rows = [[stage["stage"], stage["command"], f"{stage['wall_s'] / 60:.1f}"]
-            for stage in d["stages"]]
-    rows.append(["total", "", f"{sum(s['wall_s'] for s in d['stages']) / 60:.1f}"])
-    return _table(("stage", "command", "wall (min)"), rows)
-
-
-def table_runs(root: Path = ROOT) -> str:
-    """Each committed run: its outcomes and wall time (``results/machine.json``)."""
-    machine = load_machine(root)
-    rows = []
-    for path in committed_runs(root):
-        key = f"{path.parent.name}/{path.name}"
-        s = json.loads((path / "summary.json").read_text())
-        o = s["outcomes"]
-        wall = machine["runs"].get(key, {}).get("wall_s")
-        rows.append([f"`results/{key}`", str(s["trials"]), str(o["success"]),
-                     str(o["collision"]), str(o["timeout"]), str(o["out_of_bounds"]),
-                     "-" if wall is None else f"{wall:.0f}"])
-    return _table(("run", "trials", "success", "collision", "timeout", "out of bounds",
-                   "wall (s)"), rows)
-
-
-def table_calibration_fixedwing(root: Path = ROOT) -> str:
-    """The fixed-wing expert in the candidate arenas of the calibration
-    (``benchmarks/results/calibrate_fixedwing.json``)."""
-    rows = [[r["density_per_m2"], f"U[{r['radius_m'][0]:g}, {r['radius_m'][1]:g}]",
-             f"{r['sr_pct']:.0f}", f"{r['tl_m']:.1f}", f"{r['tl_excess_m']:.1f}",
-             f"{r['d2no_m']:.2f}"]
-            for r in load_benchmark("calibrate_fixedwing", root)["candidates"]]
-    return _table(("density (per m²)", "radii (m)", "SR (%)", "TL (m)",
-                   "TL over the straight line (m)", "D2NO (m)"), rows)
-
-
-def table_bench_depth(root: Path = ROOT) -> str:
-    d = load_benchmark("bench_depth", root)
-    rows = [[r["resolution"], f"{r['pilot_render_ms']:.3f} ms",
-             f"{r['pilot_render_with_noise_ms']:.3f} ms", f"{r['embree_ms']:.2f} ms",
-             f"{r['pilot_rays_per_s'] / 1e6:.1f} M", f"{r['embree_rays_per_s'] / 1e6:.1f} M",
-             f"{r['speedup_vs_embree']:.1f}×",
-             f"{r['embree_mesh_max_abs_depth_error_m'] * 1e3:.1f} mm"] for r in d["depth"]]
-    return _table(("resolution", "PILOT render", "with noise", "Embree", "PILOT rays/s",
-                   "Embree rays/s", "speed-up", "Embree mesh error"), rows)
-
-
-def table_bench_episode(root: Path = ROOT) -> str:
-    rows = []
-    for c in load_benchmark("bench_episode", root)["cases"]:
-        label = (f"{c['platform']}, {c['mode'].replace('_', ' ')}" if c["mode"]
-                 else c["platform"])
-        rows.append([f"{label} ({c['physics_steps_per_plan']:.0f} physics steps)",
-                     f"{c['loop_overhead_ms_per_plan']:.2f}", f"{c['render_ms_per_plan']:.2f}",
-                     f"{c['vehicle_physics_ms_per_plan']:.2f}", f"{c['sdf_ms_per_plan']:.2f}",
-                     f"{c['other_ms_per_plan']:.2f}", f"{c['simulated_s_per_wall_s']:.0f}"])
-    return _table(("platform / vehicle", "loop ms per plan", "depth render", "vehicle physics",
-                   "SDF checks", "other", "simulated s per wall s"), rows)
-
-
-def table_bench_expert(root: Path = ROOT) -> str:
-    cases = load_benchmark("bench_expert", root)["cases"]
-    base = next(c["step_ms_median"] for c in cases if c["obstacle_points"] == "nearest")
-    rows = [[f"`{c['obstacle_points']}`", f"{c['platform']} {c['arena']}", str(c["plans"]),
-             sig(c["step_ms_median"]), sig(c["step_ms_p95"]),
-             f"{c['step_ms_median'] / base:.1f}", f"{c['osqp_iterations_median']:.0f}",
-             f"{c['osqp_iterations_p95']:.0f}", f"{c['obstacle_slots_per_step_median']:.0f}",
-             str(c["fallbacks"])] for c in cases]
-    return _table(("obstacle_points", "arena", "plans", "step median (ms)", "step p95 (ms)",
-                   "× nearest", "OSQP iterations median", "p95", "obstacle rows median",
-                   "fallbacks"), rows)
-
-
-def table_bench_collect(root: Path = ROOT) -> str:
-    d = load_benchmark("bench_collect", root)
-    runs = d["runs"]
-    base = runs["workers_1"]["steps_per_s"]
-    rows = []
-    for key, r in runs.items():
-        rows.append([key.split("_")[-1], str(r["episodes"]), f"{r['wall_s']:.1f}",
-                     f"{r['episodes_per_min']:.0f}", f"{r['steps_per_s']:.0f}",
-                     f"{r['steps_per_s'] / base:.2f}",
-                     f"{r['share_expert'] * 100:.0f} %", f"{r['share_render'] * 100:.0f} %",
-                     f"{r['share_physics'] * 100:.0f} %", f"{r['bytes_per_step'] / 1e3:.1f}"])
-    return _table(("workers", "episodes", "wall (s)", "episodes/min", "steps/s", "× 1 worker",
-                   "expert", "depth render", "physics, SDF, log", "kB per step"), rows)
-
-
-def table_bench_train(root: Path = ROOT) -> str:
-    rows = [[r["preset"], "bf16 autocast" if r["bf16"] else "float32",
-             f"{r['parameters'] / 1e6:.2f} M", f"{r['median_step_s']:.3f}",
-             f"{r['samples_per_s']:.1f}"] for r in load_benchmark("bench_train", root)["runs"]]
-    return _table(("preset", "precision", "parameters", "median step (s)", "samples/s"), rows)
-
-
-def table_bench_latency(root: Path = ROOT) -> str:
-    d = load_benchmark("bench_latency", root)
-    e, cpu, paper = d["expert"], d["student"]["cpu"], d["student"]["paper"]
-
-    def step(r: dict, bold: bool = False) -> str:
-        m = sig(r["median_ms"])
-        return f"{f'**{m}**' if bold else m} ({sig(r['p95_ms'])})"
-
-    def both(f: Callable[[dict], str]) -> list[str]:
-        return [f(cpu), f(paper)]
-
-    rows = [
-        ["expert, `obstacle_points=all` (paper-faithful)", step(e["all"]), ""],
-        ["expert, `nearest` (default)", step(e["nearest"]), ""],
-        ["student, torch eager, full k = 10 recomputation",
-         *both(lambda s: step(s["torch_eager_full"]))],
-        ["student, onnxruntime, full recomputation", *both(lambda s: step(s["onnx_full"]))],
-        ["student, onnxruntime streaming (`Runtime`)",
-         *both(lambda s: step(s["onnx_streaming"], bold=True))],
-        ["streaming / expert `all`", *both(lambda s: sig(s["streaming_over_expert_all"], 2))],
-        ["streaming / expert `nearest`",
-         *both(lambda s: sig(s["streaming_over_expert_nearest"], 2))],
-        ["arithmetic floor: encoder FLOPs / 1-thread GEMM rate "
-         f"({sig(cpu['gemm_peak_gflops_beside_streaming'])} / "
-         f"{sig(paper['gemm_peak_gflops_beside_streaming'])} GFLOP/s)",
-         *both(lambda s: f"{sig(s['floor_ms'])} ({s['encoder_gflop_per_frame'] * 1e3:.0f} "
-                         "MFLOP)")],
-        ["streaming / arithmetic floor", *both(lambda s: f"**{sig(s['streaming_over_floor'])}**")],
-        ["memory floor: weights / 1-thread L3 read rate "
-         f"({cpu['weight_read_gb_s']:.0f} / {paper['weight_read_gb_s']:.0f} GB/s)",
-         *both(lambda s: f"{sig(s['memory_floor_ms'], 2)} ({s['weights_mb']:.1f} MB)")],
-    ]
-    return _table(("planner", f"CPU preset (width {cpu['encoder_width']})",
-                   f"paper preset (width {paper['encoder_width']})"), rows)
-
-
-def table_bench_baselines(root: Path = ROOT) -> str:
-    """The honest compute comparison (benchmarks/bench_baselines.py): each planner's step on
-    one ego flight, and the ego and navrl steps' parts."""
-    b = load_benchmark("bench_baselines", root)
-    names = {"student_streaming_onnx": "student, streaming (onnxruntime)",
-             "ego": "EGO-style (map update included)",
-             "navrl": "NavRL-style (map update and rays included)",
-             "expert_nearest": "expert, nearest",
-             "expert_all": "expert, all (paper)"}
-    rows = [[label, sig(b["planners"][k]["median_ms"]), sig(b["planners"][k]["p95_ms"]),
-             sig(b["planners"][k]["median_ms"] / b["planners"]["student_streaming_onnx"][
-                 "median_ms"])] for k, label in names.items()]
-    rows += [[f"{planner}: {part}", sig(v["median_ms"]), sig(v["p95_ms"]), "-"]
-             for planner in ("ego", "navrl") for part, v in b[f"{planner}_breakdown"].items()]
-    return _table(("step", "median (ms)", "p95 (ms)", "× student"), rows)
-
-
-def table_bench_ros2(root: Path = ROOT) -> str:
-    """What the ROS 2 node adds to the student's step (benchmarks/bench_ros2.py)."""
-    d = load_benchmark("bench_ros2", root)
-    rows = [[f"`limits={'true' if key == 'limits_on' else 'false'}`", str(r["frames"]),
-             sig(r["latency_ms_median"]), sig(r["latency_ms_p95"]),
-             sig(d["runtime_step_ms_median"]), f"**{sig(r['added_to_runtime_step_ms_median'])}**"]
-            for key, r in d["runs"].items()]
-    rows += [[f"decoding one {name} image (before arrival)", "-", sig(ms), "-", "-", "-"]
-             for name, ms in d["image_decode_ms_median"].items()]
-    return _table(("node setting", "frames", "arrival → published, median (ms)", "p95 (ms)",
-                   "`Runtime.step` alone, median (ms)", "added (ms)"), rows)
-
-
-def table_ros2_topics(root: Path = ROOT) -> str:
-    """The node's topics (:data:`pilot.ros2.node.TOPIC_SPECS`, the defaults of
-    :data:`pilot.ros2.node.TOPICS`)."""
-    from pilot.ros2.node import TOPIC_SPECS, TOPICS
-
-    rows = [[("in: " if role in ("depth", "odometry", "goal") else "out: ") +
-             role.replace("_", " "), f"`{TOPICS[role]}`", *TOPIC_SPECS[role]]
-            for role in TOPICS]
-    return _table(("role", "topic (default)", "type", "QoS", "frame"), rows)
-
-
-def table_bench_startup(root: Path = ROOT) -> str:
-    d = load_benchmark("bench_startup", root)
-    rows = [[f"`{statement}`", f"{r['s_median']:.2f}", str(r["pilot_modules"]),
-             "yes" if r["torch"] else "no"] for statement, r in d["cold_start"].items()]
-    return _table((f"statement (fresh interpreter, median of {d['repeats']})", "wall (s)",
-                   "pilot modules loaded", "torch loaded"), rows)
-
-
-def table_bench_startup_step(root: Path = ROOT) -> str:
-    step = load_benchmark("bench_startup", root)["student_step"]
-    base = step["plan_us_median"]["onnx"]
-    rows = [[f"`{backend}`", f"{us:.0f}", f"{us / base:.2f}"]
-            for backend, us in step["plan_us_median"].items()]
-    return _table((f"backend ({step['steps']} recorded steps)", "`plan` median (µs)",
-                   "× onnx"), rows)
-
-
-def table_arenas(root: Path = ROOT) -> str:
+def _outcomes(s: dict[str, Any]) -> str:
+    o = s["outcomes"]
+    return f"{o['collision']} / {o['timeout']} / {o['out_of_bounds']}"
+
+
+def _per_trial(keys: Sequence[str], digits: int, planner: str | None = None):
+    def cells(s: dict[str, Any]) -> list[str]:
+        if "events" not in s or (planner is not None and s.get("planner") != planner):
+            return ["-"] * len(keys)
+        return [f"{s['events'].get(k, 0) / s['trials']:.{digits}f}" for k in keys]
+    return cells
+
+
+#: the columns a run can show: name → (heads, cells of a summary); a paper row (the paper's
+#: SR, D2NO, TL, CT) fills what it has and "-" elsewhere
+COLUMNS: dict[str, tuple[tuple[str, ...], Callable[[dict[str, Any]], list[str]]]] = {
+    "sr": (("SR (%)",), lambda s: [f"{s['sr']:.0f}"]),
+    "sr_ci": (("SR (%) [95 % CI]",), lambda s: [sr_interval(s)]),
+    "d2no": (("D2NO (m)",), lambda s: [f3(s["d2no"])]),
+    "tl": (("TL (m)",), lambda s: [f3(s["tl"])]),
+    "ct": (("CT (ms)",), lambda s: [f3(s["ct_ms"])]),
+    "outcomes": (("collided / timed out / left",), lambda s: [_outcomes(s)]),
+    "ego_events": (("emergency stops / trial", "failed replans / trial",
+                    "A* failures / trial"),
+                   _per_trial(("emergency_stop", "replan_failed", "astar_failed"), 2)),
+    "navrl_events": (("gated-off steps / trial", "shield solves / trial",
+                      "shield failures / trial"),
+                     _per_trial(("direct", "shield", "shield_failed"), 1, planner="navrl")),
+    "smoothness": (("THS μ", "THS σ²", "TCS μ", "TCS σ²"),
+                   lambda s: [sig(s["ths_mean"]), sig(s["ths_var"]), sig(s["tcs_mean"]),
+                              sig(s["tcs_var"])]),
+    "stall": (("flown < 8 m/s (%)", "planned < 8 m/s (%)"),
+              lambda s: [pct(s.get("under_speed_pct")), pct(s.get("under_speed_cmd_pct"))]),
+    "over_speed": (("time over 3 m/s (%)",), lambda s: [pct(s.get("over_speed_pct"))]),
+    "over_accel": (("time over 4 m/s² (%)",), lambda s: [pct(s.get("over_accel_pct"))]),
+}
+PAPER_FIELDS = {"sr": 0, "sr_ci": 0, "d2no": 1, "tl": 2, "ct": 3}
+
+
+def _paper_cells(column: str, numbers: Sequence[float]) -> list[str]:
+    if column in PAPER_FIELDS:
+        x = numbers[PAPER_FIELDS[column]]
+        return [f"{x:.0f}" if column.startswith("sr") else f3(x)]
+    return ["-"] * len(COLUMNS[column][0])
+
+
+# -- the layouts ------------------------------------------------------------------------------
+
+Run = tuple[str, str]  # (run folder relative to the root, label)
+
+
+@dataclass(frozen=True)
+class Full:
+    """Every metric (``pilot evaluate``'s own table): one row per (run folder, platform,
+    arena, label or None for the planner's name)."""
+
+    runs: tuple[tuple[str, str, str, str | None], ...]
+
+    def folders(self) -> set[str]:
+        return {r[0] for r in self.runs}
+
+    def render(self, root: Path) -> str:
+        rows = []
+        for folder, platform, arena, label in self.runs:
+            s = load_summary(folder, platform, arena, root)
+            s = dict(s, arena=arena_label(platform, arena))
+            rows.append(s if label is None else dict(s, planner=label))
+        return table_markdown(rows)
+
+
+@dataclass(frozen=True)
+class BesidePaper:
+    """The paper's layout: per arena, our runs then the paper's algorithms, one row each."""
+
+    platform: str
+    arenas: tuple[str, ...]
+    runs: tuple[Run, ...]
+    paper: tuple[str, ...]
+    columns: tuple[str, ...] = ("sr_ci", "d2no", "tl", "ct")
+    #: run folder → the arenas it was flown in (the others: all of ``arenas``)
+    only: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def folders(self) -> set[str]:
+        return {f for f, _ in self.runs}
+
+    def render(self, root: Path) -> str:
+        head = ("Evaluation arenas", "Algorithms", *(h for c in self.columns
+                                                     for h in COLUMNS[c][0]))
+        rows = []
+        for a in self.arenas:
+            group = [[label, *(x for c in self.columns
+                               for x in COLUMNS[c][1](load_summary(f, self.platform, a, root)))]
+                     for f, label in self.runs if a in self.only.get(f, (a,))]
+            group += [[f"paper {algorithm}",
+                       *(x for c in self.columns
+                         for x in _paper_cells(c, PAPER[self.platform][a][algorithm]))]
+                      for algorithm in self.paper]
+            rows += [[arena_label(self.platform, a) if i == 0 else "", *row]
+                     for i, row in enumerate(group)]
+        return markdown(head, rows)
+
+
+@dataclass(frozen=True)
+class Grid:
+    """One row per run, one column per arena, one cell (``sr`` or ``sr_ci``) each; a last
+    row of the paper's PILOT when ``paper_row``."""
+
+    platform: str
+    arenas: tuple[str, ...]
+    runs: tuple[Run, ...]
+    corner: str
+    cell: str = "sr"
+    paper_row: bool = False
+
+    def folders(self) -> set[str]:
+        return {f for f, _ in self.runs}
+
+    def render(self, root: Path) -> str:
+        rows = [[label, *(COLUMNS[self.cell][1](load_summary(f, self.platform, a, root))[0]
+                          for a in self.arenas)] for f, label in self.runs]
+        if self.paper_row:
+            rows.append(["paper PILOT", *(f"{PAPER[self.platform][a]['PILOT'][0]:.0f}"
+                                          for a in self.arenas)])
+        return markdown((self.corner, *(arena_label(self.platform, a) for a in self.arenas)),
+                        rows)
+
+
+@dataclass(frozen=True)
+class ByArena:
+    """One row per arena; each column one (run folder, column name, head), or the paper's
+    SR of an algorithm (``("paper", algorithm, head)``)."""
+
+    platform: str
+    arenas: tuple[str, ...]
+    columns: tuple[tuple[str, str, str], ...]
+
+    def folders(self) -> set[str]:
+        return {f for f, _, _ in self.columns if f != "paper"}
+
+    def render(self, root: Path) -> str:
+        def cell(folder: str, column: str, a: str) -> str:
+            if folder == "paper":
+                return f"{PAPER[self.platform][a][column][0]:.0f}"
+            return COLUMNS[column][1](load_summary(folder, self.platform, a, root))[0]
+
+        rows = [[arena_label(self.platform, a), *(cell(f, c, a) for f, c, _ in self.columns)]
+                for a in self.arenas]
+        return markdown(("Evaluation arenas", *(h for _, _, h in self.columns)), rows)
+
+
+@dataclass(frozen=True)
+class ByRun:
+    """One arena: one row per run, one column per column name."""
+
+    platform: str
+    arena: str
+    runs: tuple[Run, ...]
+    columns: tuple[str, ...]
+    corner: str
+
+    def folders(self) -> set[str]:
+        return {f for f, _ in self.runs}
+
+    def render(self, root: Path) -> str:
+        head = (self.corner, *(h for c in self.columns for h in COLUMNS[c][0]))
+        rows = [[label, *(x for c in self.columns
+                          for x in COLUMNS[c][1](load_summary(f, self.platform, self.arena,
+                                                              root)))]
+                for f, label in self.runs]
+        return markdown(head, rows)
+
+
+Cell = str | Callable[[dict[str, Any], Any], str]
+
+
+@dataclass(frozen=True)
+class Json:
+    """A JSON file (relative to the root) and its fields: ``rows`` picks the row dicts out
+    of the file's data; each column is a head and either a ``str.format`` template over the
+    row's fields or a function of (row, the whole file's data)."""
+
+    path: str
+    rows: Callable[[Any], Sequence[dict[str, Any]]]
+    columns: tuple[tuple[str, Cell], ...]
+    head: Callable[[Any], Sequence[str]] | None = None  # heads that need the data
+
+    def folders(self) -> set[str]:
+        return {str(Path(self.path).parent)}
+
+    def render(self, root: Path) -> str:
+        data = load_json(self.path, root)
+
+        def cell(c: Cell, row: dict[str, Any]) -> str:
+            return c.format_map(row) if isinstance(c, str) else c(row, data)
+
+        head = self.head(data) if self.head else [h for h, _ in self.columns]
+        return markdown(head, [[cell(c, row) for _, c in self.columns]
+                               for row in self.rows(data)])
+
+
+def bench(name: str) -> str:
+    return f"benchmarks/results/{name}.json"
+
+
+@dataclass(frozen=True)
+class DaggerRounds:
+    """Each round of DAgger runs: ``(label, rounds.jsonl copy)`` per run."""
+
+    runs: tuple[tuple[str, str], ...]
+
+    def folders(self) -> set[str]:
+        return {str(Path(p).parent) for _, p in self.runs}
+
+    def render(self, root: Path) -> str:
+        rows = []
+        for label, path in self.runs:
+            for line in (Path(root) / path).read_text().splitlines():
+                r = json.loads(line)
+                held = "-" if r["sr_held_out"] is None else f"{r['sr_held_out']:.0f}"
+                rows.append([label, str(r["round"]), f"{r['beta']:.3g}", str(r["episodes"]),
+                             f"{r['sr_flown']:.0f}", held, str(r["steps_total"]),
+                             f"{r['fly_s']:.0f}", f"{r['train_s']:.0f}",
+                             sig(r["val_imitation"])])
+        return markdown(("run", "round", "β", "episodes", "SR flown (%)", "SR held out (%)",
+                         "DAgger steps", "fly (s)", "train (s)", "val imitation"), rows)
+
+
+@dataclass(frozen=True)
+class Computed:
+    """A table that is the code's own constants, or needs more than fields: a function of the
+    root, and the folders it reads."""
+
+    function: Callable[[Path], str]
+    reads: tuple[str, ...] = ()
+
+    def folders(self) -> set[str]:
+        return set(self.reads)
+
+    def render(self, root: Path) -> str:
+        return self.function(root)
+
+
+Table = Full | BesidePaper | Grid | ByArena | ByRun | Json | DaggerRounds | Computed
+
+
+# -- the computed tables ----------------------------------------------------------------------
+
+def _arenas(root: Path) -> str:
     """The named arenas of both platforms, from :mod:`pilot.world.arenas`."""
     from pilot.world import arenas as A
 
@@ -805,92 +412,478 @@ def table_arenas(root: Path = ROOT) -> str:
             count = "-" if drawn else (str(lo) if lo == hi else f"{lo}–{hi}")
             rows.append([platform, f"`{name}`", what(spec, lay),
                          "-" if drawn else density(*spec.density), count])
-    return _table(("platform", "name", "obstacles", "density (per m²)", "count"), rows)
+    return markdown(("platform", "name", "obstacles", "density (per m²)", "count"), rows)
 
 
-def table_zarr_arrays(root: Path = ROOT) -> str:
+def _zarr_arrays(root: Path) -> str:
     """The per-step arrays of a demonstration store, from :mod:`pilot.data.schema`."""
     from pilot.data.schema import STEP_ARRAYS
 
-    return _table(("`data/<name>`", "dtype", "shape and meaning"),
-                  [[f"`{k}`", dtype, text.replace("|", "\\|")]
-                   for k, (dtype, text) in STEP_ARRAYS.items()])
+    return markdown(("`data/<name>`", "dtype", "shape and meaning"),
+                    [[f"`{k}`", dtype, text.replace("|", "\\|")]
+                     for k, (dtype, text) in STEP_ARRAYS.items()])
 
 
-PAPER_PARTS = ("table1", "table2", "table3", "table4", "table5", "table6")
+def _ros2_topics(root: Path) -> str:
+    """The node's topics (:data:`pilot.ros2.node.TOPIC_SPECS`, the defaults of ``TOPICS``)."""
+    from pilot.ros2.node import TOPIC_SPECS, TOPICS
+
+    rows = [[("in: " if role in ("depth", "odometry", "goal") else "out: ") +
+             role.replace("_", " "), f"`{TOPICS[role]}`", *TOPIC_SPECS[role]]
+            for role in TOPICS]
+    return markdown(("role", "topic (default)", "type", "QoS", "frame"), rows)
 
 
-def _paper_part(name: str) -> Callable[[Path], str]:
-    """One table of the committed ``pilot paper`` run (``results/paper``), with the paper's
-    claims checked under it (:mod:`pilot.eval.paper_report`)."""
-    def table(root: Path = ROOT) -> str:
+def _paper_part(name: str, claims: bool = False) -> Callable[[Path], str]:
+    """One table of the committed ``pilot paper`` run (``results/paper``), rendered by the
+    package's own :mod:`pilot.eval.paper_report`, and with ``claims`` the paper's claims
+    checked under it."""
+    def table(root: Path) -> str:
         from pilot.eval.paper_report import claims_markdown, load_run, tables
 
         run = load_run(Path(root) / "results" / "paper")
-        claims = claims_markdown(run, name)
-        return tables(run, [name])[name][0] + (
-            f"\nThe paper's claims, arena by arena:\n\n{claims}" if claims else "")
-    table.__doc__ = f"``results/paper/tables/{name}.md`` and its claims."
+        text = tables(run, [name])[name][0]
+        found = claims_markdown(run, name) if claims else ""
+        return text + (f"\nThe paper's claims, arena by arena:\n\n{found}" if found else "")
     return table
 
 
-TABLES: dict[str, Callable[[Path], str]] = {
-    **{f"paper_{name}": _paper_part(name) for name in PAPER_PARTS},
-    "headline": table_headline,
-    "expert": table_expert,
-    "student": table_student,
-    "quadrotor_paper": table_quadrotor_paper,
-    "ablation_s": table_ablation_s,
-    "ablation_history": table_ablation_history,
-    "ablation_acceleration": table_ablation_acceleration,
-    "fixedwing_students": table_fixedwing_students,
-    "ego": table_ego,
-    "navrl": table_navrl,
-    "straight": table_straight,
-    "generalization": table_generalization,
-    "fixedwing_dagger": table_fixedwing_dagger,
-    "geofence": table_geofence,
-    "mirror": table_mirror,
-    "soup": table_soup,
-    "symmetric": table_symmetric,
-    "walldemos": table_walldemos,
-    "fresh_seeds": table_fresh_seeds,
-    "symmetric_fixedwing": table_symmetric_fixedwing,
-    "walls_dagger": table_walls_dagger,
-    "limits": table_limits,
-    "dagger_rounds": table_dagger_rounds,
-    "pipeline": table_pipeline,
-    "runs": table_runs,
-    "calibration_fixedwing": table_calibration_fixedwing,
-    "bench_depth": table_bench_depth,
-    "bench_episode": table_bench_episode,
-    "bench_expert": table_bench_expert,
-    "bench_collect": table_bench_collect,
-    "bench_train": table_bench_train,
-    "bench_latency": table_bench_latency,
-    "bench_startup": table_bench_startup,
-    "bench_ros2": table_bench_ros2,
-    "ros2_topics": table_ros2_topics,
-    "bench_baselines": table_bench_baselines,
-    "bench_startup_step": table_bench_startup_step,
-    "arenas": table_arenas,
-    "zarr_arrays": table_zarr_arrays,
+def _bench_latency(root: Path) -> str:
+    d = load_benchmark("bench_latency", root)
+    e, cpu, paper = d["expert"], d["student"]["cpu"], d["student"]["paper"]
+
+    def step(r: dict, bold: bool = False) -> str:
+        m = sig(r["median_ms"])
+        return f"{f'**{m}**' if bold else m} ({sig(r['p95_ms'])})"
+
+    def both(f: Callable[[dict], str]) -> list[str]:
+        return [f(cpu), f(paper)]
+
+    rows = [
+        ["expert, `obstacle_points=all` (paper-faithful)", step(e["all"]), ""],
+        ["expert, `nearest` (default)", step(e["nearest"]), ""],
+        ["student, torch eager, full k = 10 recomputation",
+         *both(lambda s: step(s["torch_eager_full"]))],
+        ["student, onnxruntime, full recomputation", *both(lambda s: step(s["onnx_full"]))],
+        ["student, onnxruntime streaming (`Runtime`)",
+         *both(lambda s: step(s["onnx_streaming"], bold=True))],
+        ["streaming / expert `all`", *both(lambda s: sig(s["streaming_over_expert_all"], 2))],
+        ["streaming / expert `nearest`",
+         *both(lambda s: sig(s["streaming_over_expert_nearest"], 2))],
+        ["arithmetic floor: encoder FLOPs / 1-thread GEMM rate "
+         f"({sig(cpu['gemm_peak_gflops_beside_streaming'])} / "
+         f"{sig(paper['gemm_peak_gflops_beside_streaming'])} GFLOP/s)",
+         *both(lambda s: f"{sig(s['floor_ms'])} ({s['encoder_gflop_per_frame'] * 1e3:.0f} "
+                         "MFLOP)")],
+        ["streaming / arithmetic floor", *both(lambda s: f"**{sig(s['streaming_over_floor'])}**")],
+        ["memory floor: weights / 1-thread L3 read rate "
+         f"({cpu['weight_read_gb_s']:.0f} / {paper['weight_read_gb_s']:.0f} GB/s)",
+         *both(lambda s: f"{sig(s['memory_floor_ms'], 2)} ({s['weights_mb']:.1f} MB)")],
+    ]
+    return markdown(("planner", f"CPU preset (width {cpu['encoder_width']})",
+                     f"paper preset (width {paper['encoder_width']})"), rows)
+
+
+def _bench_baselines(root: Path) -> str:
+    b = load_benchmark("bench_baselines", root)
+    names = {"student_streaming_onnx": "student, streaming (onnxruntime)",
+             "ego": "EGO-style (map update included)",
+             "navrl": "NavRL-style (map update and rays included)",
+             "expert_nearest": "expert, nearest", "expert_all": "expert, all (paper)"}
+    base = b["planners"]["student_streaming_onnx"]["median_ms"]
+    rows = [[label, sig(b["planners"][k]["median_ms"]), sig(b["planners"][k]["p95_ms"]),
+             sig(b["planners"][k]["median_ms"] / base)] for k, label in names.items()]
+    rows += [[f"{planner}: {part}", sig(v["median_ms"]), sig(v["p95_ms"]), "-"]
+             for planner in ("ego", "navrl") for part, v in b[f"{planner}_breakdown"].items()]
+    return markdown(("step", "median (ms)", "p95 (ms)", "× student"), rows)
+
+
+def _bench_ros2(root: Path) -> str:
+    d = load_benchmark("bench_ros2", root)
+    rows = [[f"`limits={'true' if key == 'limits_on' else 'false'}`", str(r["frames"]),
+             sig(r["latency_ms_median"]), sig(r["latency_ms_p95"]),
+             sig(d["runtime_step_ms_median"]), f"**{sig(r['added_to_runtime_step_ms_median'])}**"]
+            for key, r in d["runs"].items()]
+    rows += [[f"decoding one {name} image (before arrival)", "-", sig(ms), "-", "-", "-"]
+             for name, ms in d["image_decode_ms_median"].items()]
+    return markdown(("node setting", "frames", "arrival → published, median (ms)", "p95 (ms)",
+                     "`Runtime.step` alone, median (ms)", "added (ms)"), rows)
+
+
+def _runs(where: str) -> Callable[[Path], str]:
+    """Each committed run under ``where`` (a results folder): outcomes and wall time (its
+    ``machine.json``)."""
+    def table(root: Path) -> str:
+        base = Path(root) / where
+        machine = json.loads((base / "machine.json").read_text())["runs"]
+        rows = []
+        for path in sorted(p.parent for p in base.glob("*/*/summary.json")):
+            key = f"{path.parent.name}/{path.name}"
+            s = json.loads((path / "summary.json").read_text())
+            o = s["outcomes"]
+            wall = machine.get(key, {}).get("wall_s")
+            rows.append([f"`{key}`", str(s["trials"]), str(o["success"]), str(o["collision"]),
+                         str(o["timeout"]), str(o["out_of_bounds"]),
+                         "-" if wall is None else f"{wall:.0f}"])
+        return markdown(("run", "trials", "success", "collision", "timeout", "out of bounds",
+                         "wall (s)"), rows)
+    return table
+
+
+#: the shipped models whose provenance the training page's table reads
+MODELS = (("pilot", "quadrotor", "pilot-quadrotor-cpu"),
+          ("pilot-paper", "quadrotor", "pilot-paper-quadrotor-cpu"),
+          ("pilot-s", "quadrotor", "pilot-s-quadrotor-cpu"),
+          ("pilot-a", "quadrotor", "pilot-a-quadrotor-cpu"),
+          ("pilot-h5", "quadrotor", "pilot-h5-quadrotor-cpu"),
+          ("pilot-h15", "quadrotor", "pilot-h15-quadrotor-cpu"),
+          ("pilot", "fixedwing", "pilot-fixedwing-cpu"),
+          ("pilot-s", "fixedwing", "pilot-s-fixedwing-cpu"))
+
+
+def _model_times(root: Path) -> str:
+    """Each shipped student's stages and their wall time, from its provenance JSON
+    (``src/pilot/models/<stem>.json``)."""
+    rows = []
+    for name, platform, stem in MODELS:
+        d = load_json(f"src/pilot/models/{stem}.json", root)
+        stores = d["dataset"] if isinstance(d["dataset"], list) else [d["dataset"]]
+        collect = sum(s["collect_wall_s"] for s in stores)
+        steps = sum(s["steps"] for s in stores)
+        dagger = d.get("dagger")
+        rounds = [] if dagger is None else [r for r in dagger["rounds"]
+                                            if r["round"] <= dagger["shipped_round"]]
+        dagger_s = sum(r["fly_s"] + r["train_s"] for r in rounds)
+        total = collect + d["training"]["wall_s"] + dagger_s
+        rows.append([f"`{name}` ({platform})", f"{len(stores)} × {stores[0]['episodes']}",
+                     str(steps), f"{collect / 60:.1f}", str(d["training"]["epochs"]),
+                     f"{d['training']['wall_s'] / 60:.1f}",
+                     "-" if not rounds else f"{len(rounds)} ({dagger_s / 60:.1f} min)",
+                     f"{total / 60:.0f}"])
+    return markdown(("model", "stores × episodes", "steps", "collect (min)", "epochs",
+                     "train (min)", "DAgger rounds", "total (min)"), rows)
+
+
+# -- the tables -------------------------------------------------------------------------------
+
+R = "results"
+VAL5 = "lab/validation-seeds/validation-5000"
+VAL6 = "lab/validation-seeds/validation-6000"
+#: the label of the validation runs' ``pilot/`` (quadrotor): the generalist shipped until
+#: 2026-12-22, kept as lab/candidates/pilot-varied-r2/
+PREVIOUS = "`pilot-varied-r2` (shipped then)"
+PILOT_PAPER = (f"{R}/pilot-paper", "PILOT (pilot-paper)")
+PILOT_SEED1 = ("lab/paper-ablations/results/pilot-paper-seed1", "PILOT, training seed 1")
+SHIPPED = (f"{R}/pilot", "pilot (shipped)")
+EGO = (f"{R}/ego", "EGO-style (ours, Python)")
+GEN = "lab/generalization/results"
+FWD = "lab/fixedwing-dagger/results"
+FGR = "lab/fixedwing-goal-radius/results"
+
+
+def _validation(runs: Sequence[Run], arenas: Sequence[str], platform: str = "quadrotor",
+                folder: str = VAL5, seed: int = 5000) -> Grid:
+    return Grid(platform, tuple(arenas), tuple((f"{folder}/{d}", label) for d, label in runs),
+                f"`--seed {seed}`")
+
+
+def _walls_runs() -> tuple[Run, ...]:
+    runs: list[Run] = [
+        ("pilot", PREVIOUS),
+        ("pilot-walls-r1", "+ DAgger in varied-walls, privileged labels, round 1"),
+        ("pilot-walls-r2", "+ DAgger in varied-walls, privileged labels, round 2"),
+        ("pilot-walls-seen-r1", "+ DAgger in varied-walls, seen labels, round 1"),
+        ("pilot-walls-seen-r2", "+ DAgger in varied-walls, seen labels, round 2"),
+        ("pilot-varied-seen", "varied scenes, seen demonstrations (round 0), Intel"),
+        ("pilot-varied-seen-r1", "+ DAgger in varied, seen labels, round 1, Intel"),
+        ("pilot-varied-seen-amd", "varied scenes, seen demonstrations (round 0), AMD"),
+        ("pilot-varied-seen-amd-r1", "+ DAgger in varied, seen labels, round 1, AMD"),
+        ("pilot-varied-seen-amd-r2", "+ DAgger in varied, seen labels, round 2, AMD"),
+        ("pilot-varied-mirror-scratch", "varied scenes with mirror images (round 0), AMD"),
+        ("pilot-varied-mirror-scratch-r1", "+ DAgger in varied, mirror images, round 1, AMD"),
+        ("pilot-varied-mirror-scratch-r2", "+ DAgger in varied, mirror images, round 2, AMD"),
+        ("pilot-varied-control", "its recipe re-run (round 0), AMD"),
+        ("pilot-varied-control-r1", "+ DAgger in varied, round 1, AMD"),
+        ("pilot-varied-control-r2", "+ DAgger in varied, round 2, AMD"),
+        ("pilot-varied-seed1", "its recipe re-run, training seed 1 (round 0), AMD")]
+    for s in (2, 3, 4, 5):
+        runs += [(f"pilot-varied-seed{s}", f"its recipe re-run, training seed {s} (round 0), AMD"),
+                 (f"pilot-varied-seed{s}-r1", "+ DAgger in varied, round 1, AMD"),
+                 (f"pilot-varied-seed{s}-r2", "+ DAgger in varied, round 2, AMD"),
+                 (f"pilot-varied-seed{s}-soup", "+ the weight average of rounds 0-2, AMD")]
+    runs += [("pilot-varied-columns-seed0",
+              "its recipe with column-band pooling, training seed 0 (round 0), AMD"),
+             ("pilot-varied-opening-seed0",
+              "its recipe with the opening head, training seed 0 (round 0), AMD")]
+    for s in (0, 1, 2):
+        runs.append((f"pilot-varied-walldemos-seed{s}",
+                     f"varied + varied-walls demonstrations, training seed {s} (round 0), AMD"))
+        rounds = (1, 2, "soup", 4) if s == 0 else (1, 2, "soup")
+        for r in rounds:
+            runs.append((f"pilot-varied-walldemos-seed{s}-{'soup' if r == 'soup' else f'r{r}'}",
+                         "+ the weight average of rounds 0-2, AMD" if r == "soup"
+                         else f"+ DAgger in varied, round {r}, AMD"))
+    return tuple((f"{VAL5}/{d}", label) for d, label in runs)
+
+
+def _dagger(*runs: tuple[str, str]) -> DaggerRounds:
+    return DaggerRounds(tuple((name, f"{folder}/{name}.jsonl") for folder, name in runs))
+
+
+TABLES: dict[str, Table] = {
+    # -- the product: README.md, docs/, results/README.md ------------------------------------
+    "headline": ByArena("quadrotor", QUADROTOR_ARENAS, (
+        (f"{R}/expert", "sr", "expert"), (f"{R}/pilot", "sr_ci", "pilot (shipped) [95 % CI]"),
+        (f"{R}/pilot", "ct", "pilot CT (ms)"), (f"{R}/pilot-paper", "sr", "pilot-paper"),
+        ("paper", "MPC", "paper MPC"), ("paper", "PILOT", "paper PILOT"))),
+    "expert": Full(tuple((f"{R}/expert", p, a, None) for p, arenas in (
+        ("quadrotor", QUADROTOR_ARENAS), ("fixedwing", FIXEDWING_ARENAS + FIXEDWING_HARD))
+        for a in arenas)),
+    "student": Full(tuple((f"{R}/{d}", "quadrotor", a, label) for a in QUADROTOR_ARENAS
+                          for d, label in (("pilot", "pilot (shipped)"),
+                                           ("pilot-paper", "pilot-paper")))),
+    "fixedwing_student": Full(tuple((f"{R}/{d}", "fixedwing", a, d) for a in FIXEDWING_ARENAS
+                                    for d in ("pilot", "pilot-s"))),
+    "straight": Full(((f"{R}/straight", "quadrotor", "sparse", None),)),
+    "limits": ByRun("quadrotor", "dense", (
+        (f"{R}/expert", "expert"), (f"{R}/pilot-paper-nolimits", "paper protocol, limits=false"),
+        (f"{R}/pilot-paper", "paper protocol (limits projected)"),
+        (f"{R}/pilot", "pilot (shipped, limits projected)")),
+        ("sr_ci", "ct", "over_speed", "over_accel"), "Dense, 100 trials"),
+    "geofence": ByArena("quadrotor", QUADROTOR_ARENAS, (
+        (f"{R}/pilot", "sr_ci", "pilot (shipped)"),
+        (f"{R}/pilot", "outcomes", "collided / timed out / left"),
+        (f"{R}/pilot-geofence", "sr_ci", "geofence=true"),
+        (f"{R}/pilot-geofence", "outcomes", "collided / timed out / left"),
+        ("paper", "PILOT", "paper PILOT"))),
+    "ego": BesidePaper("quadrotor", QUADROTOR_ARENAS, (EGO, PILOT_PAPER, SHIPPED),
+                       ("EGO-Planner", "PILOT"),
+                       ("sr_ci", "d2no", "tl", "ct", "outcomes", "ego_events")),
+    "navrl": BesidePaper("quadrotor", QUADROTOR_ARENAS,
+                         ((f"{R}/navrl", "NavRL-style (ours)"), EGO, PILOT_PAPER, SHIPPED),
+                         ("NavRL", "EGO-Planner", "PILOT"),
+                         ("sr_ci", "d2no", "tl", "ct", "outcomes", "navrl_events")),
+    **{f"paper_{n}": Computed(_paper_part(n), (f"{R}/paper",))
+       for n in ("table1", "table2", "table3", "table4", "table5", "table6")},
+    "runs": Computed(_runs(R), (R,)),
+    "model_times": Computed(_model_times, ("src/pilot/models",)),
+    "arenas": Computed(_arenas),
+    "zarr_arrays": Computed(_zarr_arrays),
+    "ros2_topics": Computed(_ros2_topics),
+    "calibration_fixedwing": Json(
+        bench("calibrate_fixedwing"), lambda d: d["candidates"],
+        (("density (per m²)", "{density_per_m2}"),
+         ("radii (m)", lambda r, d: f"U[{r['radius_m'][0]:g}, {r['radius_m'][1]:g}]"),
+         ("SR (%)", "{sr_pct:.0f}"), ("TL (m)", "{tl_m:.1f}"),
+         ("TL over the straight line (m)", "{tl_excess_m:.1f}"), ("D2NO (m)", "{d2no_m:.2f}"))),
+    "pipeline": Json(
+        bench("bench_generalist"),
+        lambda d: [*d["stages"], {"stage": "total", "command": "",
+                                  "wall_s": sum(s["wall_s"] for s in d["stages"])}],
+        (("stage", "{stage}"), ("command", "{command}"),
+         ("wall (min)", lambda r, d: f"{r['wall_s'] / 60:.1f}"))),
+    "bench_depth": Json(
+        bench("bench_depth"), lambda d: d["depth"],
+        (("resolution", "{resolution}"), ("PILOT render", "{pilot_render_ms:.3f} ms"),
+         ("with noise", "{pilot_render_with_noise_ms:.3f} ms"),
+         ("Embree", "{embree_ms:.2f} ms"),
+         ("PILOT rays/s", lambda r, d: f"{r['pilot_rays_per_s'] / 1e6:.1f} M"),
+         ("Embree rays/s", lambda r, d: f"{r['embree_rays_per_s'] / 1e6:.1f} M"),
+         ("speed-up", "{speedup_vs_embree:.1f}×"),
+         ("Embree mesh error",
+          lambda r, d: f"{r['embree_mesh_max_abs_depth_error_m'] * 1e3:.1f} mm"))),
+    "bench_episode": Json(
+        bench("bench_episode"), lambda d: d["cases"],
+        (("platform / vehicle", lambda r, d: (
+            f"{r['platform']}, {r['mode'].replace('_', ' ')}" if r["mode"] else r["platform"])
+            + f" ({r['physics_steps_per_plan']:.0f} physics steps)"),
+         ("loop ms per plan", "{loop_overhead_ms_per_plan:.2f}"),
+         ("depth render", "{render_ms_per_plan:.2f}"),
+         ("vehicle physics", "{vehicle_physics_ms_per_plan:.2f}"),
+         ("SDF checks", "{sdf_ms_per_plan:.2f}"), ("other", "{other_ms_per_plan:.2f}"),
+         ("simulated s per wall s", "{simulated_s_per_wall_s:.0f}"))),
+    "bench_expert": Json(
+        bench("bench_expert"), lambda d: d["cases"],
+        (("obstacle_points", "`{obstacle_points}`"), ("arena", "{platform} {arena}"),
+         ("plans", "{plans}"), ("step median (ms)", lambda r, d: sig(r["step_ms_median"])),
+         ("step p95 (ms)", lambda r, d: sig(r["step_ms_p95"])),
+         ("× nearest", lambda r, d: f"{r['step_ms_median'] / next(c['step_ms_median'] for c in d['cases'] if c['obstacle_points'] == 'nearest'):.1f}"),  # noqa: E501
+         ("OSQP iterations median", "{osqp_iterations_median:.0f}"),
+         ("p95", "{osqp_iterations_p95:.0f}"),
+         ("obstacle rows median", "{obstacle_slots_per_step_median:.0f}"),
+         ("fallbacks", "{fallbacks}"))),
+    "bench_collect": Json(
+        bench("bench_collect"), lambda d: [dict(r, key=k) for k, r in d["runs"].items()],
+        (("workers", lambda r, d: r["key"].split("_")[-1]), ("episodes", "{episodes}"),
+         ("wall (s)", "{wall_s:.1f}"), ("episodes/min", "{episodes_per_min:.0f}"),
+         ("steps/s", "{steps_per_s:.0f}"),
+         ("× 1 worker",
+          lambda r, d: f"{r['steps_per_s'] / d['runs']['workers_1']['steps_per_s']:.2f}"),
+         ("expert", lambda r, d: f"{r['share_expert'] * 100:.0f} %"),
+         ("depth render", lambda r, d: f"{r['share_render'] * 100:.0f} %"),
+         ("physics, SDF, log", lambda r, d: f"{r['share_physics'] * 100:.0f} %"),
+         ("kB per step", lambda r, d: f"{r['bytes_per_step'] / 1e3:.1f}"))),
+    "bench_train": Json(
+        bench("bench_train"), lambda d: d["runs"],
+        (("preset", "{preset}"),
+         ("precision", lambda r, d: "bf16 autocast" if r["bf16"] else "float32"),
+         ("parameters", lambda r, d: f"{r['parameters'] / 1e6:.2f} M"),
+         ("median step (s)", "{median_step_s:.3f}"), ("samples/s", "{samples_per_s:.1f}"))),
+    "bench_startup": Json(
+        bench("bench_startup"),
+        lambda d: [dict(r, statement=s) for s, r in d["cold_start"].items()],
+        (("statement", "`{statement}`"), ("wall (s)", "{s_median:.2f}"),
+         ("pilot modules loaded", "{pilot_modules}"),
+         ("torch loaded", lambda r, d: "yes" if r["torch"] else "no")),
+        head=lambda d: (f"statement (fresh interpreter, median of {d['repeats']})", "wall (s)",
+                        "pilot modules loaded", "torch loaded")),
+    "bench_startup_step": Json(
+        bench("bench_startup"),
+        lambda d: [{"backend": b, "us": us}
+                   for b, us in d["student_step"]["plan_us_median"].items()],
+        (("backend", "`{backend}`"), ("`plan` median (µs)", "{us:.0f}"),
+         ("× onnx", lambda r, d: f"{r['us'] / d['student_step']['plan_us_median']['onnx']:.2f}")),
+        head=lambda d: (f"backend ({d['student_step']['steps']} recorded steps)",
+                        "`plan` median (µs)", "× onnx")),
+    "bench_latency": Computed(_bench_latency, ("benchmarks/results",)),
+    "bench_baselines": Computed(_bench_baselines, ("benchmarks/results",)),
+    "bench_ros2": Computed(_bench_ros2, ("benchmarks/results",)),
+    # -- the lab: lab/<experiment>/README.md ----------------------------------------------
+    "generalization": ByArena("quadrotor", QUADROTOR_ARENAS, (
+        *((f, "sr_ci", label) for f, label in (
+            (f"{R}/pilot-paper", "paper protocol"),
+            (f"{GEN}/pilot-paper-dagger", "paper + 3 DAgger rounds"),
+            (f"{GEN}/pilot-varied", "varied scenes"),
+            (f"{GEN}/pilot-varied-r2", "varied + 2 rounds (shipped before)"),
+            (f"{GEN}/pilot-dagger-r5", "varied + 5 rounds"),
+            (f"{GEN}/pilot-walldemos-seed2-r0", "varied + walls scenes"),
+            (f"{R}/pilot", "varied + walls + 1 round (shipped)"))),
+        ("paper", "PILOT", "paper PILOT"))),
+    "generalization_dagger": _dagger(("lab/generalization/dagger", "paper"),
+                                     ("lab/generalization/dagger", "varied")),
+    "geofence_previous": ByArena("quadrotor", QUADROTOR_ARENAS, (
+        (f"{GEN}/pilot-varied-r2", "sr_ci", "pilot-varied-r2"),
+        (f"{GEN}/pilot-varied-r2", "outcomes", "collided / timed out / left"),
+        ("lab/geofence/results/pilot-varied-r2-geofence", "sr_ci", "geofence=true"),
+        ("lab/geofence/results/pilot-varied-r2-geofence", "outcomes",
+         "collided / timed out / left"))),
+    "ablation_s": BesidePaper("quadrotor", QUADROTOR_ARENAS, (
+        (f"{R}/expert", "MPC (expert)"), PILOT_PAPER, PILOT_SEED1, (f"{R}/pilot-s", "PILOT-S")),
+        ("MPC", "PILOT", "PILOT-S")),
+    "ablation_history": BesidePaper("quadrotor", SEVERAL, (
+        (f"{R}/pilot-h5", "PILOT-H5"), PILOT_PAPER, PILOT_SEED1, (f"{R}/pilot-h15", "PILOT-H15")),
+        ("PILOT-H5", "PILOT", "PILOT-H15")),
+    "ablation_acceleration": BesidePaper(
+        "quadrotor", SEVERAL, (PILOT_PAPER, PILOT_SEED1, (f"{R}/pilot-a", "PILOT-A")),
+        ("PILOT", "PILOT-A"), ("sr_ci", "d2no", "tl", "ct", "smoothness")),
+    "fixedwing_students": BesidePaper("fixedwing", FIXEDWING_ARENAS, (
+        (f"{R}/expert", "MPC (expert)"), (f"{R}/pilot", "PILOT"),
+        (f"{FGR}/pilot-g18-seed1", "PILOT, training seed 1"), (f"{R}/pilot-s", "PILOT-S"),
+        (f"{FGR}/pilot-s-g18-seed1", "PILOT-S, training seed 1"),
+        (f"{FGR}/pilot-g1", "PILOT, goal at 1 m"),
+        ("lab/paper-ablations/results/pilot-paper-seed1", "PILOT, goal at 1 m, training seed 1"),
+        (f"{FGR}/pilot-s-g1", "PILOT-S, goal at 1 m")),
+        ("MPC", "PILOT", "PILOT-S"), ("sr_ci", "d2no", "tl", "ct", "stall")),
+    "fixedwing_dagger": Grid("fixedwing", FIXEDWING_ARENAS, (
+        (f"{FGR}/pilot-g1", "PILOT, 1 m, shipped before"),
+        *((f"{FWD}/pilot-fwdagger-r{r}", f"PILOT, 1 m + DAgger {r}") for r in (1, 2, 3)),
+        (f"{FWD}/pilot-approach", "PILOT, 1 m + approaches"),
+        (f"{R}/pilot", "PILOT, 18 m, shipped"),
+        (f"{FWD}/pilot-g18-fwdagger-r2", "PILOT, 18 m + DAgger 2"),
+        (f"{FGR}/pilot-s-g1", "PILOT-S, 1 m, shipped before"),
+        *((f"{FWD}/pilot-s-fwdagger-r{r}", f"PILOT-S, 1 m + DAgger {r}") for r in (1, 2, 3)),
+        (f"{FWD}/pilot-s-approach", "PILOT-S, 1 m + approaches"),
+        (f"{R}/pilot-s", "PILOT-S, 18 m, shipped")), "SR (%) [95 % CI]", "sr_ci", paper_row=True),
+    "fixedwing_dagger_rounds": _dagger(*(("lab/fixedwing-dagger/dagger", n) for n in (
+        "fixedwing-pilot", "fixedwing-pilot-s", "fixedwing-pilot-g18"))),
+    "fixedwing_goal_validation": _validation(
+        (("pilot-g1", "PILOT, goal at 1 m (shipped then)"), ("pilot", "PILOT, goal at 18 m"),
+         ("pilot-s-g1", "PILOT-S, goal at 1 m (shipped then)"),
+         ("pilot-s", "PILOT-S, goal at 18 m")), ("dense",), "fixedwing"),
+    "ego_variants": BesidePaper("quadrotor", QUADROTOR_ARENAS, (
+        EGO, *((f"lab/ego-tuning/results/{d}", label) for d, label in (
+            ("ego-inflate2", "EGO-style, 2-voxel inflation"),
+            ("ego-strict", "EGO-style, norm limits (strict_limits)"),
+            ("ego-radius25", "EGO-style, vehicle radius 0.25 m"),
+            ("ego-pool200", "EGO-style, A* pool 200 (±10 m)"),
+            ("ego-cap200k", "EGO-style, A* cap 200 000 expansions")))),
+        ("EGO-Planner",), ("sr_ci", "d2no", "tl", "ct", "outcomes", "ego_events"),
+        only={"lab/ego-tuning/results/ego-pool200": ("narrow_gap",),
+              "lab/ego-tuning/results/ego-cap200k": ("narrow_gap",),
+              "lab/ego-tuning/results/ego-radius25": QUADROTOR_ARENAS[:5]}),
+    "navrl_variants": BesidePaper("quadrotor", QUADROTOR_ARENAS, (
+        (f"{R}/navrl", "NavRL-style (ours)"),
+        ("lab/navrl-inflation/results/navrl-inflate0", "NavRL-style, map inflation 0"),
+        ("lab/navrl-inflation/results/navrl-inflate0-noshield",
+         "NavRL-style, map inflation 0, no shield")),
+        ("NavRL",), ("sr_ci", "d2no", "tl", "ct", "outcomes", "navrl_events")),
+    "varied_level": ByArena("quadrotor", QUADROTOR_ARENAS, (
+        (f"{GEN}/pilot-varied", "sr_ci", "varied scenes"),
+        ("lab/varied-level/results/pilot-varied-level", "sr_ci", "varied-level scenes"))),
+    "seen_expert": ByArena("quadrotor", ("narrow_gap",), (
+        (f"{GEN}/pilot-varied", "sr_ci", "varied scenes, privileged demonstrations"),
+        ("lab/seen-expert/results/pilot-varied-seen", "sr_ci",
+         "varied scenes, seen demonstrations"))),
+    "seen_dagger_rounds": _dagger(("lab/seen-expert/dagger", "varied-seen")),
+    "walls_dagger_rounds": _dagger(("lab/walls-dagger/dagger", "varied-walls"),
+                                   ("lab/walls-dagger/dagger", "varied-walls-seen")),
+    "narrow_gap_validation": ByRun("quadrotor", "narrow_gap", _walls_runs(),
+                                   ("sr", "outcomes"), "Narrow Gap, `--seed 5000`"),
+    "mirror": _validation(
+        (("pilot", PREVIOUS), ("pilot-varied-mirror", "fine-tuned with mirror images"),
+         ("pilot-varied-nomirror", "fine-tuned without them (control)")),
+        ("moderate", "dense", "tilted", "cube", "narrow_gap")),
+    "mirror_dagger_rounds": _dagger(("lab/mirror/dagger", "varied-mirror"),
+                                    ("lab/mirror/dagger", "varied-control")),
+    "soup": _validation((("pilot", PREVIOUS), *(row for s in (2, 3) for row in (
+        (f"pilot-varied-seed{s}-r2", f"training seed {s}, round 2"),
+        (f"pilot-varied-seed{s}-soup", f"training seed {s}, soup of rounds 0-2")))),
+        QUADROTOR_ARENAS),
+    "spread_dagger_rounds": _dagger(*(("lab/recipe-spread/dagger", f"varied-seed{s}")
+                                      for s in (2, 3, 4, 5))),
+    "symmetric": _validation((("pilot", PREVIOUS),
+                              ("pilot-symmetric", "the same, `symmetric=true`")),
+                             QUADROTOR_ARENAS),
+    "symmetric_fixedwing": _validation((("pilot", "shipped `pilot`"),
+                                        ("pilot-symmetric", "the same, `symmetric=true`")),
+                                       FIXEDWING_ARENAS, "fixedwing"),
+    "geofence_validation": _validation((("pilot", PREVIOUS),
+                                        ("pilot-geofence", "the same, `geofence=true`")),
+                                       ("cube", "narrow_gap")),
+    "walldemos": _validation((("pilot", PREVIOUS),
+                              ("pilot-varied-walldemos-seed0-r2",
+                               "wall demonstrations + 2 DAgger rounds"),
+                              ("pilot-varied-walldemos-seed0-r4",
+                               "wall demonstrations + 4 DAgger rounds")), QUADROTOR_ARENAS),
+    "fresh_seeds": _validation((("pilot", PREVIOUS),
+                                ("pilot-varied-walldemos-seed2-r1",
+                                 "wall demonstrations, seed 2, + 1 DAgger round (shipped since)")),
+                               QUADROTOR_ARENAS, folder=VAL6, seed=6000),
+    "walldemos_dagger_rounds": _dagger(*(("lab/wall-demos/dagger", f"varied-walldemos-seed{s}")
+                                         for s in (0, 1, 2))),
 }
 
 
 # -- the docs ---------------------------------------------------------------------------------
 
 def doc_files(root: Path = ROOT) -> list[Path]:
-    """README.md and every docs/*.md."""
+    """README.md, results/README.md, every docs/*.md and every lab/**/README.md."""
     root = Path(root)
-    return [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+    return [p for p in (root / "README.md", root / "results" / "README.md",
+                        *sorted((root / "docs").glob("*.md")),
+                        *sorted((root / "lab").glob("**/README.md"))) if p.exists()]
+
+
+def product_files(root: Path = ROOT) -> list[Path]:
+    """The product's pages: those of :func:`doc_files` outside ``lab/``."""
+    return [p for p in doc_files(root) if "lab" not in p.relative_to(root).parts[:1]]
 
 
 def render(name: str, root: Path = ROOT) -> str:
     """The body of block ``name``: the table with a blank line either side."""
     if name not in TABLES:
         raise KeyError(f"no table named {name!r} (known: {', '.join(TABLES)})")
-    return "\n" + TABLES[name](Path(root)) + "\n"
+    return "\n" + TABLES[name].render(Path(root)) + "\n"
 
 
 def blocks(text: str) -> Iterator[tuple[str, str]]:
@@ -926,9 +919,9 @@ def stale_blocks(root: Path = ROOT) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m pilot.eval.tables",
-                                     description="render the docs' tables from results/ and "
-                                                 "benchmarks/results/")
+    parser = argparse.ArgumentParser(prog="python tools/tables.py",
+                                     description="render the generated tables of README.md, "
+                                                 "docs/ and lab/ from their files")
     parser.add_argument("--check", action="store_true",
                         help="write nothing; exit 1 naming every block that differs")
     parser.add_argument("--root", type=Path, default=ROOT, help="the repository root")

@@ -1,6 +1,6 @@
 """Narrow Gap outcomes by the side of the first wall's opening, from a finished evaluation.
 
-    python scripts/first_opening_sides.py EVAL_DIR [EVAL_DIR ...] [--out FILE.json]
+    python lab/narrow-gap/first_opening_sides.py EVAL_DIR [EVAL_DIR ...] [--out FILE.json]
 
 ``EVAL_DIR`` is a ``pilot evaluate --arena narrow_gap --out`` directory (its
 ``trials.jsonl``). Each trial's arena is rebuilt from its seed and its first wall's opening

@@ -1,6 +1,6 @@
 """Which side of the wall stops the student in the Narrow Gap, and is that the network's?
 
-    python scripts/narrow_gap_sides.py [--seed 5000] [--trials 100] [--workers 2]
+    python lab/narrow-gap/narrow_gap_sides.py [--seed 5000] [--trials 100] [--workers 2]
         [--checkpoint MODEL.onnx] [--out FILE.json]
 
 Flies the shipped generalist (``pilot``; or ``--checkpoint``) through the Narrow Gap twice
@@ -13,7 +13,7 @@ bearing from the camera when the wall came within the camera's 7 m range. A bias
 the network shows as failures on one side as it is and on the other side mirrored; a bias
 of the arenas or the simulator would not flip. It also counts, from the arenas alone, the
 first walls whose opening is at y < 0 (the base rate of the sides). Writes
-``benchmarks/results/narrow_gap_sides.json`` (or ``--out``).
+``lab/narrow-gap/results/narrow_gap_sides.json`` (or ``--out``).
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--checkpoint", help="an .onnx student (default: the shipped pilot)")
-    parser.add_argument("--out", default="benchmarks/results/narrow_gap_sides.json")
+    parser.add_argument("--out", default="lab/narrow-gap/results/narrow_gap_sides.json")
     args = parser.parse_args()
     jobs = [(s, m, args.checkpoint) for m in (False, True)
             for s in range(args.seed, args.seed + args.trials)]

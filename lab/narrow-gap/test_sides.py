@@ -8,7 +8,7 @@ import pytest
 
 from pilot.world import make_arena
 
-SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+SCRIPTS = Path(__file__).resolve().parent  # run with `pytest lab/narrow-gap`
 
 
 def _load(name: str):

@@ -1,6 +1,6 @@
 """Do the expert's labels at a wall point to an opening the camera cannot see?
 
-    python scripts/wall_labels.py STORE.zarr [STORE.zarr ...] [--out FILE.json]
+    python lab/narrow-gap/wall_labels.py STORE.zarr [STORE.zarr ...] [--out FILE.json]
 
 For every recorded step of the quadrotor stores given (expert demonstrations, ``pilot
 collect``, or DAgger rounds, ``pilot dagger``) whose vehicle is 0.5–3 m before a wall, it
@@ -13,7 +13,7 @@ frame. It also counts the labels that climb or dive (end more than 0.5 m above o
 vehicle): over a wall whose top the camera has not shown. Steps are counted per store and,
 for a DAgger store, per round (its episodes in order, ``episodes`` per round as its config
 says). Writes
-``benchmarks/results/wall_labels.json`` (or ``--out``).
+``lab/narrow-gap/results/wall_labels.json`` (or ``--out``).
 """
 
 from __future__ import annotations
@@ -91,7 +91,7 @@ def count(store_path: str) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("stores", nargs="+")
-    parser.add_argument("--out", default="benchmarks/results/wall_labels.json")
+    parser.add_argument("--out", default="lab/narrow-gap/results/wall_labels.json")
     args = parser.parse_args()
     result = {"script": "wall_labels", "near_wall_m": NEAR_M, "half_fov_deg": 45.0,
               "side_m": SIDE_M, "vertical_m": VERTICAL_M,

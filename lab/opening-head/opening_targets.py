@@ -1,19 +1,23 @@
 """Write a store's opening targets, the labels of the student's opening head.
 
-    python scripts/opening_targets.py STORE.zarr OUT.npy
+    python lab/opening-head/opening_targets.py STORE.zarr OUT.npy
 
 For each recorded step: where the nearest wall's opening is in that step's depth frame,
-normalised image coordinates (NaN: none in view); see :mod:`pilot.rollout.openings`. A
+normalised image coordinates (NaN: none in view); see ``lab/narrow-gap/code/openings.py``
+(removed from the package with the opening head). A
 training config names the files in ``opening_targets``, one per store in ``dataset``.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 import numpy as np
 
-from pilot.rollout.openings import save_opening_targets
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "narrow-gap" / "code"))
+from openings import save_opening_targets
 
 
 def main() -> None:

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The paper preset end to end, as one command (a GPU machine; it runs on a CPU too, slowly):
-#   bash scripts/train_paper_preset.sh [NPROC]
+#   bash lab/paper-preset/train_paper_preset.sh [NPROC]
 # NPROC > 1 trains data-parallel with torchrun (one rank per GPU). Resumable: rerun after a
 # kill and the collection and the training continue where they stopped.
 set -euo pipefail
