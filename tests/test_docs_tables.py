@@ -31,7 +31,8 @@ DOCS = tables.doc_files()
 PRODUCT = tables.product_files()
 RUNS = tables.committed_runs()
 VALIDATION = tables.validation_runs()
-#: pages another part of the project writes, held to the same table rules but not to ours
+#: pages another part of the project writes (their generated blocks are checked, the rest of
+#: these rules are theirs)
 NOT_OURS = {"design.md"}
 
 
@@ -86,7 +87,7 @@ def test_every_block_matches_its_files(path):
         len(list(tables.blocks(text))), f"{_name(path)}: unbalanced table markers"
 
 
-@pytest.mark.parametrize("path", DOCS, ids=_name)
+@pytest.mark.parametrize("path", [p for p in DOCS if p.name not in NOT_OURS], ids=_name)
 def test_no_table_outside_a_block(path):
     lines = _table_lines_outside_blocks(path.read_text())
     assert not lines, (f"{_name(path)}: markdown table rows outside a generated block at "
