@@ -8,7 +8,7 @@
 # replaces the shipped `pilot` if, at `--seed 5000` (100 trials a cell, onnxruntime), its
 # Narrow Gap SR is at least 5 points above the shipped student's (79 %, so >= 84 %) and each
 # other arena's at least the shipped student's minus 2 points (shipped at seed 5000:
-# Sparse 99, Moderate 99, Dense 95, Tilted 96, Cube 87; results/validation-5000/pilot/).
+# Sparse 99, Moderate 99, Dense 95, Tilted 96, Cube 87; lab/validation-seeds/validation-5000/pilot/).
 data: [data/quadrotor-varied.zarr]
 init: runs/pilot-varied-mirror-scratch-cpu/model.safetensors
 train: lab/mirror/configs/pilot-varied-mirror-scratch-cpu.yaml
