@@ -3,6 +3,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 import torch
 from PIL import Image
 
@@ -62,6 +63,7 @@ def flown(out, seed):
         "t", "position", "velocity", "acceleration_cmd", "yaw", "clearance", "plan_index")]
 
 
+@pytest.mark.slow
 def test_evaluate_then_resume_then_refuse_then_overwrite(tmp_path, capsys):
     out = tmp_path / "ev"
     assert main([*EVALUATE, "--out", str(out)]) == 0
@@ -104,6 +106,7 @@ def test_evaluate_then_resume_then_refuse_then_overwrite(tmp_path, capsys):
     assert {**again, "ct_ms": None} == {**summary, "ct_ms": None}
 
 
+@pytest.mark.slow
 def test_collect_resumes_to_the_same_store_and_dataset_reads_it(tmp_path, small_store,
                                                                 capsys):
     """1 episode, then the same command asking for 2 resumes: the store equals the one the
@@ -197,6 +200,7 @@ def test_export_without_a_checkpoint_reproduces_the_shipped_onnx(tmp_path, capsy
                                    shipped.step(depth, velocity, goal), atol=1e-5)
 
 
+@pytest.mark.slow
 def test_demo_flies_the_shipped_student_by_default(tmp_path, capsys):
     out = tmp_path / "demo"
     assert main(["demo", "--out", str(out), "--trials", "1", "--arena", "sparse", "--seed",

@@ -16,6 +16,8 @@ import pytest
 
 from pilot.cli import main
 
+pytestmark = pytest.mark.slow  # see pyproject: the slow tier
+
 #: the skip reason when a tmpfs cannot be mounted (listed in conftest's EXPECTED_SKIPS)
 NO_TMPFS = "needs root to mount a tmpfs"
 

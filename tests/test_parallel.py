@@ -170,6 +170,7 @@ def local_ray():
         ray.shutdown()
 
 
+@pytest.mark.slow
 def test_ray_equals_a_serial_map_and_surfaces_errors(local_ray, tmp_path):
     # Ray's workers do not see this test module: local functions travel by value
     def draw_here(seed, scale):
@@ -206,6 +207,7 @@ def test_ray_yields_in_the_order_jobs_finish(local_ray, tmp_path):
     assert list(it) == []
 
 
+@pytest.mark.slow
 def test_closing_a_ray_iterator_cancels_the_jobs_not_started(local_ray, tmp_path):
     def mark_and_sleep_here(directory, job):
         import pathlib
@@ -294,6 +296,7 @@ def test_an_unreachable_address_is_refused_even_with_ray_running(local_ray):
         list(map_unordered(abs, [(-1,)], executor="ray", ray_address="127.0.0.1:1"))
 
 
+@pytest.mark.slow
 def test_starting_ray_keeps_the_callers_sigterm_handler():
     """Ray's driver installs a SIGTERM handler that exits at once; pilot's (stop as on
     Ctrl-C, one line, exit 130) must survive it."""

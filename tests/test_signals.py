@@ -42,6 +42,8 @@ from pilot.data import STEP_ARRAYS, DemoStore
 from pilot.data.store import META_ARRAYS
 from pilot.sim import EpisodeLog
 
+pytestmark = pytest.mark.slow  # see pyproject: the slow tier
+
 REPEATS = int(os.environ.get("PILOT_SIGNAL_REPEATS", "8"))
 TRIALS, EPISODES = 4, 3
 PAIRINGS = [("evaluate", 1), ("collect", 1), ("evaluate", 2), ("collect", 2)]

@@ -71,6 +71,7 @@ def test_existing_results_are_refused_unless_overwrite(tmp_path):
         evaluate(config(tmp_path / "a", trials=1, arena="dense", resume=True))
 
 
+@pytest.mark.slow
 def test_resume_after_an_interrupt_completes_only_the_missing_trials(tmp_path):
     """SIGINT a running evaluation, then --resume: the result equals an uninterrupted run."""
     out = tmp_path / "interrupted"
@@ -107,6 +108,7 @@ def test_saved_arena_file_is_flown_as_is(tmp_path):
     assert all(np.allclose(log.position[0], arena.start) for log in result.logs)
 
 
+@pytest.mark.slow
 def test_ray_executor_equals_the_process_pool(tmp_path):
     import ray
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)

@@ -15,6 +15,8 @@ from pilot.policy.checkpoint import load_checkpoint
 from pilot.policy.config import TrainConfig
 from pilot.policy.train import batch_indices, train
 
+pytestmark = pytest.mark.slow  # see pyproject: the slow tier
+
 #: the tiny student of the training tests (its base width runs the encoder without
 #: channels_last, see pilot.policy.model)
 TINY = {"variant": "pilot-h5", "encoder_width": 4, "tcn_channels": 16, "mlp_hidden": 32}

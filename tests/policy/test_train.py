@@ -38,6 +38,7 @@ def test_resume_continues_to_the_same_weights(small_store, tmp_path):
     assert list((tmp_path / "split" / "tb").iterdir())  # TensorBoard events
 
 
+@pytest.mark.slow
 def test_a_killed_cosine_run_resumes_to_the_same_weights(small_store, tmp_path,
                                                          monkeypatch):
     import pilot.policy.train as train_module
@@ -119,6 +120,7 @@ def _same_weights(a_path, b_path):
         assert torch.equal(x, y), name
 
 
+@pytest.mark.slow
 def test_killed_between_the_state_and_the_checkpoint_resumes_to_the_same_weights(
         small_store, tmp_path, monkeypatch):
     """The resume unit is one file: a kill after it is committed and before the planners'
@@ -227,6 +229,7 @@ def test_non_finite_config_values_are_refused(field, value):
         TrainConfig(policy=TINY, **{field: given})
 
 
+@pytest.mark.slow
 def test_a_run_killed_in_its_first_epoch_does_not_block_a_plain_rerun(small_store, tmp_path,
                                                                        monkeypatch):
     import pilot.policy.train as train_module

@@ -73,6 +73,7 @@ def test_recorded_halfspaces_hold_for_the_expert_plan(reference):
     assert np.concatenate(margins).min() > -0.75 + 0.15
 
 
+@pytest.mark.slow
 def test_resume_after_a_crash_before_commit_equals_an_uninterrupted_run(tmp_path, reference,
                                                                        monkeypatch):
     out = tmp_path / "q.zarr"
@@ -92,6 +93,7 @@ def test_resume_after_a_crash_before_commit_equals_an_uninterrupted_run(tmp_path
     assert store_bytes(out) == store_bytes(reference)
 
 
+@pytest.mark.slow
 def test_resume_after_sigkill_equals_an_uninterrupted_run(tmp_path, reference):
     out = tmp_path / "q.zarr"
     cmd = [sys.executable, "-m", "pilot.cli", "collect", "--episodes", "3", "--out", str(out),
@@ -123,6 +125,7 @@ def test_worker_count_does_not_change_the_store(tmp_path, reference):
 
 
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
+@pytest.mark.slow
 def test_ray_executor_equals_the_process_pool(tmp_path, reference):
     import ray
     out = tmp_path / "q.zarr"

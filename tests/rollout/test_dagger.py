@@ -86,6 +86,7 @@ def test_a_round_flies_labels_appends_and_retrains(small_store, student, tmp_pat
     assert after == before
 
 
+@pytest.mark.slow
 def test_a_killed_round_resumes_to_the_store_of_an_uninterrupted_one(
         small_store, student, tmp_path, monkeypatch):
     whole = dagger(config(small_store, student, tmp_path / "whole", workers=2))

@@ -11,6 +11,8 @@ from pilot.baselines.navrl.network import load_network
 from pilot.errors import ConfigError
 from pilot.rollout.train_rl import RLConfig, train_rl
 
+pytestmark = pytest.mark.slow  # see pyproject: the slow tier
+
 
 def toy(out, total_steps: int) -> RLConfig:
     return RLConfig(out=str(out), total_steps=total_steps, envs=2, n_steps=64, batch_size=64,

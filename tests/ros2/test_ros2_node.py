@@ -261,6 +261,7 @@ def test_the_fast_image_reader_equals_cyclonedds_generic_one(frame, encoding, sh
                            generic.is_bigendian, generic.step)
 
 
+@pytest.mark.slow
 def test_the_node_answers_a_ros2_publisher_and_stops_on_ctrl_c(bag):
     """``pilot ros2`` in its own process: a participant here publishes a flight's goal,
     odometry and depth; the node's control points come back; SIGINT ends it with 130."""

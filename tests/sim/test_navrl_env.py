@@ -61,6 +61,7 @@ def test_the_side_walls_are_in_the_training_rays():
     assert d.max() <= nav.RAY_RANGE_M
 
 
+@pytest.mark.slow
 def test_the_goal_is_not_terminal_in_training_but_is_under_the_harness_rules():
     seed = clear_line_seed()
     env = NavRLEnv("sparse")

@@ -21,6 +21,7 @@ def sparse_logs():
             for seed in (1000, 1001, 1002)]
 
 
+@pytest.mark.slow
 def test_it_flies_sparse(sparse_logs):
     assert [log.outcome for log in sparse_logs] == ["success"] * 3
     for log in sparse_logs:

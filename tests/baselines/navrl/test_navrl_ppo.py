@@ -70,6 +70,7 @@ def trained():
     return model, before
 
 
+@pytest.mark.slow
 def test_ppo_improves_the_return_of_a_toy_task(trained):
     model, before = trained
     after = mean_reward(model)
