@@ -163,8 +163,9 @@ def test_a_box_the_limits_cannot_keep_brakes_within_them_and_is_counted():
     assert plan.position(times)[:, 2].min() > 0.7 - 0.5
 
 
-#: the generalist shipped until 2026-12-22 (results/candidates/README.md)
-PREVIOUS = str(Path(__file__).resolve().parents[2] / "results" / "candidates" /
+#: the generalist shipped until 2026-12-22, kept with its weights by the lab
+#: (lab/candidates/README.md): a student that leaves the Cube arena through its floor
+PREVIOUS = str(Path(__file__).resolve().parents[2] / "lab" / "candidates" /
                "pilot-varied-r2" / "pilot-quadrotor-cpu.onnx")
 
 
