@@ -103,31 +103,7 @@ def test_product_pages_render_from_the_products_files(path):
         assert not [f for f in read if f.startswith("lab")], (name, read)
 
 
-@pytest.mark.parametrize("path", [p for p in PRODUCT if p.parent.name == "docs"
-                                  and p.name not in NOT_OURS], ids=_name)
-def test_docs_pages_are_short(path):
-    assert len(path.read_bytes()) <= 15_000, f"{_name(path)}: over 15 KB"
-
-
-def test_readme_is_short():
-    assert len((ROOT / "README.md").read_bytes()) <= 10_000
-
-
-CITES = re.compile(r"DESIGN §|shared/|\bissues? \d+|\bissue-\d+|\b(first|second|third) wave",
-                   re.I)
-
-
-def _our_text_files() -> list[Path]:
-    return [p for p in (*DOCS, *sorted((ROOT / "lab").glob("**/*.yaml")))
-            if p.name not in NOT_OURS]
-
-
-@pytest.mark.parametrize("path", _our_text_files(), ids=_name)
-def test_no_citation_of_what_is_not_in_the_repository(path):
-    """Design sections are cited as docs/design.md, not by another document's numbering;
-    nothing cites an issue tracker or a plan outside the repository."""
-    bad = [n for n, line in enumerate(path.read_text().splitlines(), 1) if CITES.search(line)]
-    assert not bad, f"{_name(path)}: lines {bad[:5]}"
+# page sizes and citations: tests/test_repository.py (over every tracked file)
 
 
 def test_check_command_agrees():
