@@ -33,7 +33,8 @@ The equality-constrained least-squares solution is exact and closed-form (one ma
 product); when it already meets the polytopes it is the projection. Otherwise OSQP solves
 the QP (its pattern set up once per episode, warm-started from that solution). A step OSQP
 does not solve keeps the network's plan and is flagged (``info["fallback"]``), so the episode
-log counts it. README / docs/student.md give what it costs and buys (SR, CT, the share of
+log counts it. docs/results.md (the shipped runs) and lab/limits-projection/ (the experiment
+that made it the default) give what it costs and buys (SR, CT, the share of
 flight time above the limits).
 """
 
