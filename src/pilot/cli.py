@@ -261,7 +261,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from pilot.policy.config import TrainConfig
     from pilot.policy.train import train
 
-    config = TrainConfig.load(args.config, dataset=args.dataset, out=args.out,
+    config = TrainConfig.load(args.config, sets=args.set, dataset=args.dataset, out=args.out,
                               epochs=args.epochs)
     try:
         result = train(config, resume=args.resume, progress=not args.no_progress)
@@ -296,7 +296,7 @@ def _cmd_dagger(args: argparse.Namespace) -> int:
     require_torch("pilot dagger")
     from pilot.rollout.dagger import DaggerConfig, dagger
 
-    config = DaggerConfig.load(args.config, out=args.out, rounds=args.rounds,
+    config = DaggerConfig.load(args.config, sets=args.set, out=args.out, rounds=args.rounds,
                                workers=args.workers, executor=args.executor,
                                ray_address=args.ray_address,
                                progress=False if args.no_progress else None)
@@ -356,6 +356,14 @@ class Subcommands(argparse._SubParsersAction):
         if "help" in kwargs:
             kwargs.setdefault("description", kwargs["help"])
         return super().add_parser(name, **kwargs)
+
+
+def _add_set(parser: argparse.ArgumentParser, example: str) -> None:
+    """``--set NAME=VALUE`` (repeatable): any field of the command's config, dotted for a
+    nested one, coerced by the field's type (:func:`pilot.validation.apply_sets`)."""
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help=f"set a config field (repeatable; dotted for a nested one), "
+                        f"e.g. {example}")
 
 
 class Parser(argparse.ArgumentParser):
@@ -482,6 +490,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--dataset", help="override the config's dataset")
     tr.add_argument("--out", help="override the config's run directory")
     tr.add_argument("--epochs", type=int, help="override the config's epochs")
+    _add_set(tr, "policy.encoder_width=32")
     tr.add_argument("--resume", action="store_true", help="continue an interrupted run")
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=_cmd_train)
@@ -512,6 +521,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "(default: the config's)")
     da.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
     da.add_argument("--no-progress", action="store_true", help="no progress bars")
+    _add_set(da, "beta=0.25")
     da.set_defaults(func=_cmd_dagger)
 
     de = sub.add_parser("demo", help="the shipped student beside the expert, with a figure")

@@ -1,7 +1,9 @@
 """Input checks shared by every layer: one clear :class:`~pilot.errors.ConfigError` each.
 
 :func:`coerce_options` turns ``KEY=VALUE`` options (strings from the command line, or typed
-values from Python) into the fields of an options dataclass, by each field's type.
+values from Python) into the fields of an options dataclass, by each field's type;
+:func:`apply_sets` sets dotted ``NAME=VALUE`` overrides (``pilot train --set``) in a config's
+fields by the same rules.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import math
 import reprlib
 import types
 import typing
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -144,6 +147,8 @@ def _describe(hint: Any) -> str:
         return " or ".join("none" if a is type(None) else _describe(a) for a in args)
     if typing.get_origin(hint) is tuple:
         return f"a list of {len(args)} numbers" if args[-1] is not Ellipsis else "a list"
+    if typing.get_origin(hint) is list:
+        return f"a list of ({_describe(args[0])})" if args else "a list"
     return _TYPE_NAMES.get(hint, getattr(hint, "__name__", str(hint)))
 
 
@@ -154,23 +159,30 @@ def _coerce(value: Any, hint: Any) -> Any:
         if value is None or (isinstance(value, str) and value.lower() in ("none", "null")):
             if type(None) in args:
                 return None
-        for arg in (a for a in args if a is not type(None)):
+        listed = isinstance(value, str) and value.strip().startswith("[")
+        # a string that reads as a list ("[a, b]") tries the union's list types first
+        for arg in sorted((a for a in args if a is not type(None)),
+                          key=lambda a: not (listed and typing.get_origin(a) in (list, tuple))):
             try:
                 return _coerce(value, arg)
             except (TypeError, ValueError):
                 continue
         raise ValueError(value)
-    if origin is tuple:
+    if origin in (tuple, list):
         if isinstance(value, str):
-            import json
+            import yaml
 
-            value = json.loads(value) if value.strip().startswith("[") else value.split(",")
+            value = (yaml.safe_load(value) if value.strip().startswith("[")
+                     else value.split(","))
         if not isinstance(value, (list, tuple)):
             raise TypeError(value)
+        if origin is list:
+            args = (args[0], Ellipsis) if args else (Any, Ellipsis)
         items = args if args[-1] is not Ellipsis else (args[0],) * len(value)
         if len(items) != len(value):
             raise ValueError(value)
-        return tuple(_coerce(v, a) for v, a in zip(value, items, strict=True))
+        coerced = [_coerce(v, a) for v, a in zip(value, items, strict=True)]
+        return coerced if origin is list else tuple(coerced)
     if hint is bool:
         if isinstance(value, (bool, np.bool_)):
             return bool(value)
@@ -227,3 +239,93 @@ def make_options(options_type: type, options: dict[str, Any], what: str) -> Any:
     """The dataclass ``options_type`` built from :func:`coerce_options` (its own checks run
     in ``__post_init__``)."""
     return options_type(**coerce_options(options_type, options, what))
+
+
+def parse_sets(pairs: Sequence[str]) -> list[tuple[list[str], str]]:
+    """``--set NAME=VALUE`` pairs → (the dotted name's parts, the value as given); a pair
+    without ``=`` or a name, or a name given twice, is a ConfigError."""
+    parsed, seen = [], set()
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        name = name.strip()
+        parts = name.split(".")
+        if not sep or not all(parts):
+            raise ConfigError(f"--set expects NAME=VALUE (NAME dotted, e.g. "
+                              f"policy.encoder_width=32), got {pair!r}")
+        if name in seen:
+            raise ConfigError(f"--set {name} is given twice")
+        seen.add(name)
+        parsed.append((parts, value))
+    return parsed
+
+
+def _nested_type(hint: Any) -> Any:
+    """What a dotted name can descend into through a field of type ``hint``: a dataclass,
+    ``("list", dataclass)`` for a list of them, ``dict`` for a mapping; else None."""
+    for arg in typing.get_args(hint) or (hint,):
+        if dataclasses.is_dataclass(arg):
+            return arg
+        inner = typing.get_args(arg)
+        if typing.get_origin(arg) is list and inner and dataclasses.is_dataclass(inner[0]):
+            return ("list", inner[0])
+        if typing.get_origin(arg) is dict or arg is dict:
+            return dict
+    return None
+
+
+def _as_fields(value: Any) -> Any:
+    """A nested config value as a mutable mapping of its fields (a dataclass instance), or
+    as it is."""
+    if dataclasses.is_dataclass(value):
+        return {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
+    return dict(value) if isinstance(value, dict) else value
+
+
+def apply_sets(config_type: type, data: dict[str, Any], pairs: Sequence[str],
+               what: str) -> dict[str, Any]:
+    """A copy of ``data`` (the fields of the dataclass ``config_type`` as a config file holds
+    them) with each ``NAME=VALUE`` of ``pairs`` set, coerced by the field's type as
+    :func:`coerce_options` does (bool, int, float, str, ``none`` where optional, lists as
+    ``[a, b]``). A dotted name descends into a nested dataclass field
+    (``policy.encoder_width``), a list of them by index (``collect.0.episodes``) or a
+    mapping (``episode.vehicle.mode``; the value read as YAML). Ranges are the config's own
+    checks, run when it is built.
+
+    Raises:
+        ConfigError: a malformed pair, an unknown name (the message lists the known ones at
+            that level) or a value of the wrong type; each names ``what`` and the name.
+    """
+    import copy
+
+    import yaml
+
+    out = copy.deepcopy(data)
+    for parts, raw in parse_sets(pairs):
+        target, kind, i = out, config_type, 0
+        while True:
+            part, name = parts[i], ".".join(parts[:i + 1])
+            hints = typing.get_type_hints(kind) if kind is not dict else None
+            if hints is not None and part not in hints:
+                raise ConfigError(f"{what} has no field {name!r}; it takes: "
+                                  f"{', '.join(hints)}")
+            if i == len(parts) - 1:
+                try:
+                    target[part] = _coerce(raw, hints[part]) if hints else yaml.safe_load(raw)
+                except (TypeError, ValueError, OverflowError, yaml.YAMLError):
+                    wants = _describe(hints[part]) if hints else "a YAML value"
+                    raise ConfigError(f"{what}: --set {name} wants {wants}, got "
+                                      f"{reprlib.repr(raw)}") from None
+                break
+            nested = _nested_type(hints[part]) if hints else dict
+            if nested is None:
+                raise ConfigError(f"{what}: {name} has no fields; give --set {name}=VALUE")
+            child = target[part] = _as_fields(target.get(part) or {})
+            if isinstance(nested, tuple):  # a list of dataclasses: an index, then a field
+                index = parts[i + 1]
+                if not (index.isdigit() and int(index) < len(child) and i + 2 < len(parts)):
+                    raise ConfigError(f"{what}: --set {name}.INDEX.FIELD=VALUE takes an "
+                                      f"index below {len(child)}, got {'.'.join(parts)!r}")
+                child = child[int(index)] = _as_fields(child[int(index)])
+                nested, i = nested[1], i + 1
+            target, kind, i = child, nested, i + 1
+    return out

@@ -6,6 +6,7 @@ from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from pilot.errors import ConfigError
+from pilot.geometry.plan import DEFAULT_PLAN
 from pilot.validation import check_choice
 
 OBSTACLE_POINT_MODES = ("nearest", "all")
@@ -36,7 +37,8 @@ class MPCExpertConfig:
             violate are left out of the QP, which does not change its solution — see
             ``MPCExpert._can_bind``).
         nearest_k: K of the ``nearest`` mode.
-        horizon_samples: H, sample times every horizon / H s.
+        horizon_samples: H, sample times every horizon / H s (the plan's,
+            :class:`~pilot.geometry.plan.PlanSpec`; the episode sets M, m and T_s).
         polytope_directions: N, facets around the vertical of the inner polyhedral
             approximation of the norm balls (an N-gon in 2-D, an N-gon prism in 3-D).
         vertical_fraction: the 3-D prism's half-height as a fraction of the bound (so the
@@ -98,7 +100,7 @@ class MPCExpertConfig:
     point_spacing_m: float | None = None
     obstacle_points: str = "nearest"
     nearest_k: int = 10
-    horizon_samples: int = 15
+    horizon_samples: int = DEFAULT_PLAN.horizon_samples
     polytope_directions: int = 8
     vertical_fraction: float = 0.35
     guide: str = "astar"

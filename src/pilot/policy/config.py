@@ -26,12 +26,21 @@ layout (the dataclass defaults).
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field, fields
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
 from pilot.errors import ConfigError
-from pilot.validation import check_choice, check_counts, field_number, read_config
+from pilot.geometry.plan import DEFAULT_PLAN, PlanSpec
+from pilot.validation import (
+    apply_sets,
+    check_choice,
+    check_counts,
+    coerce_options,
+    field_number,
+    read_config,
+)
 
 #: where ``pilot train`` runs (``TrainConfig.device``)
 DEVICES = ("auto", "cpu", "cuda")
@@ -57,6 +66,7 @@ PRESETS: dict[str, dict[str, Any]] = {
             "tcn_channels": 64},
 }
 TARGETS = ("control_points", "acceleration")
+TEMPORAL = ("tcn", "none")
 #: fields of experiments that were removed from the package (lab/narrow-gap/code/README.md),
 #: with the value that leaves the network as it is without them: a stored config (a
 #: checkpoint's, a run's) that carries one at this value loads; any other value is refused
@@ -76,7 +86,6 @@ def drop_retired(part: str, d: dict[str, Any], where: str) -> dict[str, Any]:
             raise ConfigError(f"{where}: {name}={d[name]!r} is a removed experiment "
                               f"(lab/narrow-gap/code); this pilot builds {name}={neutral!r} only")
     return out
-TEMPORAL = ("tcn", "none")
 
 
 @dataclass(frozen=True)
@@ -103,6 +112,8 @@ class PolicyConfig:
         segments, degree, segment_duration_s: the plan's Bézier shape (M, m, T_s).
         plan_dim: n.
         horizon_samples: H (the acceleration target's length; Δt = T_h / H).
+            M, m, T_s and H are the plan's :class:`~pilot.geometry.plan.PlanSpec`
+            (``plan``), whose defaults and checks they take.
     """
 
     variant: str = "pilot"
@@ -121,11 +132,11 @@ class PolicyConfig:
     tcn_channels: int = 128
     tcn_kernel: int = 3
     mlp_hidden: int = 256
-    segments: int = 3
-    degree: int = 5
-    segment_duration_s: float = 0.5
+    segments: int = DEFAULT_PLAN.segments
+    degree: int = DEFAULT_PLAN.degree
+    segment_duration_s: float = DEFAULT_PLAN.segment_duration_s
     plan_dim: int = 3
-    horizon_samples: int = 15
+    horizon_samples: int = DEFAULT_PLAN.horizon_samples
 
     def __post_init__(self) -> None:
         check_choice(self.variant, VARIANTS, "variant")
@@ -139,6 +150,10 @@ class PolicyConfig:
                                   f"got {value!r}")
             if f.type == "float" and not (isinstance(value, (int, float)) and value > 0):
                 raise ConfigError(f"PolicyConfig.{f.name} must be > 0, got {value!r}")
+        try:
+            self.plan  # noqa: B018 (checks M, m, T_s and H)
+        except ValueError as err:
+            raise ConfigError(f"PolicyConfig.{err}") from None
         if self.encoder_output_stride not in (16, 32):
             raise ConfigError(f"PolicyConfig.encoder_output_stride must be 16 or 32, got "
                               f"{self.encoder_output_stride!r}")
@@ -155,6 +170,11 @@ class PolicyConfig:
         check_choice(preset, PRESETS, "preset")
         return cls(**{"variant": variant, **VARIANTS[variant], **PRESETS[preset],
                       **overrides})
+
+    @property
+    def plan(self) -> PlanSpec:
+        """The plan's shape (M, m, T_s, H)."""
+        return PlanSpec.of(self)
 
     @property
     def output_shape(self) -> tuple[int, ...]:
@@ -175,16 +195,62 @@ class PolicyConfig:
         return cls(**d)
 
 
+def _policy_overrides_post_init(self) -> None:
+    """Each entry given coerced to its field's type (one ConfigError naming it)."""
+    given = {f.name: getattr(self, f.name) for f in fields(self)
+             if getattr(self, f.name) is not None}
+    for name, value in coerce_options(PolicyConfig, given, "policy").items():
+        object.__setattr__(self, name, value)
+
+
+def _policy_overrides_to_dict(self) -> dict[str, Any]:
+    """The entries given (None ones left out): the ``policy`` mapping of a config file."""
+    return {f.name: getattr(self, f.name) for f in fields(self)
+            if getattr(self, f.name) is not None}
+
+
+#: ``TrainConfig.policy``: every :class:`PolicyConfig` field, optional; None (the default)
+#: means "what the variant, the preset and the data's platform set" (``policy_config``)
+PolicyOverrides = make_dataclass(
+    "PolicyOverrides",
+    [(f.name, f"{f.type} | None", field(default=None)) for f in fields(PolicyConfig)],
+    frozen=True,
+    namespace={"__module__": __name__, "__post_init__": _policy_overrides_post_init,
+               "to_dict": _policy_overrides_to_dict,
+               "__doc__": "The policy entries of a training config: every PolicyConfig "
+                          "field, optional (None: the variant, preset or platform default)."})
+
+
 @dataclass(frozen=True)
 class LossWeights:
     """λ of the constraint terms (paper eq. 21): lower and upper dynamic bounds, C²
-    continuity, obstacle clearance. The paper gives no values; ours come from a short sweep
-    (README): 1.0 on the bound and continuity terms cost imitation accuracy, 0.1 did not."""
+    continuity, obstacle clearance; each a finite number ≥ 0. The paper gives no values;
+    ours come from a short sweep (README): 1.0 on the bound and continuity terms cost
+    imitation accuracy, 0.1 did not."""
 
     lower: float = 0.1
     upper: float = 0.1
     continuity: float = 0.1
     obstacle: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if field_number(value, f"loss.{name}") < 0:
+                raise ConfigError(f"loss.{name} must be ≥ 0, got {value!r}")
+
+
+def _typed(value: Any, kind: type, what: str) -> Any:
+    """A nested config given as a mapping (a config file, an old run) → ``kind``; unknown
+    names are one ConfigError listing the known ones."""
+    if isinstance(value, kind):
+        return value
+    if not isinstance(value, dict):
+        raise ConfigError(f"{what} must be a mapping of fields, got {value!r}")
+    known = [f.name for f in fields(kind)]
+    unknown = sorted(set(value) - set(known))
+    if unknown:
+        raise ConfigError(f"{what} has no option {unknown[0]!r}; it takes: {', '.join(known)}")
+    return kind(**value)  # each checks its values
 
 
 @dataclass(frozen=True)
@@ -199,13 +265,13 @@ class TrainConfig:
             rounds do); None: from scratch.
         out: the run directory (checkpoints, TensorBoard events, config).
         preset: ``cpu`` or ``paper`` (the encoder); ``policy`` entries override it.
-        policy: :class:`PolicyConfig` fields.
+        policy: :class:`PolicyOverrides` (a mapping in a file: ``{variant: pilot-s}``).
         epochs, batch_size (samples), window (consecutive steps per sequence: frames they
         share are encoded once), learning_rate: Adam (paper Table II: 1e-4, 64).
         validation_fraction: share of each store's episodes held out (its last ones).
         success_only: train on successful episodes only; a list: one flag per store.
         seed: initialisation, shuffling.
-        loss: :class:`LossWeights` fields.
+        loss: :class:`LossWeights` (a mapping in a file; missing weights: the defaults).
         threads: torch intra-op threads (0: torch's default).
         bf16: bfloat16 autocast for the encoder (on CUDA; on CPUs with AMX/AVX-512 BF16).
         device: ``auto`` (CUDA when torch sees it, else the CPU), ``cpu`` or ``cuda``.
@@ -215,15 +281,18 @@ class TrainConfig:
             (:func:`pilot.data.dataset.mirror`; an epoch then holds twice the windows),
             so that no preference for one side is in the data (docs/student.md).
 
-    Under ``torchrun --nproc_per_node N`` the run is data-parallel
-    (:mod:`pilot.policy.distributed`): ``batch_size`` stays the global batch.
+    Relative paths (``dataset``, ``out``, ``init``) are relative to the working directory
+    (``pilot make`` runs its stages in its output root). ``policy`` and ``loss`` may be
+    given as mappings; they are built (and checked) on creation. Under ``torchrun
+    --nproc_per_node N`` the run is data-parallel (:mod:`pilot.policy.distributed`):
+    ``batch_size`` stays the global batch.
     """
 
     dataset: str | list[str] = "data/quadrotor.zarr"
     out: str = "runs/pilot"
     init: str | None = None
     preset: str = "cpu"
-    policy: dict[str, Any] = field(default_factory=lambda: {"variant": "pilot"})
+    policy: PolicyOverrides = field(default_factory=lambda: PolicyOverrides(variant="pilot"))
     epochs: int = 10
     batch_size: int = 64
     window: int = 8
@@ -232,7 +301,7 @@ class TrainConfig:
     validation_fraction: float = 0.1
     success_only: bool | list[bool] = True
     seed: int = 0
-    loss: dict[str, float] = field(default_factory=dict)
+    loss: LossWeights = field(default_factory=LossWeights)
     threads: int = 0
     bf16: bool = False
     device: str = "auto"
@@ -240,6 +309,8 @@ class TrainConfig:
     mirror: bool = False
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "policy", _typed(self.policy, PolicyOverrides, "policy"))
+        object.__setattr__(self, "loss", _typed(self.loss, LossWeights, "loss"))
         datasets = [self.dataset] if isinstance(self.dataset, str) else self.dataset
         if not (isinstance(datasets, list) and datasets
                 and all(isinstance(d, str) and d for d in datasets)):
@@ -255,11 +326,10 @@ class TrainConfig:
         check_choice(self.preset, PRESETS, "preset")
         check_choice(self.lr_schedule, ("constant", "cosine"), "lr_schedule")
         check_choice(self.device, DEVICES, "device")
-        if not isinstance(self.mirror, bool):
-            raise ConfigError(f"mirror must be true or false, got {self.mirror!r}")
-        if isinstance(self.workers, bool) or not isinstance(self.workers, int) \
-                or self.workers < 0:
-            raise ConfigError(f"workers must be an integer ≥ 0, got {self.workers!r}")
+        for name in ("mirror", "bf16"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{name} must be true or false, got {getattr(self, name)!r}")
+        check_counts(self, ("workers", "threads", "seed"), minimum=0)
         check_counts(self, ("epochs", "batch_size", "window"))
         if self.batch_size % self.window:
             raise ConfigError(f"batch_size ({self.batch_size}) must be a multiple of window "
@@ -267,30 +337,48 @@ class TrainConfig:
         if not 0 <= field_number(self.validation_fraction, "validation_fraction") < 1:
             raise ConfigError("validation_fraction must be in [0, 1)")
         field_number(self.learning_rate, "learning_rate", positive=True)
-        weights = LossWeights(**self.loss)  # unknown names raise TypeError → re-raised by load
-        for name, value in asdict(weights).items():
-            if field_number(value, f"loss.{name}") < 0:
-                raise ConfigError(f"loss.{name} must be ≥ 0, got {value!r}")
+        self.policy_config(self.policy.platform or "quadrotor")  # the policy's own checks
 
     def policy_config(self, platform: str = "quadrotor") -> PolicyConfig:
         """The policy for data of ``platform`` (its :data:`PLATFORM_POLICY`, then
         ``policy``'s entries)."""
         check_choice(platform, PLATFORM_POLICY, "platform")
-        options = {"platform": platform, **PLATFORM_POLICY[platform], **self.policy}
+        options = {"platform": platform, **PLATFORM_POLICY[platform], **self.policy.to_dict()}
         variant = options.pop("variant", "pilot")
         return PolicyConfig.from_variant(variant, self.preset, **options)
 
     def loss_weights(self) -> LossWeights:
-        return LossWeights(**self.loss)
+        return self.loss
 
     def to_dict(self) -> dict[str, Any]:
-        return json.loads(json.dumps(asdict(self)))
+        """Plain JSON data in a config file's shape (``policy``: the entries given)."""
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["policy"], d["loss"] = self.policy.to_dict(), asdict(self.loss)
+        return json.loads(json.dumps(d))
 
     @classmethod
-    def load(cls, path: str | Path, **overrides) -> TrainConfig:
-        """Read a YAML (or JSON) training config; ``overrides`` replace its fields."""
-        data = read_config(path, "training config", {f.name for f in fields(cls)}, overrides)
+    def from_dict(cls, d: dict[str, Any], where: str = "training config") -> TrainConfig:
+        """A config from its fields as a file or an earlier run's ``config.json`` holds
+        them (a removed experiment's field at its neutral value is dropped, :data:`RETIRED`;
+        the loss weight ``opening`` of the removed opening head too)."""
+        d = drop_retired("train", d, where)
+        if isinstance(d.get("policy"), dict):
+            d["policy"] = drop_retired("policy", d["policy"], where)
+        if isinstance(d.get("loss"), dict):
+            d["loss"] = {k: v for k, v in d["loss"].items() if k != "opening"}
+        unknown = sorted(set(d) - {f.name for f in fields(cls)})
+        if unknown:
+            raise ConfigError(f"{where}: unknown field(s) {unknown}")
         try:
-            return cls(**data)
-        except TypeError as err:
-            raise ConfigError(f"{path}: {err}") from None
+            return cls(**d)
+        except ConfigError as err:
+            raise ConfigError(f"{where}: {err}") from None
+
+    @classmethod
+    def load(cls, path: str | Path, sets: Sequence[str] = (), **overrides) -> TrainConfig:
+        """Read a YAML (or JSON) training config; ``overrides`` (not None) replace its
+        fields, then ``sets`` (``NAME=VALUE``, dotted: ``policy.encoder_width=32``) set
+        fields by type (:func:`pilot.validation.apply_sets`)."""
+        data = read_config(path, "training config", {f.name for f in fields(cls)}, overrides)
+        data = apply_sets(cls, data, sets, "training config")
+        return cls.from_dict(data, str(path))

@@ -140,12 +140,15 @@ def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
 def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
     """Refuse to resume with other settings; ``epochs`` may grow (train longer) under a
     constant learning rate (a cosine schedule spans the epochs: changing them changes it).
-    A field added to the configs after the run was saved reads as its default."""
-    saved = json.loads((out / "config.json").read_text())
+    A field added to the configs after the run was saved reads as its default; the saved
+    training config is read as :meth:`TrainConfig.from_dict` reads an old one (the loss
+    weights written out, a removed experiment's neutral fields dropped)."""
+    path = out / "config.json"
+    saved = json.loads(path.read_text())
     for part, cls in (("train", TrainConfig), ("policy", PolicyConfig)):
         later = {f.name: f.default for f in fields(cls) if f.default is not MISSING}
-        kept = drop_retired(part, saved.get(part, {}), str(out / "config.json"))
-        saved[part] = {**later, **kept}  # a field added since: its default
+        saved[part] = {**later, **drop_retired(part, saved.get(part, {}), str(path))}
+    saved["train"] = TrainConfig.from_dict(saved["train"], str(path)).to_dict()
     free = RESUME_FREE + (() if resolved["train"]["lr_schedule"] == "cosine" else ("epochs",))
     ignore = lambda d: {**d, "train": {k: v for k, v in d["train"].items()  # noqa: E731
                                        if k not in free}}

@@ -42,8 +42,9 @@ import hashlib
 import json
 import math
 import time
+from collections.abc import Sequence
 from contextlib import closing
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -53,10 +54,11 @@ from pilot.data.schema import OUTCOMES, Demonstration
 from pilot.data.store import DemoStore
 from pilot.errors import ConfigError
 from pilot.parallel import EXECUTORS, map_unordered
+from pilot.policy.config import TrainConfig
 from pilot.rollout.collect import cached_planner, in_order, settings_content
 from pilot.rollout.record import StepRecorder, timed_plan
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
-from pilot.validation import check_choice, check_counts, read_config
+from pilot.validation import apply_sets, check_choice, check_counts, coerce_options, read_config
 from pilot.world import PLATFORMS, make_arena
 
 # settings that do not change the store or the rounds' students
@@ -71,8 +73,10 @@ class DaggerConfig:
     Attributes:
         data: the expert's demonstration stores (``pilot collect``), round 0 of the aggregate.
         init: round 0's student, a ``.safetensors`` checkpoint trained on ``data``.
-        train: the training config (YAML) whose hyper-parameters every round uses; its
-            ``dataset``, ``out`` and ``init`` are set per round, its ``epochs`` by ``epochs``.
+        train: the training config whose hyper-parameters every round uses: a YAML file, or
+            the config itself (a :class:`~pilot.policy.config.TrainConfig` or its mapping,
+            as a ``pilot make`` recipe gives it); its ``dataset``, ``out`` and ``init`` are
+            set per round, its ``epochs`` by ``epochs``.
         out: the run directory.
         platform, arena: the training scenes flown (``varied``: the varied family).
         rounds: R, rounds to run (a larger value extends a finished run).
@@ -94,7 +98,7 @@ class DaggerConfig:
 
     data: list[str]
     init: str
-    train: str
+    train: str | TrainConfig
     out: str = "runs/dagger"
     platform: str = "quadrotor"
     arena: str = "varied"
@@ -126,9 +130,14 @@ class DaggerConfig:
         if not (isinstance(self.data, list) and self.data
                 and all(isinstance(d, str) and d for d in self.data)):
             raise ConfigError(f"data must be a list of store paths, got {self.data!r}")
+        if isinstance(self.train, dict):
+            object.__setattr__(self, "train", TrainConfig.from_dict(self.train, "train"))
+        if isinstance(self.episode, dict):
+            object.__setattr__(self, "episode", EpisodeConfig(**coerce_options(
+                EpisodeConfig, self.episode, "episode")))
         for name in ("init", "train"):
             value = getattr(self, name)
-            if not (isinstance(value, str) and value):
+            if not (isinstance(value, str) and value) and not isinstance(value, TrainConfig):
                 raise ConfigError(f"{name} must be a path, got {value!r}")
         check_counts(self, ("rounds", "episodes", "epochs", "slots", "workers"))
         check_counts(self, ("seed", "eval_seed", "eval_episodes"), minimum=0)
@@ -141,6 +150,10 @@ class DaggerConfig:
         typed_options(self)
         make_arena(self.platform, self.arena, self.seed)
 
+    def train_config(self) -> TrainConfig:
+        """The training config every round starts from (``train``, read)."""
+        return self.train if isinstance(self.train, TrainConfig) else TrainConfig.load(self.train)
+
     def beta_of(self, round_: int) -> float:
         """β_r, the expert's share of the steps flown in round ``round_`` (1-based)."""
         return float(self.beta) ** round_
@@ -149,11 +162,10 @@ class DaggerConfig:
         """What the store records and a resumed run must match: the settings, the training
         config's content (less what each round sets), the init checkpoint's sha256 and the
         data stores' committed episode and step counts."""
-        from pilot.policy.config import TrainConfig
         from pilot.validation import fingerprint
 
         out = fingerprint(self, RUN_ONLY)
-        train = TrainConfig.load(self.train).to_dict()
+        train = self.train_config().to_dict()
         for key in ("dataset", "out", "init", "epochs", "learning_rate"):  # set per round
             train.pop(key)
         out["train_config"] = train
@@ -163,15 +175,21 @@ class DaggerConfig:
         return out
 
     @classmethod
-    def load(cls, path: str | Path, **overrides) -> DaggerConfig:
-        """Read a YAML DAgger config; ``overrides`` (not None) replace its fields."""
+    def load(cls, path: str | Path, sets: Sequence[str] = (), **overrides) -> DaggerConfig:
+        """Read a YAML DAgger config; ``overrides`` (not None) replace its fields, then
+        ``sets`` (dotted ``NAME=VALUE``, :func:`pilot.validation.apply_sets`) set fields."""
         data = read_config(path, "DAgger config", set(cls.__dataclass_fields__), overrides)
-        if isinstance(data.get("episode"), dict):
-            data["episode"] = EpisodeConfig(**data["episode"])
+        return cls.from_dict(apply_sets(cls, data, sets, "DAgger config"), str(path))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], where: str = "DAgger config") -> DaggerConfig:
+        """A config from its fields as a file holds them; one ConfigError naming ``where``."""
         try:
             return cls(**data)
         except TypeError as err:
-            raise ConfigError(f"{path}: {err}") from None
+            raise ConfigError(f"{where}: {err}") from None
+        except ConfigError as err:
+            raise ConfigError(f"{where}: {err}") from None
 
 
 def _sha256(path: Path) -> str:
@@ -192,16 +210,14 @@ def _variant(config: DaggerConfig) -> str:
 def _train_config(config: DaggerConfig, round_: int):
     """The training config of round ``round_``: the aggregate, warm-started from the round
     before, the expert's stores filtered as the training config says, DAgger's not."""
-    from pilot.policy.config import TrainConfig
-
     out = Path(config.out)
     previous = config.init if round_ == 1 else str(
         out / f"round-{round_ - 1}" / "model.safetensors")
-    base = TrainConfig.load(config.train)
-    return TrainConfig.load(
-        config.train, epochs=config.epochs, learning_rate=config.learning_rate,
-        dataset=[*config.data, str(out / "dagger.zarr")], out=str(out / f"round-{round_}"),
-        init=previous, success_only=[base.success_only] * len(config.data) + [False])
+    base = config.train_config()
+    rate = {} if config.learning_rate is None else {"learning_rate": config.learning_rate}
+    return replace(base, epochs=config.epochs, dataset=[*config.data, str(out / "dagger.zarr")],
+                   out=str(out / f"round-{round_}"), init=previous,
+                   success_only=[base.success_only] * len(config.data) + [False], **rate)
 
 
 def dagger_episode(config: DaggerConfig, index: int, student: str, variant: str

@@ -25,6 +25,7 @@ import numpy as np
 from pilot.data.schema import OUTCOMES
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import BezierBasis, PiecewiseBezier
+from pilot.geometry.plan import DEFAULT_PLAN, PlanSpec
 from pilot.planners import planner_class
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 from pilot.sensors import DepthCamera
@@ -46,7 +47,8 @@ class EpisodeConfig:
         history: k, depth frames in the observation.
         depth_height, depth_width: network resolution of the camera (px).
         depth_noise: apply the seeded stereo noise model.
-        degree, segments, segment_duration_s: the plan's Bézier shape (m, M, T_s).
+        degree, segments, segment_duration_s: the plan's Bézier shape (m, M, T_s;
+            :class:`~pilot.geometry.plan.PlanSpec`, ``plan``).
         yaw_rate_max: the yaw rule's rate limit (rad/s).
         lookahead_s: how far ahead on the plan the yaw rule and L1 guidance aim (s).
         time_limit_factor: time limit = factor × straight-line distance / max speed.
@@ -59,9 +61,9 @@ class EpisodeConfig:
     depth_height: int = 64
     depth_width: int = 112
     depth_noise: bool = True
-    degree: int = 5
-    segments: int = 3
-    segment_duration_s: float = 0.5
+    degree: int = DEFAULT_PLAN.degree
+    segments: int = DEFAULT_PLAN.segments
+    segment_duration_s: float = DEFAULT_PLAN.segment_duration_s
     yaw_rate_max: float = 2.0
     lookahead_s: float = 1.0
     time_limit_factor: float = 2.5
@@ -69,13 +71,22 @@ class EpisodeConfig:
     vehicle: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        for name in ("planning_hz", "history", "depth_height", "depth_width", "segments"):
+        for name in ("planning_hz", "history", "depth_height", "depth_width"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise ConfigError(f"EpisodeConfig.{name} must be a positive integer, got {value!r}")
-        for name in ("segment_duration_s", "yaw_rate_max", "lookahead_s", "time_limit_factor"):
+        for name in ("yaw_rate_max", "lookahead_s", "time_limit_factor"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"EpisodeConfig.{name} must be > 0")
+        try:
+            self.plan  # noqa: B018 (checks the plan's fields)
+        except ValueError as err:
+            raise ConfigError(f"EpisodeConfig.{err}") from None
+
+    @property
+    def plan(self) -> PlanSpec:
+        """The plan's shape (M, m, T_s; H the default)."""
+        return PlanSpec.of(self)
 
 
 def constant_velocity_trajectory(basis: BezierBasis, position: np.ndarray,
@@ -104,8 +115,7 @@ class Episode:
         self.steps_per_plan = self.vehicle.rate_hz // cfg.planning_hz
         self.camera = DepthCamera.for_platform(platform, height=cfg.depth_height,
                                                width=cfg.depth_width)
-        self.basis = BezierBasis(cfg.degree, cfg.segments, cfg.segment_duration_s,
-                                 self.vehicle.plan_dim)
+        self.basis = cfg.plan.basis(self.vehicle.plan_dim)
         noise_seq, planner_seq = np.random.SeedSequence(self.seed).spawn(2)
         self._noise_rng = np.random.default_rng(noise_seq) if cfg.depth_noise else None
         self.planner_rng = np.random.default_rng(planner_seq)

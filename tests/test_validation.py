@@ -1,0 +1,60 @@
+"""apply_sets: the dotted NAME=VALUE overrides of pilot train / dagger / make."""
+
+from __future__ import annotations
+
+import pytest
+
+from pilot.cli import main
+from pilot.errors import ConfigError
+from pilot.policy.config import TrainConfig
+from pilot.validation import apply_sets, parse_sets
+
+
+def test_values_are_coerced_by_field_type():
+    data = apply_sets(TrainConfig, {"policy": {"variant": "pilot"}},
+                      ["policy.encoder_width=32", "seed=2", "learning_rate=5e-4", "bf16=true",
+                       "init=none", "dataset=[a.zarr, b.zarr]", "success_only=[true, false]",
+                       "loss.obstacle=0.5"], "training config")
+    assert data["policy"] == {"variant": "pilot", "encoder_width": 32}
+    assert (data["seed"], data["learning_rate"], data["bf16"], data["init"]) == (2, 5e-4, True,
+                                                                                 None)
+    assert data["dataset"] == ["a.zarr", "b.zarr"] and data["success_only"] == [True, False]
+    config = TrainConfig.from_dict(data)
+    assert config.policy.encoder_width == 32 and config.loss.obstacle == 0.5
+
+
+@pytest.mark.parametrize(("pair", "message"), [
+    ("policy.encoder_widht=3", "has no field 'policy.encoder_widht'; it takes: variant"),
+    ("sed=3", "has no field 'sed'"),
+    ("seed=three", "--set seed wants an integer, got 'three'"),
+    ("bf16=maybe", "--set bf16 wants a boolean"),
+    ("learning_rate=nan", "--set learning_rate wants a finite number"),
+    ("seed.x=1", "seed has no fields"),
+    ("seed", "expects NAME=VALUE"),
+])
+def test_a_bad_name_or_value_is_one_config_error(pair, message):
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        apply_sets(TrainConfig, {}, [pair], "training config")
+
+
+def test_a_name_given_twice_is_refused():
+    with pytest.raises(ConfigError, match="given twice"):
+        parse_sets(["seed=1", "seed=2"])
+
+
+def test_out_of_range_values_are_the_configs_own_checks():
+    for pair, message in (("epochs=0", "epochs must be a positive integer"),
+                          ("policy.encoder_output_stride=8", "must be 16 or 32"),
+                          ("loss.lower=-1", "loss.lower must be ≥ 0")):
+        with pytest.raises(ConfigError, match=message):
+            TrainConfig.from_dict(apply_sets(TrainConfig, {}, [pair], "training config"))
+
+
+def test_the_cli_reports_a_bad_set_in_one_line(tmp_path, capsys):
+    config = tmp_path / "t.yaml"
+    config.write_text("policy: {variant: pilot}\n")
+    assert main(["train", "--config", str(config), "--set", "policy.widht=3"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pilot: error: ") and len(err.strip().splitlines()) == 1
+    assert main(["train", "--config", str(config), "--set", "epochs=-1"]) == 2
+    assert "epochs must be a positive integer" in capsys.readouterr().err
