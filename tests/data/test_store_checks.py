@@ -420,6 +420,7 @@ def test_a_broken_group_metadata_under_the_store_is_reported(store, capsys):
                                            "metadata")
 
 
+@pytest.mark.slow
 def test_every_file_of_the_store_damaged_is_one_error_everywhere(small_store, tmp_path):
     """Each file of the store in turn deleted, cut in half or overwritten (in rotation): the
     check reports it (or the store will not open), the loader and a resume refuse it with

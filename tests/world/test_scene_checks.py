@@ -214,6 +214,7 @@ def big_scene(count: int) -> Arena:
                  [*base.obstacles, *poles])
 
 
+@pytest.mark.slow
 def test_an_8_5_mb_scene_is_refused_at_once(tmp_path):
     """45 000 primitives (8.5 MB, as in the issue: 150 s of silence before): one line in well
     under a second (measured 0.17 s), before a primitive is built."""
@@ -322,6 +323,7 @@ def test_cli_refuses_a_platform_mismatch_naming_the_file(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_cli_refuses_the_8_5_mb_scene_at_once(tmp_path, capsys):
     path = big_scene(45_000).save(tmp_path / "big.json")
     start = time.perf_counter()

@@ -29,6 +29,7 @@ def weights(tmp_path_factory):
     return out / "navrl.safetensors", export_onnx(network, out / "navrl.onnx")
 
 
+@pytest.mark.slow
 def test_a_seeded_flight_replays_and_counts_its_events(weights):
     _, onnx = weights
     arena = make_arena("quadrotor", "moderate", 1000)
@@ -101,7 +102,8 @@ def test_the_shipped_policy_flies_by_name_with_its_provenance():
     assert planner.policy.session is not None  # the shipped ONNX, on onnxruntime
     provenance = json.loads(files["json"].read_text())
     assert provenance["model"] == files["safetensors"].name
-    assert provenance["sha256"] and provenance["commands"][0].startswith("pilot train-rl")
+    assert provenance["sha256"] and provenance["commands"] == ["pilot make navrl"]
+    assert provenance["made_with"][0].startswith("pilot train-rl")
     assert provenance["kept"] in provenance["history"]
     assert files["safetensors"].stat().st_size < 2e6
     arena = make_arena("quadrotor", "sparse", 1000)
