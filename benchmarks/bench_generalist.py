@@ -1,37 +1,33 @@
-"""The wall time of each stage that makes the shipped generalist (issue target: collection,
-DAgger and training together within 2 hours of a 2-core machine).
+"""The wall time of each stage that makes the shipped generalist, ``pilot make pilot``
+(target: collection, training and DAgger together within 2 hours of a 2-core machine).
 
-``python benchmarks/bench_generalist.py`` runs the stages one after another, as a user
-would, each under ``/usr/bin/time -v`` with its output in ``logs/<stage>.time``, and writes
-their wall times (and peak memory) to ``benchmarks/results/bench_generalist.json``.
-``--record`` writes the JSON from the ``logs/<stage>.time`` files that such runs left, for
-stages that were run by hand with the same commands (the committed figures: see ``note``);
-a stage run in parts (resumed, or a DAgger run extended by more rounds) adds
-``logs/<stage>-2.time`` … and its wall times are summed.
+``python benchmarks/bench_generalist.py [--root DIR]`` runs ``pilot make pilot --out DIR
+--no-progress`` (default ``make/pilot`` in the repository) under ``/usr/bin/time -v``, with
+its output in ``DIR.log``, and writes ``benchmarks/results/bench_generalist.json``: each
+stage's wall time as the make's provenance (``DIR/pilot-quadrotor-cpu.json``) records it,
+the whole run's wall time and peak memory, and whether the made files are the shipped ones
+(the checkpoint's sha256; the ONNX graph's bytes with the metadata entry that names the
+checkpoint file left out, since the shipped export names the path it was exported from).
+``--record`` writes the JSON from a make that was run by hand into ``--root`` (a make that
+was interrupted and resumed sums its stages' times; the whole run's time is then absent).
+It takes over an hour: not part of any test.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import re
 import subprocess
 import time
 from pathlib import Path
 
 from common import machine, write_result
+from pilot.models import shipped_files
 
 ROOT = Path(__file__).resolve().parents[1]
-STAGES = (
-    ("collect", "pilot collect --platform quadrotor --arena varied --episodes 500 --seed 0 "
-                "--workers 2 --perturb 0.5 --out data/quadrotor-varied.zarr --no-progress"),
-    ("collect_walls", "pilot collect --platform quadrotor --arena varied-walls --episodes 500 "
-                      "--seed 0 --workers 2 --perturb 0.5 --out data/quadrotor-varied-walls.zarr "
-                      "--no-progress"),
-    ("train", "pilot train --config configs/pilot-varied-walldemos-seed2-cpu.yaml --no-progress"),
-    # the shipped student is round 1 of this run (docs/student.md)
-    ("dagger", "pilot dagger --config configs/dagger-varied-walldemos-seed2-cpu.yaml --rounds 1 "
-               "--workers 2 --no-progress"),
-)
+COMMAND = "pilot make pilot --no-progress --out {root}"
 
 
 def parse_time(path: Path) -> dict:
@@ -47,33 +43,65 @@ def parse_time(path: Path) -> dict:
     return {"wall_s": round(seconds, 1), "peak_rss_mib": round(int(rss.group(1)) / 1024)}
 
 
+def graph_sha256(path: Path) -> str:
+    """The ONNX file's sha256 without its ``checkpoint`` metadata entry (a path) and with
+    the removed experiments' fields at their neutral values left out of its policy config
+    (the shipped generalist's export records them; ``pilot.policy.config.RETIRED``)."""
+    import onnx
+
+    from pilot.policy.config import RETIRED
+
+    graph = onnx.load(str(path), load_external_data=False)
+    kept = [p for p in graph.metadata_props if p.key != "checkpoint"]
+    for entry in kept:
+        if entry.key == "policy_config":
+            config = json.loads(entry.value)
+            for name, neutral in RETIRED["policy"].items():
+                if config.get(name, neutral) == neutral:
+                    config.pop(name, None)
+            entry.value = json.dumps(config, sort_keys=True)
+    del graph.metadata_props[:]
+    graph.metadata_props.extend(kept)
+    return hashlib.sha256(graph.SerializeToString()).hexdigest()
+
+
+def compare(made: dict[str, Path], shipped: dict[str, Path]) -> dict:
+    sha = lambda p: hashlib.sha256(p.read_bytes()).hexdigest()  # noqa: E731
+    return {"safetensors_sha256": sha(made["safetensors"]),
+            "safetensors_equal_shipped": sha(made["safetensors"]) == sha(shipped["safetensors"]),
+            "onnx_sha256": sha(made["onnx"]),
+            "onnx_equal_shipped": sha(made["onnx"]) == sha(shipped["onnx"]),
+            "onnx_graph_equal_shipped": graph_sha256(made["onnx"]) == graph_sha256(
+                shipped["onnx"])}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--root", default=str(ROOT / "make" / "pilot"),
+                        help="the make's root (a fresh directory)")
     parser.add_argument("--record", action="store_true",
-                        help="read logs/<stage>.time instead of running the stages")
-    parser.add_argument("--note", default="", help="how the stages were run")
+                        help="read a finished make in --root instead of running it")
+    parser.add_argument("--note", default="", help="how the make was run")
     parser.add_argument("--out", default=str(ROOT / "benchmarks" / "results" /
                                              "bench_generalist.json"))
     args = parser.parse_args()
-    logs = ROOT / "logs"
-    logs.mkdir(exist_ok=True)
-    stages = []
-    for name, command in STAGES:
-        report = logs / f"{name}.time"
-        if not args.record:
-            with open(logs / f"{name}.out", "w") as out:
-                subprocess.run(["/usr/bin/time", "-v", "-o", str(report), *command.split()],
-                               cwd=ROOT, stdout=out, stderr=subprocess.STDOUT, check=True)
-        # a stage run in parts (interrupted and resumed, or extended): logs/<stage>-2.time …
-        parts = [parse_time(p) for p in [report, *sorted(logs.glob(f"{name}-*.time"))]]
-        stages.append({"stage": name, "command": command, "parts": len(parts),
-                       "wall_s": round(sum(p["wall_s"] for p in parts), 1),
-                       "peak_rss_mib": max(p["peak_rss_mib"] for p in parts)})
+    root = Path(args.root)
+    command = COMMAND.format(root=root)
+    run = None
+    if not args.record:
+        report = root.with_suffix(".time")
+        with open(root.with_suffix(".log"), "w") as log:
+            subprocess.run(["/usr/bin/time", "-v", "-o", str(report), *command.split()],
+                           cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, check=True)
+        run = parse_time(report)
+    shipped = shipped_files("pilot")
+    made = {suffix: root / path.name for suffix, path in shipped.items()}
+    provenance = json.loads(made["json"].read_text())
     write_result({"benchmark": "bench_generalist", "machine": machine(),
                   "written_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                  "note": args.note,
-                  "stages": stages,
-                  "total_wall_s": round(sum(s["wall_s"] for s in stages), 1)}, args.out)
+                  "command": command, "note": args.note, "stages": provenance["stages"],
+                  "total_wall_s": provenance["total_wall_s"], "run": run,
+                  "made_vs_shipped": compare(made, shipped)}, args.out)
 
 
 if __name__ == "__main__":

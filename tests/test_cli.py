@@ -191,11 +191,7 @@ def test_export_without_a_checkpoint_reproduces_the_shipped_onnx(tmp_path, capsy
     assert main(["export", "--out", str(onnx)]) == 0
     assert "(pilot, depth (64, 112)" in capsys.readouterr().out
     ours, shipped = Runtime(onnx), Runtime(SHIPPED_ONNX)
-    # the shipped export also records two fields of removed experiments, at their neutral
-    # values (pilot.policy.config.RETIRED); a fresh export no longer writes them
-    retired = {"encoder_columns": 1, "opening_head": False}
-    assert {k: v for k, v in shipped.config.items() if retired.get(k, ...) != v} == ours.config
-    assert ours.weights_sha256 == shipped.weights_sha256
+    assert ours.weights_sha256 == shipped.weights_sha256 and ours.config == shipped.config
     rng = np.random.default_rng(1)
     for _ in range(3):  # a few streaming steps: the feature buffers agree too
         depth = rng.uniform(0.5, 7.0, size=(64, 112)).astype(np.float32)

@@ -258,11 +258,11 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
 
 def _cmd_train(args: argparse.Namespace) -> int:
     require_torch("pilot train")
-    from pilot.policy.config import TrainConfig
     from pilot.policy.train import train
+    from pilot.rollout.recipe import train_config
 
-    config = TrainConfig.load(args.config, sets=args.set, dataset=args.dataset, out=args.out,
-                              epochs=args.epochs)
+    config = train_config(args.config, sets=args.set, dataset=args.dataset, out=args.out,
+                          epochs=args.epochs)
     try:
         result = train(config, resume=args.resume, progress=not args.no_progress)
     except KeyboardInterrupt as err:
@@ -294,9 +294,10 @@ def _cmd_train_rl(args: argparse.Namespace) -> int:
 
 def _cmd_dagger(args: argparse.Namespace) -> int:
     require_torch("pilot dagger")
-    from pilot.rollout.dagger import DaggerConfig, dagger
+    from pilot.rollout.dagger import dagger
+    from pilot.rollout.recipe import dagger_config
 
-    config = DaggerConfig.load(args.config, sets=args.set, out=args.out, rounds=args.rounds,
+    config = dagger_config(args.config, sets=args.set, out=args.out, rounds=args.rounds,
                                workers=args.workers, executor=args.executor,
                                ray_address=args.ray_address,
                                progress=False if args.no_progress else None)
@@ -324,6 +325,31 @@ def _cmd_demo(args: argparse.Namespace) -> int:
                                  f"again replaces {args.out})")
     print(summary["table"], end="")
     print(f"wrote {Path(args.out) / 'demo.png'} and {Path(args.out) / 'summary.json'}")
+    return 0
+
+
+def _cmd_make(args: argparse.Namespace) -> int:
+    from pilot.rollout.recipe import load_recipe, recipe_names
+
+    if args.list:
+        print("\n".join(recipe_names()))
+        return 0
+    if args.name is None:
+        raise ConfigError("pilot make: give a recipe name or file (pilot make --list names "
+                          "them)")
+    recipe = load_recipe(args.name, sets=args.set)
+    require_torch("pilot make")
+    from pilot.rollout.make import make
+
+    root = Path(args.out or Path("make") / recipe.name)
+    try:
+        result = make(recipe, root, resume=args.resume, progress=not args.no_progress)
+    except (KeyboardInterrupt, BrokenProcessPool) as err:
+        return _interrupted(err, f"finished stages and the interrupted stage's progress are "
+                                 f"kept in {root}; re-run with --resume to continue")
+    times = ", ".join(f"{name} {row['wall_s']:.0f} s" for name, row in result.stages.items())
+    print(f"made {recipe.name} in {result.root}: {result.files['safetensors'].name}, "
+          f"{result.files['onnx'].name}, {result.files['json'].name} ({times})")
     return 0
 
 
@@ -485,8 +511,9 @@ def build_parser() -> argparse.ArgumentParser:
     ds.set_defaults(func=_cmd_dataset)
 
     tr = sub.add_parser("train", help="train the student on a demonstration dataset")
-    tr.add_argument("--config", required=True, help="training config (YAML), e.g. "
-                    "configs/pilot-cpu.yaml")
+    tr.add_argument("--config", required=True, help="training config (YAML; its paths "
+                    "relative to the working directory), or a shipped model's recipe name "
+                    "(its train stage), e.g. pilot-s")
     tr.add_argument("--dataset", help="override the config's dataset")
     tr.add_argument("--out", help="override the config's run directory")
     tr.add_argument("--epochs", type=int, help="override the config's epochs")
@@ -511,8 +538,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     da = sub.add_parser("dagger", help="DAgger: fly the student in training scenes, label "
                         "every state with the expert, retrain on the aggregate")
-    da.add_argument("--config", required=True, help="DAgger config (YAML), e.g. "
-                    "configs/dagger-varied-cpu.yaml")
+    da.add_argument("--config", required=True, help="DAgger config (YAML), or a shipped "
+                    "model's recipe name (its dagger stage), e.g. pilot")
     da.add_argument("--out", help="override the config's run directory")
     da.add_argument("--rounds", type=int, help="override the config's rounds (more extends "
                     "a finished run)")
@@ -535,6 +562,18 @@ def build_parser() -> argparse.ArgumentParser:
                     "change)")
     de.add_argument("--no-progress", action="store_true", help="no progress bar")
     de.set_defaults(func=_cmd_demo)
+
+    mk = sub.add_parser("make", help="make a shipped model from nothing by its recipe: "
+                        "collect, train, DAgger, export and share, provenance")
+    mk.add_argument("name", nargs="?", help="a recipe name (pilot make --list) or a recipe "
+                    "file (YAML)")
+    mk.add_argument("--out", help="the make's root, where every stage writes (default: "
+                    "make/NAME)")
+    mk.add_argument("--resume", action="store_true", help="continue an interrupted make")
+    mk.add_argument("--list", action="store_true", help="name the shipped models' recipes")
+    mk.add_argument("--no-progress", action="store_true", help="no progress bars")
+    _add_set(mk, "train.epochs=1 or collect.0.episodes=2")
+    mk.set_defaults(func=_cmd_make)
 
     ex = sub.add_parser("export", help="export a student to ONNX (one streaming step)")
     ex.add_argument("--checkpoint", help="a .safetensors checkpoint (default: the shipped "

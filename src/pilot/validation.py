@@ -172,8 +172,11 @@ def _coerce(value: Any, hint: Any) -> Any:
         if isinstance(value, str):
             import yaml
 
-            value = (yaml.safe_load(value) if value.strip().startswith("[")
-                     else value.split(","))
+            try:
+                value = (yaml.safe_load(value) if value.strip().startswith("[")
+                         else value.split(","))
+            except yaml.YAMLError:
+                raise ValueError(value) from None
         if not isinstance(value, (list, tuple)):
             raise TypeError(value)
         if origin is list:
@@ -262,7 +265,8 @@ def parse_sets(pairs: Sequence[str]) -> list[tuple[list[str], str]]:
 def _nested_type(hint: Any) -> Any:
     """What a dotted name can descend into through a field of type ``hint``: a dataclass,
     ``("list", dataclass)`` for a list of them, ``dict`` for a mapping; else None."""
-    for arg in typing.get_args(hint) or (hint,):
+    union = typing.get_origin(hint) in (typing.Union, types.UnionType)
+    for arg in typing.get_args(hint) if union else (hint,):
         if dataclasses.is_dataclass(arg):
             return arg
         inner = typing.get_args(arg)
@@ -325,7 +329,29 @@ def apply_sets(config_type: type, data: dict[str, Any], pairs: Sequence[str],
                 if not (index.isdigit() and int(index) < len(child) and i + 2 < len(parts)):
                     raise ConfigError(f"{what}: --set {name}.INDEX.FIELD=VALUE takes an "
                                       f"index below {len(child)}, got {'.'.join(parts)!r}")
-                child = child[int(index)] = _as_fields(child[int(index)])
+                child[int(index)] = _as_fields(child[int(index)])
+                child = child[int(index)]
                 nested, i = nested[1], i + 1
             target, kind, i = child, nested, i + 1
+    return out
+
+
+#: fields of experiments that were removed from the package (lab/narrow-gap/code/README.md),
+#: with the value that leaves the network as it is without them: a stored config (a
+#: checkpoint's, a run's) that carries one at this value loads; any other value is refused
+RETIRED: dict[str, dict[str, Any]] = {
+    "policy": {"encoder_columns": 1, "opening_head": False},
+    "train": {"opening_targets": None},
+}
+
+
+def drop_retired(part: str, d: dict[str, Any], where: str) -> dict[str, Any]:
+    """``d`` (the ``part`` "policy" or "train" of a stored config) without the
+    :data:`RETIRED` fields at their neutral values; ConfigError naming ``where`` for one at
+    another value (a model of a removed experiment)."""
+    out = dict(d)
+    for name, neutral in RETIRED[part].items():
+        if name in out and out.pop(name) != neutral:
+            raise ConfigError(f"{where}: {name}={d[name]!r} is a removed experiment "
+                              f"(lab/narrow-gap/code); this pilot builds {name}={neutral!r} only")
     return out

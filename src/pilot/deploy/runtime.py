@@ -27,7 +27,7 @@ import numpy as np
 
 from pilot.errors import NonFiniteError, RuntimeInputError
 from pilot.geometry.bezier import PiecewiseBezier
-from pilot.validation import check_format
+from pilot.validation import check_format, drop_retired
 
 ONNX_FORMAT = "pilot-onnx"
 ONNX_SCHEMA_VERSION = 2
@@ -132,6 +132,8 @@ class Runtime:
         except (KeyError, TypeError, ValueError) as err:  # JSONDecodeError is a ValueError
             raise RuntimeInputError(f"{self.path}: broken policy_config metadata ({err!r})"
                                     ) from None
+        # an export written before the removed experiments records their neutral values
+        self.config = drop_retired("policy", self.config, str(self.path))
         self.weights_sha256 = meta.get("weights_sha256", "")
         for key, value in (expect or {}).items():
             if self.config.get(key) != value:

@@ -33,11 +33,13 @@ from typing import Any
 
 from pilot.errors import ConfigError
 from pilot.geometry.plan import DEFAULT_PLAN, PlanSpec
-from pilot.validation import (
+from pilot.validation import (  # noqa: F401 (RETIRED, drop_retired: read from here too)
+    RETIRED,
     apply_sets,
     check_choice,
     check_counts,
     coerce_options,
+    drop_retired,
     field_number,
     read_config,
 )
@@ -67,27 +69,6 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 TARGETS = ("control_points", "acceleration")
 TEMPORAL = ("tcn", "none")
-#: fields of experiments that were removed from the package (lab/narrow-gap/code/README.md),
-#: with the value that leaves the network as it is without them: a stored config (a
-#: checkpoint's, a run's) that carries one at this value loads; any other value is refused
-RETIRED: dict[str, dict[str, Any]] = {
-    "policy": {"encoder_columns": 1, "opening_head": False},
-    "train": {"opening_targets": None},
-}
-
-
-def drop_retired(part: str, d: dict[str, Any], where: str) -> dict[str, Any]:
-    """``d`` (the ``part`` "policy" or "train" of a stored config) without the
-    :data:`RETIRED` fields at their neutral values; ConfigError naming ``where`` for one at
-    another value (a model of a removed experiment)."""
-    out = dict(d)
-    for name, neutral in RETIRED[part].items():
-        if name in out and out.pop(name) != neutral:
-            raise ConfigError(f"{where}: {name}={d[name]!r} is a removed experiment "
-                              f"(lab/narrow-gap/code); this pilot builds {name}={neutral!r} only")
-    return out
-
-
 @dataclass(frozen=True)
 class PolicyConfig:
     """The network and what it consumes and produces.

@@ -165,13 +165,14 @@ class DaggerConfig:
         from pilot.validation import fingerprint
 
         out = fingerprint(self, RUN_ONLY)
-        train = self.train_config().to_dict()
+        init_sha256 = _sha256(Path(self.init))  # the first error: the init, the data, the
+        data = [[s.committed.episodes, s.committed.steps] for s in map(DemoStore, self.data)]
+        train = self.train_config().to_dict()  # then the training config
         for key in ("dataset", "out", "init", "epochs", "learning_rate"):  # set per round
             train.pop(key)
         out["train_config"] = train
-        out["init_sha256"] = _sha256(Path(self.init))
-        out["data_committed"] = [[s.committed.episodes, s.committed.steps]
-                                 for s in map(DemoStore, self.data)]
+        out["init_sha256"] = init_sha256
+        out["data_committed"] = data
         return out
 
     @classmethod

@@ -1,0 +1,25 @@
+# The paper's ablation PILOT-H15: k = 15; everything else as pilot-paper.
+# Made by `pilot make pilot-h15` (src/pilot/rollout/make.py); paths are relative to the make's root.
+name: pilot-h15
+platform: quadrotor
+planner: pilot-h15
+stem: pilot-h15-quadrotor-cpu
+protocol: "paper: the PILOT-H15 ablation (k = 15), trained as pilot-paper on the same demonstrations"
+collect:
+  - {platform: quadrotor, arena: train, episodes: 400, seed: 0, workers: 2, perturb_mps: 0.5,
+     out: data/quadrotor-dart.zarr}
+train:
+  dataset: data/quadrotor-dart.zarr
+  out: runs/pilot-h15-cpu
+  policy: {variant: pilot-h15}
+  preset: cpu
+  epochs: 12
+  batch_size: 64          # samples (paper Table II)
+  window: 8               # consecutive steps per sequence; 8 sequences per batch
+  learning_rate: 0.0005   # paper: 1e-4 constant over 200 epochs; our CPU budget allows ~12
+  lr_schedule: cosine     # to 0 over the run
+  validation_fraction: 0.1
+  success_only: true
+  seed: 0
+  loss: {lower: 0.1, upper: 0.1, continuity: 0.1, obstacle: 1.0}  # docs/student.md (lambda sweep)
+  threads: 1              # 2 threads stall when another process shares the 2 cores
