@@ -19,8 +19,14 @@ its last stage keeps 4 × 16 = 64 channels and its input's 4 × 7 resolution (st
 output stride 16) instead of doubling the channels on a 2 × 4 map, and its TCN has 64
 channels. That keeps the multiply-adds (34 MFLOP per frame) but halves the weights to
 1.8 MB, which fit a core's 2 MB L2 cache, so the streaming step no longer fetches them
-from L3 (README, "Latency"). Checkpoints written before these fields existed load as the standard
-layout (the dataclass defaults).
+from L3 (README, "Latency"). Checkpoints written before these fields existed load as the
+standard layout (the dataclass defaults); those whose config carries a removed experiment's
+field at its neutral value load without it (:data:`pilot.validation.RETIRED`).
+
+:class:`TrainConfig` is one training run; its ``policy`` (:class:`PolicyOverrides`) and
+``loss`` (:class:`LossWeights`) are typed parts, written as mappings in a file. Any field can
+be set from the command line: ``pilot train --config FILE --set policy.encoder_width=32``
+(:func:`pilot.validation.apply_sets`).
 """
 
 from __future__ import annotations

@@ -11,10 +11,11 @@
 g_d is the goal direction of paper eq. (14), pointing *toward* the goal (the paper writes
 p_t − p_g; the sign is immaterial to the network): g_d = Δ/‖Δ‖ when ‖Δ‖ ≥ r, else Δ/r, with
 Δ the goal relative to the vehicle in the heading frame and r = ``goal_saturation_m``
-(the paper's 1 m, as the shipped model; ``configs/pilot-cpu-g45.yaml`` tries 4.5 m, the
-plan's reach at full speed, since with 1 m the network cannot tell a goal 1.5 m away from
-one 10 m away). Normalisation (depth, velocity,
-target mean/std) lives in the module's buffers, so inputs and outputs are in SI units.
+(the paper's 1 m, as the shipped quadrotor models; lab/first-student's
+``pilot-cpu-g45.yaml`` tried 4.5 m, the plan's reach at full speed, since with 1 m the
+network cannot tell a goal 1.5 m away from one 10 m away; the fixed-wing models use 18 m).
+Normalisation (depth, velocity, target mean/std) lives in the module's buffers, so inputs
+and outputs are in SI units.
 
 The encoder is torchvision's ResNet-18 layout built from torchvision's ``BasicBlock`` with a
 configurable base width (64: the standard network, with its stem taking one channel), last
