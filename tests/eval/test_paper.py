@@ -164,3 +164,19 @@ def test_the_committed_run_keeps_no_per_step_arrays():
 def test_the_report_module_documents_the_verdict_words():
     for word in ("holds", "within noise", "not reproduced", "contradicted"):
         assert f"``{word}``" in paper_report.__doc__
+
+
+
+def test_table_one_reads_each_students_training_from_its_recipe():
+    """The package's own recipes (not a checkout's configs/) give Table I its training
+    column: the epochs agree with the shipped model's provenance."""
+    from pilot.eval.paper import configs_that_ran
+    from pilot.models import shipped_files
+
+    planners = {"quadrotor": "pilot-paper", "fixedwing": "pilot"}
+    for platform, student in configs_that_ran()["students"].items():
+        training = student["training_config"]
+        assert training["learning_rate"] > 0 and training["batch_size"] == 64, platform
+        provenance = json.loads(shipped_files(planners[platform], platform)["json"]
+                                .read_text())
+        assert training["epochs"] == provenance["training"]["epochs"], platform

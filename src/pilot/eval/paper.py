@@ -229,9 +229,23 @@ def machine() -> dict[str, Any]:
                                                   "onnxruntime", "numba", "torch")}}
 
 
+#: the shipped models' recipes (package data; ``pilot make NAME``)
+RECIPES = Path(__file__).resolve().parents[1] / "configs" / "models"
+
+
+def _recipe_training(platform: str, planner: str, yaml) -> dict[str, Any] | None:
+    """The training stage of the recipe that makes the shipped ``planner`` for ``platform``,
+    as its YAML holds it (read without the recipe machinery, which needs torch)."""
+    for path in sorted(RECIPES.glob("*.yaml")):
+        recipe = yaml.safe_load(path.read_text())
+        if recipe.get("platform") == platform and recipe.get("planner") == planner:
+            return recipe.get("train")
+    return None
+
+
 def configs_that_ran() -> dict[str, Any]:
     """Tables I–II as the code holds them: the shipped paper-protocol students' model
-    config and provenance, their training config file where the checkout has it, and the
+    config and provenance, the training stage of the recipe that made each, and the
     expert's and vehicles' parameters per platform."""
     from dataclasses import asdict
 
@@ -246,12 +260,7 @@ def configs_that_ran() -> dict[str, Any]:
     for platform, planner in (("quadrotor", "pilot-paper"), ("fixedwing", "pilot")):
         files = shipped_files(planner, platform)
         provenance = json.loads(files["json"].read_text())
-        training = None
-        for command in provenance.get("commands", []):
-            if command.startswith("pilot train --config "):
-                path = Path(__file__).resolve().parents[3] / command.split()[3]
-                if path.is_file():
-                    training = yaml.safe_load(path.read_text())
+        training = _recipe_training(platform, planner, yaml)
         students[platform] = {"model": files["onnx"].name,
                               "config": Runtime(files["onnx"]).config,
                               "training": provenance.get("training", {}),
