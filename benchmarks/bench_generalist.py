@@ -6,8 +6,9 @@
 its output in ``DIR.log``, and writes ``benchmarks/results/bench_generalist.json``: each
 stage's wall time as the make's provenance (``DIR/pilot-quadrotor-cpu.json``) records it,
 the whole run's wall time and peak memory, and whether the made files are the shipped ones
-(the checkpoint's sha256; the ONNX graph's bytes with the metadata entry that names the
-checkpoint file left out, since the shipped export names the path it was exported from).
+(the checkpoint's sha256 and its content, header and tensors; the ONNX graph's bytes with
+the metadata entry that names the checkpoint file left out, since the shipped export names
+the path it was exported from).
 ``--record`` writes the JSON from a make that was run by hand into ``--root`` (a make that
 was interrupted and resumed sums its stages' times; the whole run's time is then absent).
 It takes over an hour: not part of any test.
@@ -65,10 +66,21 @@ def graph_sha256(path: Path) -> str:
     return hashlib.sha256(graph.SerializeToString()).hexdigest()
 
 
+def safetensors_content(path: Path) -> tuple[dict, bytes]:
+    """A checkpoint's header (as JSON data) and its tensor bytes: what two files share when
+    they hold the same tensors and metadata (safetensors writes the metadata entries in
+    hash order, which differs between processes, so equal checkpoints may differ in bytes)."""
+    data = path.read_bytes()
+    size = int.from_bytes(data[:8], "little")
+    return json.loads(data[8:8 + size]), data[8 + size:]
+
+
 def compare(made: dict[str, Path], shipped: dict[str, Path]) -> dict:
     sha = lambda p: hashlib.sha256(p.read_bytes()).hexdigest()  # noqa: E731
     return {"safetensors_sha256": sha(made["safetensors"]),
             "safetensors_equal_shipped": sha(made["safetensors"]) == sha(shipped["safetensors"]),
+            "safetensors_content_equal_shipped": safetensors_content(made["safetensors"])
+            == safetensors_content(shipped["safetensors"]),
             "onnx_sha256": sha(made["onnx"]),
             "onnx_equal_shipped": sha(made["onnx"]) == sha(shipped["onnx"]),
             "onnx_graph_equal_shipped": graph_sha256(made["onnx"]) == graph_sha256(
