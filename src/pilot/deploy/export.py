@@ -161,7 +161,8 @@ def export_onnx(checkpoint: str | Path | None, out: str | Path) -> Path:
     for key, value in {"format": ONNX_FORMAT, "schema_version": str(ONNX_SCHEMA_VERSION),
                        "policy_config": json.dumps(model.config.to_dict(), sort_keys=True),
                        "weights_sha256": weights_sha256(model),
-                       "checkpoint": str(checkpoint or "shipped")}.items():
+                       # its file name only: the same export, made anywhere, is the same bytes
+                       "checkpoint": Path(checkpoint).name if checkpoint else "shipped"}.items():
         entry = graph.metadata_props.add()
         entry.key, entry.value = key, value
     onnx.save(graph, str(out))
