@@ -24,8 +24,14 @@ def installed(tmp_path_factory):
     its dependencies into a venv that sees this interpreter's (so nothing is downloaded),
     the checkout's own ``src`` hidden from it."""
     tmp = tmp_path_factory.mktemp("wheel")
+    source = tmp / "source"  # a copy: setuptools' build/ there, never stale files of ours
+    source.mkdir()
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, source / name)
+    shutil.copytree(ROOT / "src", source / "src",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                    "-q", "-w", str(tmp / "dist"), str(ROOT)], check=True)
+                    "-q", "-w", str(tmp / "dist"), str(source)], check=True)
     wheel = next((tmp / "dist").glob("pilot_uav-*.whl"))
     venv.EnvBuilder(system_site_packages=True, with_pip=False).create(tmp / "venv")
     python = tmp / "venv" / "bin" / "python"
@@ -46,6 +52,7 @@ def _run(installed, *args: str, timeout: float = 600) -> subprocess.CompletedPro
 def test_the_wheel_holds_the_package_and_nothing_of_the_checkout(installed):
     names = zipfile.ZipFile(installed[2]).namelist()
     assert any(n.startswith("pilot/models/") and n.endswith(".onnx") for n in names)
+    assert "pilot/configs/models/pilot.yaml" in names  # the recipes are package data
     assert not [n for n in names if n.split("/")[0] in ("lab", "tools", "tests", "results",
                                                          "docs", "benchmarks")]
     found = _run(installed, "-c", "import pilot; print(pilot.__file__)")
@@ -74,3 +81,11 @@ def test_paper_from_redraws_a_run_from_an_empty_directory(installed):
     assert redraw.returncode == 0, redraw.stderr
     assert (work / "redrawn" / "report.md").is_file()
     assert sorted(p.name for p in (work / "redrawn" / "tables").iterdir())
+
+
+def test_a_packaged_recipe_is_a_training_config_from_an_empty_directory(installed):
+    """``pilot train --config pilot`` finds the recipe in the installed package; here it
+    stops at its first input, the demonstrations the recipe's collections would make."""
+    run = _run(installed, "-m", "pilot.cli", "train", "--config", "pilot")
+    assert run.returncode == 2, run.stderr
+    assert "data/quadrotor-varied.zarr: no such dataset" in run.stderr, run.stderr

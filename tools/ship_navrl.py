@@ -14,15 +14,19 @@ import argparse
 import hashlib
 import json
 import shutil
-import sys
 from pathlib import Path
 
 from pilot.baselines.navrl.network import export_onnx, load_network
 from pilot.deploy.share import share_weights
+from pilot.models import DIRECTORY as MODELS
+from pilot.rollout.ship import machine
 
-# results/ship.py (the students' shipping program) holds the shared helpers
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "results"))
-from ship import MODELS, ROOT, cpu
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def cpu() -> str:
+    """The CPU's model name."""
+    return machine().split("-core ", 1)[1]
 
 
 def training_scalars(run: Path) -> dict[str, list[tuple[int, float]]]:
