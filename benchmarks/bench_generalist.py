@@ -1,9 +1,11 @@
-"""The wall time of each stage that makes the shipped generalist, ``pilot make pilot``
-(target: collection, training and DAgger together within 2 hours of a 2-core machine).
+"""The wall time of each stage that makes a shipped model from nothing, by default the
+generalist, ``pilot make pilot`` (target: collection, training and DAgger together within 2
+hours of a 2-core machine).
 
-``python benchmarks/bench_generalist.py [--root DIR]`` runs ``pilot make pilot --out DIR
---no-progress`` (default ``make/pilot`` in the repository) under ``/usr/bin/time -v``, with
-its output in ``DIR.log``, and writes ``benchmarks/results/bench_generalist.json``: each
+``python benchmarks/bench_generalist.py [--model NAME] [--root DIR]`` runs ``pilot make NAME
+--out DIR --no-progress`` (default ``make/NAME`` in the repository) under
+``/usr/bin/time -v``, with its output in ``DIR.log``, and writes
+``benchmarks/results/bench_generalist.json`` (``bench_make-NAME.json`` for another model): each
 stage's wall time as the make's provenance (``DIR/pilot-quadrotor-cpu.json``) records it,
 the whole run's wall time and peak memory, and whether the made files are the shipped ones
 (the checkpoint's sha256 and its content, header and tensors; the ONNX graph's bytes with
@@ -28,7 +30,7 @@ from common import machine, write_result
 from pilot.models import shipped_files
 
 ROOT = Path(__file__).resolve().parents[1]
-COMMAND = "pilot make pilot --no-progress --out {root}"
+COMMAND = "pilot make {model} --no-progress --out {root}"
 
 
 def parse_time(path: Path) -> dict:
@@ -89,16 +91,19 @@ def compare(made: dict[str, Path], shipped: dict[str, Path]) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--root", default=str(ROOT / "make" / "pilot"),
-                        help="the make's root (a fresh directory)")
+    parser.add_argument("--model", default="pilot", help="a recipe's name (pilot make --list)")
+    parser.add_argument("--root", help="the make's root (a fresh directory; default "
+                        "make/MODEL)")
     parser.add_argument("--record", action="store_true",
                         help="read a finished make in --root instead of running it")
     parser.add_argument("--note", default="", help="how the make was run")
-    parser.add_argument("--out", default=str(ROOT / "benchmarks" / "results" /
-                                             "bench_generalist.json"))
+    parser.add_argument("--out", help="default benchmarks/results/bench_generalist.json "
+                        "(pilot) or bench_make-MODEL.json")
     args = parser.parse_args()
-    root = Path(args.root)
-    command = COMMAND.format(root=root)
+    root = Path(args.root or ROOT / "make" / args.model)
+    name = "bench_generalist" if args.model == "pilot" else f"bench_make-{args.model}"
+    out = args.out or ROOT / "benchmarks" / "results" / f"{name}.json"
+    command = COMMAND.format(model=args.model, root=root)
     run = None
     if not args.record:
         report = root.with_suffix(".time")
@@ -106,14 +111,17 @@ def main() -> None:
             subprocess.run(["/usr/bin/time", "-v", "-o", str(report), *command.split()],
                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, check=True)
         run = parse_time(report)
-    shipped = shipped_files("pilot")
+    from pilot.rollout.recipe import load_recipe
+
+    recipe = load_recipe(args.model)
+    shipped = shipped_files(recipe.planner, recipe.platform)
     made = {suffix: root / path.name for suffix, path in shipped.items()}
     provenance = json.loads(made["json"].read_text())
-    write_result({"benchmark": "bench_generalist", "machine": machine(),
+    write_result({"benchmark": name, "model": args.model, "machine": machine(),
                   "written_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                   "command": command, "note": args.note, "stages": provenance["stages"],
                   "total_wall_s": provenance["total_wall_s"], "run": run,
-                  "made_vs_shipped": compare(made, shipped)}, args.out)
+                  "made_vs_shipped": compare(made, shipped)}, out)
 
 
 if __name__ == "__main__":

@@ -266,7 +266,7 @@ class TrainConfig:
             process). Neither changes the batches; a resumed run may change both.
         mirror: also train on every window's left–right mirror image
             (:func:`pilot.data.dataset.mirror`; an epoch then holds twice the windows),
-            so that no preference for one side is in the data (docs/student.md).
+            so that no preference for one side is in the data (lab/mirror).
 
     Relative paths (``dataset``, ``out``, ``init``) are relative to the working directory
     (``pilot make`` runs its stages in its output root). ``policy`` and ``loss`` may be

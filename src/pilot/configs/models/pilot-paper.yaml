@@ -21,5 +21,5 @@ train:
   validation_fraction: 0.1
   success_only: true
   seed: 0
-  loss: {lower: 0.1, upper: 0.1, continuity: 0.1, obstacle: 1.0}  # docs/student.md (lambda sweep)
+  loss: {lower: 0.1, upper: 0.1, continuity: 0.1, obstacle: 1.0}  # lab/first-student (the lambda sweep)
   threads: 1              # 2 threads stall when another process shares the 2 cores

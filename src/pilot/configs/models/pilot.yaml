@@ -1,10 +1,11 @@
 # The shipped quadrotor generalist (the default student): the expert's demonstrations with
 # DART noise in the varied and varied-walls training families, a student trained on both
 # (training seed 2, 6 epochs), then one DAgger round in varied with the expert as the
-# labeller; round 1 ships (docs/student.md, "Seed 2's round 1 on fresh seeds").
+# labeller; round 1 ships (lab/wall-demos/README.md: it passed a ship rule declared before
+# it flew, at fresh seeds).
 # Made by `pilot make pilot` (src/pilot/rollout/make.py); paths are relative to the make's
 # root. The run that shipped it was rebuilt from nothing bit for bit (benchmarks/
-# bench_generalist.py: 68 min on 2 cores).
+# bench_generalist.py).
 name: pilot
 platform: quadrotor
 planner: pilot
@@ -28,7 +29,7 @@ train:
   validation_fraction: 0.1
   success_only: true
   seed: 2
-  loss: {lower: 0.1, upper: 0.1, continuity: 0.1, obstacle: 1.0}  # docs/student.md (lambda sweep)
+  loss: {lower: 0.1, upper: 0.1, continuity: 0.1, obstacle: 1.0}  # lab/first-student (the lambda sweep)
   threads: 1              # 2 threads stall when another process shares the 2 cores
 dagger:                   # train, init and data: the train stage's
   out: runs/dagger-varied-walldemos-seed2-cpu
