@@ -34,6 +34,16 @@ def _timed(args: list[str], cwd: Path, env: dict[str, str] | None = None) -> flo
     return time.perf_counter() - start
 
 
+def _pytest(bin_: Path, clone: Path, env: dict[str, str], *args: str) -> dict:
+    """One test tier: its wall time (s), exit status and pytest's closing line."""
+    start = time.perf_counter()
+    done = subprocess.run([str(bin_ / "pytest"), "-q", "-p", "no:cacheprovider", *args],
+                          cwd=clone, env=env, capture_output=True, text=True)
+    lines = done.stdout.strip().splitlines()
+    return {"wall_s": time.perf_counter() - start, "exit": done.returncode,
+            "summary": lines[-1] if lines else ""}
+
+
 def _size_mb(path: Path) -> float:
     total = sum(p.stat().st_size for p in path.rglob("*") if p.is_file() and not p.is_symlink())
     return total / 1e6
@@ -62,18 +72,16 @@ def tests(tmp: Path, clone: Path, slow: bool) -> dict:
     bin_, env = _venv(tmp / "dev")
     install_s = _timed([str(bin_ / "pip"), "install", "-q", "-e", ".[dev]"], clone, env)
     out = {"command": "pip install -e '.[dev]' && pytest", "install_s": install_s,
-           "venv_mb": _size_mb(tmp / "dev"),
-           "fast_tier_s": _timed([str(bin_ / "pytest"), "-q", "-p", "no:cacheprovider"],
-                                 clone, env)}
+           "venv_mb": _size_mb(tmp / "dev"), "fast_tier": _pytest(bin_, clone, env)}
     if slow:
-        out["slow_tier_s"] = _timed([str(bin_ / "pytest"), "-q", "-m", "slow", "-p",
-                                     "no:cacheprovider"], clone, env)
+        out["slow_tier"] = _pytest(bin_, clone, env, "-m", "slow")
     return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-slow", action="store_true", help="skip the slow tier")
+    parser.add_argument("--note", default="", help="what else ran on the machine")
     parser.add_argument("--out", default=str(ROOT / "benchmarks/results/bench_newcomer.json"))
     args = parser.parse_args()
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
@@ -83,7 +91,7 @@ def main() -> None:
         clone = tmp / "clone"
         subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
         result = {"benchmark": "newcomer", "machine": machine(), "commit": commit,
-                  "load_average_at_start": os.getloadavg()[0],
+                  "load_average_at_start": os.getloadavg()[0], "note": args.note,
                   "main_job": main_job(tmp, clone), "tests": tests(tmp, clone, not args.no_slow)}
     write_result(result, args.out)
 
