@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import site
 import subprocess
 import sys
 import venv
@@ -21,8 +22,8 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
     """(venv python, an empty working directory, the wheel): the wheel installed without
-    its dependencies into a venv that sees this interpreter's (so nothing is downloaded),
-    the checkout's own ``src`` hidden from it."""
+    its dependencies into a fresh venv that finds them in this interpreter's site-packages
+    (so nothing is downloaded), the checkout's own ``src`` hidden from it."""
     tmp = tmp_path_factory.mktemp("wheel")
     source = tmp / "source"  # a copy: setuptools' build/ there, never stale files of ours
     source.mkdir()
@@ -33,8 +34,14 @@ def installed(tmp_path_factory):
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
                     "-q", "-w", str(tmp / "dist"), str(source)], check=True)
     wheel = next((tmp / "dist").glob("pilot_uav-*.whl"))
-    venv.EnvBuilder(system_site_packages=True, with_pip=False).create(tmp / "venv")
+    venv.EnvBuilder(with_pip=False).create(tmp / "venv")
     python = tmp / "venv" / "bin" / "python"
+    # the dependencies: this interpreter's site-packages, as plain path entries (so their
+    # .pth files, among them an editable install of this checkout, are not run)
+    purelib = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig."
+                              "get_paths()['purelib'])"], capture_output=True, text=True,
+                             check=True).stdout.strip()
+    (Path(purelib) / "dependencies.pth").write_text("\n".join(site.getsitepackages()) + "\n")
     subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "-q",
                     "--no-deps", "--no-index", str(wheel)], check=True)
     work = tmp / "empty"
