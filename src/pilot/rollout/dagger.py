@@ -187,9 +187,7 @@ class DaggerConfig:
         """A config from its fields as a file holds them; one ConfigError naming ``where``."""
         try:
             return cls(**data)
-        except TypeError as err:
-            raise ConfigError(f"{where}: {err}") from None
-        except ConfigError as err:
+        except (TypeError, ConfigError) as err:  # an unknown field; a bad value
             raise ConfigError(f"{where}: {err}") from None
 
 

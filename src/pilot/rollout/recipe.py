@@ -149,9 +149,7 @@ def load_recipe(name_or_path: str | Path, sets: Sequence[str] = ()) -> Recipe:
     data = apply_sets(Recipe, data, sets, "recipe")
     try:
         return Recipe(**data)
-    except TypeError as err:
-        raise ConfigError(f"{path}: {err}") from None
-    except ConfigError as err:
+    except (TypeError, ConfigError) as err:  # an unknown field; a bad value
         raise ConfigError(f"{path}: {err}") from None
 
 
