@@ -131,8 +131,9 @@ def _bad_files(tmp):
     (tmp / "loss_nan.yaml").write_text("loss: {obstacle: .nan}\n")
     (tmp / "epochs_str.yaml").write_text("epochs: ten\n")
     (tmp / "list.yaml").write_text("- epochs\n- 3\n")
+    (tmp / "train.yaml").write_text("epochs: 1\n")
     dagger = ("data: [data/none.zarr]\ninit: src/pilot/models/pilot-quadrotor-cpu.safetensors\n"
-              "train: configs/pilot-cpu.yaml\n")
+              f"train: {tmp / 'train.yaml'}\n")
     (tmp / "dagger_rounds.yaml").write_text(dagger + "rounds: 0\n")
     (tmp / "dagger_no_init.yaml").write_text(dagger.replace("src/pilot/models/pilot-quadrotor-"
                                                             "cpu", "no_such"))
@@ -185,8 +186,8 @@ def test_help_still_prints_usage(capsys):
 
 
 NEEDS_TORCH = [
-    ["train", "--config", "configs/pilot-cpu.yaml"],
-    ["dagger", "--config", "configs/dagger-varied-cpu.yaml"],
+    ["train", "--config", "pilot-paper"],
+    ["dagger", "--config", "pilot"],
     ["export", "--out", "{tmp}/m.onnx"],
     ["evaluate", "--planner", "pilot", "--backend", "torch", "--trials", "1", "--out",
      "{tmp}/e"],

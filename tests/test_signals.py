@@ -365,9 +365,8 @@ def test_sigterm_to_pilot_demo_alone_stops_it_and_its_workers(tmp_path):
 
 def test_sigint_to_pilot_train_keeps_its_finished_epochs(tmp_path, references):
     out = tmp_path / "run"
-    config = Path(__file__).resolve().parents[1] / "configs" / "pilot-cpu.yaml"
     history = out / "history.jsonl"
-    result = run_until(["train", "--config", str(config), "--dataset",
+    result = run_until(["train", "--config", "pilot-paper", "--dataset",
                         str(references["root"] / "q.zarr"), "--out", str(out), "--epochs",
                         "100", "--no-progress"],
                        lambda: history.exists() and len(history.read_text().splitlines()) >= 1,
