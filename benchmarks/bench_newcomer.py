@@ -39,9 +39,10 @@ def _pytest(bin_: Path, clone: Path, env: dict[str, str], *args: str) -> dict:
     start = time.perf_counter()
     done = subprocess.run([str(bin_ / "pytest"), "-q", "-p", "no:cacheprovider", *args],
                           cwd=clone, env=env, capture_output=True, text=True)
-    lines = done.stdout.strip().splitlines()
+    counts = [line for line in done.stdout.splitlines() if " passed" in line or " failed" in line]
+    failed = [line for line in done.stdout.splitlines() if line.startswith("FAILED ")]
     return {"wall_s": time.perf_counter() - start, "exit": done.returncode,
-            "summary": lines[-1] if lines else ""}
+            "summary": counts[-1].strip("= ") if counts else "", "failed": failed}
 
 
 def _size_mb(path: Path) -> float:
