@@ -37,7 +37,7 @@ def _timed(args: list[str], cwd: Path, env: dict[str, str] | None = None) -> flo
 def _pytest(bin_: Path, clone: Path, env: dict[str, str], *args: str) -> dict:
     """One test tier: its wall time (s), exit status and pytest's closing line."""
     start = time.perf_counter()
-    done = subprocess.run([str(bin_ / "pytest"), "-q", "-p", "no:cacheprovider", *args],
+    done = subprocess.run([str(bin_ / "pytest"), "-p", "no:cacheprovider", *args],
                           cwd=clone, env=env, capture_output=True, text=True)
     counts = [line for line in done.stdout.splitlines() if " passed" in line or " failed" in line]
     failed = [line for line in done.stdout.splitlines() if line.startswith("FAILED ")]
