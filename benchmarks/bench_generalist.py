@@ -83,6 +83,8 @@ def compare(made: dict[str, Path], shipped: dict[str, Path]) -> dict:
             "safetensors_equal_shipped": sha(made["safetensors"]) == sha(shipped["safetensors"]),
             "safetensors_content_equal_shipped": safetensors_content(made["safetensors"])
             == safetensors_content(shipped["safetensors"]),
+            "tensors_equal_shipped": safetensors_content(made["safetensors"])[1]
+            == safetensors_content(shipped["safetensors"])[1],
             "onnx_sha256": sha(made["onnx"]),
             "onnx_equal_shipped": sha(made["onnx"]) == sha(shipped["onnx"]),
             "onnx_graph_equal_shipped": graph_sha256(made["onnx"]) == graph_sha256(

@@ -678,9 +678,8 @@ TABLES: dict[str, Table] = {
          ("TL over the straight line (m)", "{tl_excess_m:.1f}"), ("D2NO (m)", "{d2no_m:.2f}"))),
     "pipeline": Json(
         bench("bench_generalist"),
-        lambda d: [*d["stages"], {"stage": "total", "command": "",
-                                  "wall_s": sum(s["wall_s"] for s in d["stages"])}],
-        (("stage", "{stage}"), ("command", "{command}"),
+        lambda d: [*d["stages"], {"stage": "total", "wall_s": d["total_wall_s"]}],
+        (("`pilot make pilot` stage", "{stage}"),
          ("wall (min)", lambda r, d: f"{r['wall_s'] / 60:.1f}"))),
     "bench_depth": Json(
         bench("bench_depth"), lambda d: d["depth"],
