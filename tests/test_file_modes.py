@@ -22,7 +22,8 @@ def umask_022():
 
 
 def test_a_checkpoint_is_written_with_the_umasks_mode(tmp_path, umask_022):
-    torch = pytest.importorskip("torch")
+    import torch
+
     from pilot.policy.checkpoint import save_checkpoint
     from pilot.policy.config import PolicyConfig
     from pilot.policy.model import PilotPolicy
