@@ -233,9 +233,11 @@ def machine() -> dict[str, Any]:
 RECIPES = Path(__file__).resolve().parents[1] / "configs" / "models"
 
 
-def _recipe_training(platform: str, planner: str, yaml) -> dict[str, Any] | None:
+def _recipe_training(platform: str, planner: str) -> dict[str, Any] | None:
     """The training stage of the recipe that makes the shipped ``planner`` for ``platform``,
     as its YAML holds it (read without the recipe machinery, which needs torch)."""
+    import yaml
+
     for path in sorted(RECIPES.glob("*.yaml")):
         recipe = yaml.safe_load(path.read_text())
         if recipe.get("platform") == platform and recipe.get("planner") == planner:
@@ -249,8 +251,6 @@ def configs_that_ran() -> dict[str, Any]:
     expert's and vehicles' parameters per platform."""
     from dataclasses import asdict
 
-    import yaml
-
     from pilot.deploy import Runtime
     from pilot.expert.config import MPCExpertConfig
     from pilot.models import shipped_files
@@ -260,7 +260,7 @@ def configs_that_ran() -> dict[str, Any]:
     for platform, planner in (("quadrotor", "pilot-paper"), ("fixedwing", "pilot")):
         files = shipped_files(planner, platform)
         provenance = json.loads(files["json"].read_text())
-        training = _recipe_training(platform, planner, yaml)
+        training = _recipe_training(platform, planner)
         students[platform] = {"model": files["onnx"].name,
                               "config": Runtime(files["onnx"]).config,
                               "training": provenance.get("training", {}),
