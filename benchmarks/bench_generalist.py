@@ -109,6 +109,7 @@ def main() -> None:
     run = None
     if not args.record:
         report = root.with_suffix(".time")
+        root.parent.mkdir(parents=True, exist_ok=True)
         with open(root.with_suffix(".log"), "w") as log:
             subprocess.run(["/usr/bin/time", "-v", "-o", str(report), *command.split()],
                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, check=True)
