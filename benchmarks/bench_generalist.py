@@ -102,9 +102,9 @@ def main() -> None:
     parser.add_argument("--out", help="default benchmarks/results/bench_generalist.json "
                         "(pilot) or bench_make-MODEL.json")
     args = parser.parse_args()
-    root = Path(args.root or ROOT / "make" / args.model)
+    root = Path(args.root) if args.root is not None else ROOT / "make" / args.model
     name = "bench_generalist" if args.model == "pilot" else f"bench_make-{args.model}"
-    out = args.out or ROOT / "benchmarks" / "results" / f"{name}.json"
+    out = args.out if args.out is not None else ROOT / "benchmarks" / "results" / f"{name}.json"
     command = COMMAND.format(model=args.model, root=root)
     run = None
     if not args.record:

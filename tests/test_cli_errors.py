@@ -26,7 +26,7 @@ CASES = [
     # arena
     (["arena", "--name", "forest", "--out", "{tmp}/a"], "arena 'forest'; choose one of"),
     (["arena", "--platform", "boat", "--out", "{tmp}/a"], "unknown platform 'boat'"),
-    (["arena", "--seed", "abc"], "invalid int value: 'abc'"),
+    (["arena", "--seed", "abc"], "argument --seed: wants an integer, got 'abc'"),
     # evaluate: the planner and its options
     (["evaluate", "--planner", "nope", "--out", "{tmp}/e"], "unknown planner 'nope'"),
     ([*EV, "--planner-option", "speed_fraction=abc", "--out", "{tmp}/e"],
@@ -36,7 +36,7 @@ CASES = [
     ([*EV, "--planner-option", "speed_fraction=inf", "--out", "{tmp}/e"],
      "'speed_fraction' wants a finite number, got 'inf'"),
     ([*EV, "--planner-option", "speed_fraction=2", "--out", "{tmp}/e"],
-     "speed_fraction must be in (0, 1]"),
+     "option speed_fraction=2.0 is outside its domain 0 < x ≤ 1"),
     ([*EV, "--planner-option", "bogus=1", "--out", "{tmp}/e"],
      "planner 'straight' has no option 'bogus'; it takes: speed_fraction"),
     ([*EV, "--planner-option", "novalue", "--out", "{tmp}/e"], "expects KEY=VALUE"),
@@ -57,9 +57,10 @@ CASES = [
     ([*EV, "--vehicle-option", "inertia_kgm2=[1,2]", "--out", "{tmp}/e"],
      "'inertia_kgm2' wants a list of 3 numbers"),
     # evaluate: the run itself
-    ([*EV, "--trials", "0", "--out", "{tmp}/e"], "trials must be a positive integer"),
-    (["evaluate", "--planner", "straight", "--trials", "abc"], "invalid int value: 'abc'"),
-    ([*EV, "--workers", "0", "--out", "{tmp}/e"], "workers must be a positive integer"),
+    ([*EV, "--trials", "0", "--out", "{tmp}/e"], "argument --trials: 0 is outside 1 ≤ x ≤"),
+    (["evaluate", "--planner", "straight", "--trials", "abc"],
+     "argument --trials: wants an integer, got 'abc'"),
+    ([*EV, "--workers", "0", "--out", "{tmp}/e"], "argument --workers: 0 is outside 1 ≤ x ≤ 1024"),
     ([*EV, "--executor", "spark"], "invalid choice: 'spark'"),
     ([*EV, "--overwrite", "--resume", "--out", "{tmp}/e"], "choose one of overwrite and resume"),
     ([*EV, "--arena", "{tmp}/missing.json", "--out", "{tmp}/e"], "missing.json"),
@@ -74,10 +75,12 @@ CASES = [
     (["evaluate", "--planner", "pilot", "--backend", "torch", "--checkpoint",
       "{tmp}/garbage.onnx", "--out", "{tmp}/e"], "backend=torch needs a .safetensors"),
     (["evaluate", "--planner", "pilot", "--planner-option", "threads=0", "--out", "{tmp}/e"],
-     "threads must be ≥ 1"),
+     "option threads=0 is outside its domain 1 ≤ x ≤ 1024"),
     # collect
-    ([*CO, "--episodes", "0", "--out", "{tmp}/c.zarr"], "episodes must be a positive integer"),
-    ([*CO, "--perturb", "-1", "--out", "{tmp}/c.zarr"], "perturb_mps must be >= 0"),
+    ([*CO, "--episodes", "0", "--out", "{tmp}/c.zarr"],
+     "argument --episodes: 0 is outside 1 ≤ x ≤"),
+    ([*CO, "--perturb", "-1", "--out", "{tmp}/c.zarr"],
+     "argument --perturb: -1 is outside 0 ≤ x ≤ 20 m/s"),
     ([*CO, "--platform", "boat", "--out", "{tmp}/c.zarr"], "unknown platform 'boat'"),
     ([*CO, "--planner-option", "weight_goal=x", "--out", "{tmp}/c.zarr"],
      "'weight_goal' wants a finite number, got 'x'"),
@@ -94,19 +97,27 @@ CASES = [
     (["train", "--config", "{tmp}/malformed.yaml"], "cannot read the training config"),
     (["train", "--config", "{tmp}/unknown.yaml"], "unknown field(s) ['flavour']"),
     (["train", "--config", "{tmp}/unknown.yaml", "--epochs", "many"],
-     "invalid int value: 'many'"),
-    (["train", "--config", "{tmp}/lr_inf.yaml"], "'learning_rate' must be a finite positive"),
-    (["train", "--config", "{tmp}/lr_nan.yaml"], "'learning_rate' must be a finite positive"),
-    (["train", "--config", "{tmp}/loss_nan.yaml"], "'loss.obstacle' must be a finite number"),
+     "argument --epochs: wants an integer, got 'many'"),
+    (["train", "--config", "{tmp}/lr_inf.yaml"],
+     "TrainConfig.learning_rate=inf is outside its domain 0 < x ≤ 1"),
+    (["train", "--config", "{tmp}/lr_nan.yaml"], "TrainConfig.learning_rate=nan is outside"),
+    (["train", "--config", "{tmp}/loss_nan.yaml"], "loss.obstacle=nan is outside its domain"),
     (["train", "--config", "{tmp}/epochs_str.yaml"], "epochs must be a positive integer"),
     (["train", "--config", "{tmp}/list.yaml"], "a training config is a mapping"),
     # dagger
     (["dagger", "--config", "{tmp}/missing.yaml"], "cannot read the DAgger config"),
     (["dagger", "--config", "{tmp}/unknown.yaml"], "unknown field(s) ['flavour']"),
     (["dagger", "--config", "{tmp}/list.yaml"], "a DAgger config is a mapping"),
-    (["dagger", "--config", "{tmp}/dagger_rounds.yaml"], "rounds must be a positive integer"),
+    (["dagger", "--config", "{tmp}/dagger_rounds.yaml"],
+     "DaggerConfig.rounds=0 is outside its domain 1 ≤ x ≤ 100"),
     (["dagger", "--config", "{tmp}/dagger_no_init.yaml"], "no_such.safetensors: cannot read"),
     (["dagger", "--config", "{tmp}/dagger_arena.yaml"], "arena 'forest'"),
+    (["dagger", "--config", "{tmp}/dagger_episode.yaml"], "episode has no option 'bogus'"),
+    (["train", "--config", "{tmp}/threads.yaml"], "TrainConfig.threads=-1 is outside its domain"),
+    (["evaluate", "--planner", "ego", "--planner-option", "max_vel=1000", "--out", "{tmp}/e"],
+     "option max_vel=1000.0 is outside its domain 0 < x ≤ 20 m/s"),
+    (["paper", "--trials", "0", "--out", "{tmp}/p"], "argument --trials: 0 is outside"),
+    (["paper", "--only", "", "--out", "{tmp}/p"], "--only takes comma-separated names"),
     (["dagger", "--config", "{tmp}/dagger_rounds.yaml", "--rounds", "2"],
      "data/none.zarr: no such dataset"),
     # export
@@ -116,7 +127,7 @@ CASES = [
      "not a readable safetensors file"),
     # demo
     (["demo", "--arena", "forest", "--out", "{tmp}/d"], "arena 'forest'; choose one of"),
-    (["demo", "--trials", "0", "--out", "{tmp}/d"], "trials must be a positive integer"),
+    (["demo", "--trials", "0", "--out", "{tmp}/d"], "argument --trials: 0 is outside 1 ≤ x ≤"),
     (["demo", "--checkpoint", "{tmp}/missing.onnx", "--out", "{tmp}/d"], "missing.onnx"),
 ]
 
@@ -138,6 +149,8 @@ def _bad_files(tmp):
     (tmp / "dagger_no_init.yaml").write_text(dagger.replace("src/pilot/models/pilot-quadrotor-"
                                                             "cpu", "no_such"))
     (tmp / "dagger_arena.yaml").write_text(dagger + "arena: forest\n")
+    (tmp / "dagger_episode.yaml").write_text(dagger + "episode: {bogus: 1}\n")
+    (tmp / "threads.yaml").write_text("threads: -1\n")
 
 
 @pytest.fixture(scope="module")

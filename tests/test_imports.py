@@ -21,6 +21,8 @@ import pilot
 
 SRC = Path(pilot.__file__).parent
 TORCH = ("torch", "torchvision", "safetensors", "onnx", "tensorboard")
+#: the modules every layer may use: the error types and the declared domains
+BOTTOM = {"errors", "domain"}
 
 
 def module_name(path: Path) -> str:
@@ -97,11 +99,12 @@ def test_no_module_and_no_package_imports_itself_back():
         f"package cycle: {' → '.join(find_cycle(PACKAGE_GRAPH))}"
 
 
-def test_geometry_imports_nothing_from_pilot():
-    assert uses("geometry") == set()
+def test_geometry_imports_nothing_from_pilot_but_the_bottom_layer():
+    # the bottom layer: the error types and the declared domains (pilot.domain)
+    assert uses("geometry") <= BOTTOM
     for module, targets in MODULE_GRAPH.items():
         if package_of(module) == "geometry":
-            assert all(package_of(t) == "geometry" for t in targets), module
+            assert all(package_of(t) in {"geometry", *BOTTOM} for t in targets), module
 
 
 def test_policy_never_imports_the_simulator_the_planners_or_deployment():
@@ -112,17 +115,18 @@ def test_policy_never_imports_the_simulator_the_planners_or_deployment():
 
 
 def test_low_layers_stay_low():
-    assert uses("data") <= {"errors", "validation"}  # the schema and store: no simulator
-    assert uses("errors") == set() and uses("validation") <= {"errors"}
+    assert uses("data") <= {*BOTTOM, "validation"}  # the schema and store: no simulator
+    assert uses("errors") == set() and uses("domain") <= {"errors"}
+    assert uses("validation") <= BOTTOM and uses("schema") <= BOTTOM
     assert uses("models") == set()
-    assert uses("deploy") <= {"errors", "validation", "geometry", "policy", "models"}
+    assert uses("deploy") <= {*BOTTOM, "validation", "geometry", "policy", "models"}
     runtime = MODULE_GRAPH["pilot.deploy.runtime"]
-    assert {package_of(t) for t in runtime} <= {"errors", "validation", "geometry"}
+    assert {package_of(t) for t in runtime} <= {*BOTTOM, "validation", "geometry"}
 
 
 def test_mapping_and_baselines_see_only_the_observation():
     # docs/design.md §3: no arena, no expert and no simulator state reaches a non-privileged planner
-    assert uses("mapping") <= {"errors", "validation", "geometry"}, uses("mapping")
+    assert uses("mapping") <= {*BOTTOM, "validation", "geometry"}, uses("mapping")
     assert not uses("baselines") & {"world", "expert", "sim", "policy", "rollout", "eval"}, \
         uses("baselines")
 
@@ -165,7 +169,7 @@ def test_the_runtime_loads_numpy_onnxruntime_and_no_simulator():
     assert {"numpy", "onnxruntime"} <= top
     assert not top & {"numba", "scipy", "osqp", "zarr", "matplotlib", "gymnasium", *TORCH}
     assert {package_of(m) for m in loaded["pilot"]} <= {
-        "pilot", "deploy", "errors", "validation", "geometry", "models"}
+        "pilot", "deploy", *BOTTOM, "validation", "geometry", "models"}
 
 
 def test_training_loads_no_simulator():

@@ -58,3 +58,45 @@ def test_docs_are_pages_a_user_reads():
     assert {"design.md", "deployment.md", "formats.md"} <= set(sizes)
     assert {n: s for n, s in sizes.items() if s > 15_000} == {}
     assert (ROOT / "README.md").stat().st_size <= 10_240
+
+
+def _falsy_defaults(tree) -> list[int]:
+    """The lines of ``x or DEFAULT`` where DEFAULT is a number or a path, or ``x`` is a
+    command-line value (``args.NAME``): 0, "" and an empty path then read as "not given"."""
+    import ast
+
+    def is_path(node) -> bool:
+        if isinstance(node, ast.BinOp):
+            return is_path(node.left) or is_path(node.right)
+        func = node.func if isinstance(node, ast.Call) else None
+        return (isinstance(func, ast.Name) and func.id == "Path") or \
+            (isinstance(func, ast.Attribute) and func.attr == "Path")
+
+    def is_number(node) -> bool:
+        return isinstance(node, ast.Constant) and type(node.value) in (int, float)
+
+    def is_arg(node) -> bool:
+        return isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and \
+            node.value.id == "args"
+
+    return [node.lineno for node in ast.walk(tree)
+            if isinstance(node, ast.BoolOp) and isinstance(node.op, ast.Or)
+            and (any(is_number(v) or is_path(v) for v in node.values[1:])
+                 or any(is_arg(v) for v in node.values[:-1]))]
+
+
+def test_no_falsy_defaults_on_numbers_or_paths():
+    import ast
+
+    found = [f"{p.relative_to(ROOT)}:{line}"
+             for base in ("src", "tools", "benchmarks") for p in sorted((ROOT / base).rglob("*.py"))
+             for line in _falsy_defaults(ast.parse(p.read_text()))]
+    assert not found, f"write `x if x is not None else DEFAULT`: {found}"
+
+
+def test_the_falsy_default_rule_finds_each_form():
+    import ast
+
+    code = ("a = args.trials or 100\nb = n or 0.5\nc = out or Path('x') / 'y'\n"
+            "d = x or 'text'\ne = config or Config()\n")
+    assert _falsy_defaults(ast.parse(code)) == [1, 2, 3]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from pilot.cli import main
@@ -42,10 +44,22 @@ def test_a_name_given_twice_is_refused():
         parse_sets(["seed=1", "seed=2"])
 
 
-def test_out_of_range_values_are_the_configs_own_checks():
-    for pair, message in (("epochs=0", "epochs must be a positive integer"),
-                          ("policy.encoder_output_stride=8", "must be 16 or 32"),
-                          ("loss.lower=-1", "loss.lower must be ≥ 0")):
+def test_a_value_outside_its_fields_domain_is_refused_where_it_is_set():
+    for pair, message in (("epochs=0", "--set epochs=0 is outside its domain 1 ≤ x ≤ 100000"),
+                          ("policy.encoder_output_stride=8",
+                           "--set policy.encoder_output_stride=8 is outside its domain 16 ≤ x"),
+                          ("loss.lower=-1", "--set loss.lower=-1 is outside its domain 0 ≤ x"),
+                          ("threads=-1", "--set threads=-1 is outside its domain 0 ≤ x ≤ 1024")):
+        with pytest.raises(ConfigError, match=re.escape(message)):
+            apply_sets(TrainConfig, {}, [pair], "training config")
+    with pytest.raises(ConfigError, match=re.escape("TrainConfig.epochs=0 is outside its")):
+        TrainConfig.from_dict({"epochs": 0})
+
+
+def test_the_other_checks_are_the_configs_own():
+    for pair, message in (("policy.encoder_output_stride=24", "must be 16 or 32"),
+                          ("batch_size=60", "must be a multiple of window"),
+                          ("epochs=2.5", "--set epochs wants an integer")):
         with pytest.raises(ConfigError, match=message):
             TrainConfig.from_dict(apply_sets(TrainConfig, {}, [pair], "training config"))
 
@@ -57,4 +71,4 @@ def test_the_cli_reports_a_bad_set_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("pilot: error: ") and len(err.strip().splitlines()) == 1
     assert main(["train", "--config", str(config), "--set", "epochs=-1"]) == 2
-    assert "epochs must be a positive integer" in capsys.readouterr().err
+    assert "--set epochs=-1 is outside its domain" in capsys.readouterr().err

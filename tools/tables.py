@@ -434,6 +434,49 @@ def _ros2_topics(root: Path) -> str:
     return markdown(("role", "topic (default)", "type", "QoS", "frame"), rows)
 
 
+#: the packages whose declared domains each page of docs/domains*.md lists
+DOMAIN_PAGES = {
+    "domains_flight": ("pilot.vehicles", "pilot.sim", "pilot.sensors", "pilot.geometry",
+                       "pilot.planners"),
+    "domains_planners": ("pilot.expert", "pilot.baselines", "pilot.mapping"),
+    "domains_runs": ("pilot.policy", "pilot.rollout", "pilot.eval", "pilot.ros2"),
+}
+
+
+def _domains(packages: tuple[str, ...]) -> Callable[[Path], str]:
+    """Every declared domain (:mod:`pilot.domain`) of the configs in ``packages``."""
+    def table(root: Path) -> str:
+        from pilot.domain import declared_classes, domains
+
+        rows = [[f"`{cls.__name__}.{name}`", d.text(),
+                 f"{d.kind}: {d.note}" if d.note else d.kind]
+                for cls in declared_classes() if cls.__module__.startswith(packages)
+                for name, d in domains(cls).items()]
+        return markdown(("field", "domain", "bound"), rows)
+    return table
+
+
+def _flag_domains(root: Path) -> str:
+    """Every numeric flag of the CLI with the domain of the config field it sets."""
+    from pilot.cli import build_parser
+    from pilot.domain import Flag
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if a.dest == "command").choices
+    rows = []
+    for command, sub in commands.items():
+        for action in sub._actions:
+            if isinstance(action.type, Flag):
+                sets = (f"`{action.type.config.rsplit(':', 1)[-1]}.{action.type.name}`"
+                        if isinstance(action.type.config, str) else
+                        f"`{action.type.config.__name__}.{action.type.name}`"
+                        if isinstance(action.type.config, type) else "-")
+                domain = action.type.domain
+                rows.append([f"`pilot {command}`", f"`{action.option_strings[-1]}`",
+                             domain.text(action.metavar or action.dest.upper()), sets])
+    return markdown(("command", "flag", "domain", "sets"), rows)
+
+
 def _paper_part(name: str, claims: bool = False) -> Callable[[Path], str]:
     """One table of the committed ``pilot paper`` run (``results/paper``), rendered by the
     package's own :mod:`pilot.eval.paper_report`, and with ``claims`` the paper's claims
@@ -670,6 +713,8 @@ TABLES: dict[str, Table] = {
     "arenas": Computed(_arenas),
     "zarr_arrays": Computed(_zarr_arrays),
     "ros2_topics": Computed(_ros2_topics),
+    **{name: Computed(_domains(packages)) for name, packages in DOMAIN_PAGES.items()},
+    "domains_flags": Computed(_flag_domains),
     "calibration_fixedwing": Json(
         bench("calibrate_fixedwing"), lambda d: d["candidates"],
         (("density (per m²)", "{density_per_m2}"),

@@ -11,6 +11,7 @@ is kept, and exit status 130 (:func:`stop_signals`).
 from __future__ import annotations
 
 import argparse
+import json
 import signal
 import sys
 import threading
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pilot.domain import MAX_SEED, Domain, Flag
 from pilot.errors import ConfigError, PilotError, require_ros2, require_torch
 from pilot.rollout.train_rl import RLConfig
 from pilot.sim import EpisodeConfig
@@ -39,16 +41,24 @@ class ArenaOutputs:
     depth_png: Path
 
 
+ARENA_FILES = ("arena.json", "top_view.png", "depth.png")
+
+
 def write_arena(platform: str, name: str, seed: int, out_dir: str | Path,
-                noise: bool = True) -> ArenaOutputs:
+                noise: bool = True, overwrite: bool = False) -> ArenaOutputs:
     """Generate an arena and write ``arena.json``, ``top_view.png`` and ``depth.png`` (the
-    depth image from the start pose, looking at the goal; stereo noise seeded by ``seed``)."""
+    depth image from the start pose, looking at the goal; stereo noise seeded by ``seed``)
+    into ``out_dir``: empty, absent, or holding the same arena (another needs
+    ``overwrite``; other files are refused)."""
     from pilot.geometry.frames import look_at
     from pilot.sensors import DepthCamera
+    from pilot.validation import check_out_dir
     from pilot.viz import plot_depth, plot_top_view
 
     arena = make_arena(platform, name, seed)
-    out = Path(out_dir)
+    held = Path(out_dir) / "arena.json"
+    same = held.is_file() and held.read_text() == json.dumps(arena.to_dict(), indent=1) + "\n"
+    out = check_out_dir(out_dir, ARENA_FILES, "an arena", overwrite, same)
     out.mkdir(parents=True, exist_ok=True)
     camera = DepthCamera.for_platform(platform)
     rng = np.random.default_rng(seed) if noise else None
@@ -62,7 +72,8 @@ def write_arena(platform: str, name: str, seed: int, out_dir: str | Path,
 
 
 def _cmd_arena(args: argparse.Namespace) -> int:
-    outputs = write_arena(args.platform, args.name, args.seed, args.out, noise=not args.no_noise)
+    outputs = write_arena(args.platform, args.name, args.seed, args.out, noise=not args.no_noise,
+                          overwrite=args.overwrite)
     print(f"{outputs.arena}: wrote {outputs.arena_json}, {outputs.top_view_png}, "
           f"{outputs.depth_png}")
     return 0
@@ -164,22 +175,40 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _names(text: str | None, flag: str) -> tuple[str, ...]:
+    """A comma-separated list of names (None: none given); an empty name is a ConfigError."""
+    if text is None:
+        return ()
+    names = tuple(n.strip() for n in text.split(","))
+    if not all(names):
+        raise ConfigError(f"{flag} takes comma-separated names, got {text!r}")
+    return names
+
+
 def _cmd_paper(args: argparse.Namespace) -> int:
     from pilot.eval.paper import PaperConfig, run
     from pilot.eval.paper_report import render
 
-    only = tuple(p for p in (args.only or "").split(",") if p)
+    only = _names(args.only, "--only")
     if args.source is not None:
-        written = render(args.source, only=only, out=args.out or args.source)
-        print(f"redrew {len(written)} files from {args.source} into {args.out or args.source}")
+        given = [flag for flag, value in (("--trials", args.trials), ("--quick", args.quick),
+                                          ("--planners", args.planners),
+                                          ("--resume", args.resume))
+                 if value not in (None, False)]
+        if given:
+            raise ConfigError(f"pilot paper --from redraws a run without flying; it takes no "
+                              f"{', '.join(given)}")
+        out = args.out if args.out is not None else args.source
+        written = render(args.source, only=only, out=out, overwrite=args.overwrite)
+        print(f"redrew {len(written)} files from {args.source} into {out}")
         return 0
     if args.out is None:
         raise ConfigError("pilot paper: give --out DIR (or --from DIR to redraw a run)")
     if args.quick and args.trials is not None:
         raise ConfigError("pilot paper: --quick is 10 trials a cell; give it or --trials")
     config = PaperConfig(
-        out=args.out, trials=10 if args.quick else (args.trials or 100), seed=args.seed,
-        only=only, planners=tuple(p for p in (args.planners or "").split(",") if p),
+        out=args.out, trials=10 if args.quick else 100 if args.trials is None else args.trials,
+        seed=args.seed, only=only, planners=_names(args.planners, "--planners"),
         workers=args.workers, executor=args.executor, ray_address=args.ray_address,
         resume=args.resume, overwrite=args.overwrite, progress=not args.no_progress)
     try:
@@ -319,7 +348,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     try:
         summary = run_demo(args.out, trials=args.trials, seed=args.seed, arena=args.arena,
                            checkpoint=args.checkpoint, workers=args.workers,
-                           progress=not args.no_progress)
+                           progress=not args.no_progress, overwrite=args.overwrite)
     except (KeyboardInterrupt, BrokenProcessPool) as err:
         return _interrupted(err, f"nothing is kept (pilot demo has no resume; running it "
                                  f"again replaces {args.out})")
@@ -341,7 +370,7 @@ def _cmd_make(args: argparse.Namespace) -> int:
     require_torch("pilot make")
     from pilot.rollout.make import make
 
-    root = Path(args.out or Path("make") / recipe.name)
+    root = Path(args.out) if args.out is not None else Path("make") / recipe.name
     try:
         result = make(recipe, root, resume=args.resume, progress=not args.no_progress)
     except (KeyboardInterrupt, BrokenProcessPool) as err:
@@ -365,14 +394,30 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
-    """``--help`` names each option's default, except where there is none to name (an
-    unset option, a flag that is off)."""
+#: the configs whose fields the numeric flags set (by name: those behind an extra are
+#: imported only when a flag is parsed or its help shown; pilot.domain.Flag)
+EVALUATE = "pilot.eval.montecarlo:EvaluateConfig"
+PAPER = "pilot.eval.paper:PaperConfig"
+COLLECT = "pilot.rollout.collect:CollectConfig"
+TRAIN = "pilot.policy.config:TrainConfig"
+DAGGER = "pilot.rollout.dagger:DaggerConfig"
+NODE = "pilot.ros2.node:NodeConfig"
+SEED = Domain(ge=0, le=MAX_SEED, kind="definition")
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """``--help`` names each numeric option's domain (:class:`pilot.domain.Flag`) and each
+    option's default, except where there is none to name (an unset option, a flag that is
+    off)."""
 
     def _get_help_string(self, action: argparse.Action) -> str | None:
-        if action.default in (None, False, [], argparse.SUPPRESS):
-            return action.help
-        return super()._get_help_string(action)
+        text = action.help
+        domain = getattr(action.type, "domain", None)
+        if domain is not None:
+            text = f"{text} [{domain.text(action.metavar or action.dest.upper())}]"
+        if action.default in (None, False, [], argparse.SUPPRESS) or not action.option_strings:
+            return text
+        return f"{text} (default: %(default)s)"
 
 
 class Subcommands(argparse._SubParsersAction):
@@ -414,18 +459,22 @@ def build_parser() -> argparse.ArgumentParser:
     arena = sub.add_parser("arena", help="generate an arena: JSON, top view and depth image")
     arena.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")
     arena.add_argument("--name", default="dense", help="arena name (e.g. dense, narrow_gap)")
-    arena.add_argument("--seed", type=int, default=0, help="the arena's seed")
+    arena.add_argument("--seed", type=Flag(SEED), default=0, help="the arena's seed")
     arena.add_argument("--out", default="out/arena", help="output directory")
     arena.add_argument("--no-noise", action="store_true", help="render the depth noise-free")
+    arena.add_argument("--overwrite", action="store_true", help="replace another arena in OUT")
     arena.set_defaults(func=_cmd_arena)
 
     ev = sub.add_parser("evaluate", help="Monte Carlo evaluation of a planner")
     ev.add_argument("--planner", required=True, help="planner name (e.g. straight)")
     ev.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")
     ev.add_argument("--arena", default="dense", help="arena name, or a saved arena FILE.json")
-    ev.add_argument("--trials", type=int, default=100, help="Monte Carlo trials")
-    ev.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
-    ev.add_argument("--workers", type=int, default=1, help="processes (results do not change)")
+    ev.add_argument("--trials", type=Flag(EVALUATE, "trials"), default=100,
+                    help="Monte Carlo trials")
+    ev.add_argument("--seed", type=Flag(EVALUATE, "seed"), default=1000,
+                    help="trial i uses seed SEED + i")
+    ev.add_argument("--workers", type=Flag(EVALUATE, "workers"), default=1,
+                    help="processes (results do not change)")
     ev.add_argument("--out", default="out/evaluate", help="output directory")
     ev.add_argument("--checkpoint", help="student planners: an .onnx export or a .safetensors "
                     "checkpoint (default for pilot: the shipped model)")
@@ -453,15 +502,17 @@ def build_parser() -> argparse.ArgumentParser:
                     "the run itself)")
     pa.add_argument("--from", dest="source", metavar="DIR", help="redraw the tables, figures "
                     "and report of a run from its kept files, without flying")
-    pa.add_argument("--trials", type=int, help="trials a cell (default 100, the paper's)")
+    pa.add_argument("--trials", type=Flag(PAPER, "trials"), help="trials a cell (default "
+                    "100, the paper's)")
     pa.add_argument("--quick", action="store_true", help="10 trials a cell")
-    pa.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
+    pa.add_argument("--seed", type=Flag(PAPER, "seed"), default=1000,
+                    help="trial i uses seed SEED + i")
     pa.add_argument("--only", help="comma-separated parts: table1..table6, mc_trajectory, "
                     "traj_vel_acc_quad, traj_vel_acc_fix, statistical_data, traj_vx_vy")
     pa.add_argument("--planners", help="comma-separated planner names added as rows of "
                     "Table III")
-    pa.add_argument("--workers", type=int, default=2, help="processes per cell (results do "
-                    "not change)")
+    pa.add_argument("--workers", type=Flag(PAPER, "workers"), default=2,
+                    help="processes per cell (results do not change)")
     pa.add_argument("--executor", default="process", choices=["process", "ray"],
                     help="where the trials run")
     pa.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
@@ -476,7 +527,8 @@ def build_parser() -> argparse.ArgumentParser:
     ro.add_argument("--model", help="an ONNX student (default: the shipped one)")
     ro.add_argument("--planner", help="the student's name (default pilot)")
     ro.add_argument("--platform", help=f"one of {', '.join(PLATFORMS)}")
-    ro.add_argument("--domain-id", type=int, help="DDS domain (ROS_DOMAIN_ID)")
+    ro.add_argument("--domain-id", type=Flag(NODE, "domain_id"),
+                    help="DDS domain (ROS_DOMAIN_ID)")
     ro.add_argument("--replay", metavar="FILE.mcap", help="feed a bag's goal, odometry and "
                     "depth (pilot evaluate --record) to the node over DDS")
     ro.set_defaults(func=_cmd_ros2)
@@ -484,18 +536,21 @@ def build_parser() -> argparse.ArgumentParser:
     co = sub.add_parser("collect", help="record expert demonstrations into a zarr dataset")
     co.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")
     co.add_argument("--arena", default="train", help="arena name (default: train)")
-    co.add_argument("--episodes", type=int, default=400, help="episodes the store should hold")
-    co.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED + i")
-    co.add_argument("--workers", type=int, default=1, help="processes (the store does not "
-                    "change)")
+    co.add_argument("--episodes", type=Flag(COLLECT, "episodes"), default=400,
+                    help="episodes the store should hold")
+    co.add_argument("--seed", type=Flag(COLLECT, "seed"), default=0,
+                    help="episode i uses seed SEED + i")
+    co.add_argument("--workers", type=Flag(COLLECT, "workers"), default=1,
+                    help="processes (the store does not change)")
     co.add_argument("--out", default="data/quadrotor.zarr", help="the store (a directory)")
     co.add_argument("--planner-option", action="append", default=[], metavar="KEY=VALUE",
                     help="expert option (repeatable), e.g. obstacle_points=all")
     co.add_argument("--vehicle-option", action="append", default=[], metavar="KEY=VALUE",
                     help="vehicle config field (repeatable)")
-    co.add_argument("--slots", type=int, default=10, help="obstacle half-spaces kept per "
-                    "sample time")
-    co.add_argument("--perturb", type=float, default=0.0, metavar="MPS",
+    co.add_argument("--slots", type=Flag(COLLECT, "slots"), default=10,
+                    help="obstacle half-spaces kept per sample time")
+    co.add_argument("--perturb", type=Flag(COLLECT, "perturb_mps", float), default=0.0,
+                    metavar="MPS",
                     help="DART drift noise on the flown plan, m/s per horizontal axis "
                     "(the expert's own plan is recorded)")
     co.add_argument("--executor", default="process", choices=["process", "ray"],
@@ -516,7 +571,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "(its train stage), e.g. pilot-s")
     tr.add_argument("--dataset", help="override the config's dataset")
     tr.add_argument("--out", help="override the config's run directory")
-    tr.add_argument("--epochs", type=int, help="override the config's epochs")
+    tr.add_argument("--epochs", type=Flag(TRAIN, "epochs"), help="override the config's "
+                    "epochs")
     _add_set(tr, "policy.encoder_width=32")
     tr.add_argument("--resume", action="store_true", help="continue an interrupted run")
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -525,12 +581,17 @@ def build_parser() -> argparse.ArgumentParser:
     rl = sub.add_parser("train-rl", help="train the NavRL-style policy by PPO in the varied "
                         "training scenes")
     rl.add_argument("--out", required=True, help="run directory")
-    rl.add_argument("--steps", type=int, default=RLConfig.total_steps, help="env steps in all")
-    rl.add_argument("--seed", type=int, default=RLConfig.seed, help="the run's root seed")
-    rl.add_argument("--envs", type=int, default=RLConfig.envs, help="parallel envs (processes)")
-    rl.add_argument("--eval-every", type=int, default=RLConfig.eval_every_steps,
+    rl.add_argument("--steps", type=Flag(RLConfig, "total_steps"), default=RLConfig.total_steps,
+                    help="env steps in all")
+    rl.add_argument("--seed", type=Flag(RLConfig, "seed"), default=RLConfig.seed,
+                    help="the run's root seed")
+    rl.add_argument("--envs", type=Flag(RLConfig, "envs"), default=RLConfig.envs,
+                    help="parallel envs (processes)")
+    rl.add_argument("--eval-every", type=Flag(RLConfig, "eval_every_steps"),
+                    default=RLConfig.eval_every_steps,
                     help="env steps between held-out evaluations")
-    rl.add_argument("--eval-episodes", type=int, default=RLConfig.eval_episodes,
+    rl.add_argument("--eval-episodes", type=Flag(RLConfig, "eval_episodes"),
+                    default=RLConfig.eval_episodes,
                     help="held-out episodes of each evaluation")
     rl.add_argument("--resume", action="store_true", help="continue an interrupted run")
     rl.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -541,9 +602,10 @@ def build_parser() -> argparse.ArgumentParser:
     da.add_argument("--config", required=True, help="DAgger config (YAML), or a shipped "
                     "model's recipe name (its dagger stage), e.g. pilot")
     da.add_argument("--out", help="override the config's run directory")
-    da.add_argument("--rounds", type=int, help="override the config's rounds (more extends "
-                    "a finished run)")
-    da.add_argument("--workers", type=int, help="processes (the store does not change)")
+    da.add_argument("--rounds", type=Flag(DAGGER, "rounds"), help="override the config's "
+                    "rounds (more extends a finished run)")
+    da.add_argument("--workers", type=Flag(DAGGER, "workers"),
+                    help="processes (the store does not change)")
     da.add_argument("--executor", choices=["process", "ray"], help="where the episodes run "
                     "(default: the config's)")
     da.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")
@@ -553,13 +615,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     de = sub.add_parser("demo", help="the shipped student beside the expert, with a figure")
     de.add_argument("--out", default="pilot-demo", help="output directory")
-    de.add_argument("--trials", type=int, default=5, help="trials of each planner")
-    de.add_argument("--seed", type=int, default=1000, help="trial i uses seed SEED + i")
+    de.add_argument("--trials", type=Flag(EVALUATE, "trials"), default=5,
+                    help="trials of each planner")
+    de.add_argument("--seed", type=Flag(EVALUATE, "seed"), default=1000,
+                    help="trial i uses seed SEED + i")
     de.add_argument("--arena", default="dense", help="quadrotor arena name")
     de.add_argument("--checkpoint", help="a student: .onnx, or .safetensors with "
                     "pilot-uav[train] (default: the shipped model)")
-    de.add_argument("--workers", type=int, default=1, help="processes (results do not "
-                    "change)")
+    de.add_argument("--workers", type=Flag(EVALUATE, "workers"), default=1,
+                    help="processes (results do not change)")
+    de.add_argument("--overwrite", action="store_true", help="replace a demo of other "
+                    "settings in OUT (the same demo is replaced without it)")
     de.add_argument("--no-progress", action="store_true", help="no progress bar")
     de.set_defaults(func=_cmd_demo)
 

@@ -21,6 +21,7 @@ from pilot.eval.montecarlo import EvaluateConfig, evaluate
 from pilot.eval.report import table_markdown
 from pilot.planners import make as make_planner
 from pilot.sim.log import EpisodeLog
+from pilot.validation import check_out_dir
 from pilot.vehicles import make_vehicle
 from pilot.viz import plot_top_view, plt, save_figure
 from pilot.world import make_arena
@@ -28,11 +29,23 @@ from pilot.world import make_arena
 COLOURS = {"expert": "tab:blue", "pilot": "tab:orange"}
 
 
+DEMO_FILES = ("expert", "pilot", "summary.json", "demo.png")
+
+
 def run_demo(out: str | Path = "pilot-demo", trials: int = 5, seed: int = 1000,
              arena: str = "dense", checkpoint: str | None = None, workers: int = 1,
-             progress: bool = True) -> dict[str, Any]:
-    """Evaluate the expert and the student; write the figure and ``summary.json``."""
-    out = Path(out)
+             progress: bool = True, overwrite: bool = False) -> dict[str, Any]:
+    """Evaluate the expert and the student; write the figure and ``summary.json`` into
+    ``out``: empty, absent, or holding a demo of the same settings (one of others needs
+    ``overwrite``; other files are refused)."""
+    settings = {"arena": arena, "trials": trials, "seed": seed,
+                "checkpoint": "shipped" if checkpoint is None else checkpoint}
+    held = Path(out) / "summary.json"
+    try:
+        same = {k: json.loads(held.read_text()).get(k) for k in settings} == settings
+    except (OSError, ValueError, AttributeError):
+        same = False
+    out = check_out_dir(out, DEMO_FILES, "a demo", overwrite, same)
     configs = [EvaluateConfig(planner=planner, arena=arena, trials=trials, seed=seed,
                               workers=workers, out=str(out / planner), overwrite=True,
                               progress=progress,
@@ -44,8 +57,7 @@ def run_demo(out: str | Path = "pilot-demo", trials: int = 5, seed: int = 1000,
         planner = config.planner
         result = evaluate(config)
         logs[planner], summaries[planner] = result.logs, result.summary
-    summary = {"arena": arena, "trials": trials, "seed": seed,
-               "checkpoint": checkpoint or "shipped", "planners": summaries,
+    summary = {**settings, "planners": summaries,
                "table": table_markdown(list(summaries.values()))}
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     plot_demo(make_arena("quadrotor", arena, seed), {p: v[0] for p, v in logs.items()},

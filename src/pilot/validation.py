@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from pilot.domain import domains, inside
 from pilot.errors import ConfigError
 
 
@@ -110,6 +111,27 @@ def read_config(path: Any, what: str, known: set[str],
     if unknown:
         raise ConfigError(f"{path}: unknown field(s) {unknown}; known: {sorted(known)}")
     return data
+
+
+def check_out_dir(out: Any, owned: Sequence[str], what: str, overwrite: bool,
+                  same: bool) -> Path:
+    """``out`` as a Path, if a command may write its ``what`` there: absent or empty; or
+    holding only its own entries (``owned``) of the same run (``same``: the settings
+    recorded there are the ones asked for) or, with ``overwrite``, of another. A file, a
+    folder with anything else, or another run without ``overwrite`` is one ConfigError, and
+    nothing is touched."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{out} is a file, not an output folder; choose another --out")
+    held = sorted(p.name for p in out.iterdir()) if out.exists() else []
+    foreign = [name for name in held if name not in owned]
+    if foreign:
+        raise ConfigError(f"{out} holds other files ({', '.join(foreign[:5])}); choose "
+                          f"another --out")
+    if held and not same and not overwrite:
+        raise ConfigError(f"{out} holds {what} of other settings; pass --overwrite to "
+                          f"replace it, or choose another --out")
+    return out
 
 
 def fingerprint(config: Any, drop: tuple[str, ...]) -> dict[str, Any]:
@@ -210,6 +232,10 @@ def _coerce(value: Any, hint: Any) -> Any:
         if not isinstance(value, str):
             raise TypeError(value)
         return value
+    if (hint is dict or origin is dict) and not isinstance(value, dict):
+        raise TypeError(value)
+    if dataclasses.is_dataclass(hint) and not isinstance(value, (hint, dict)):
+        raise TypeError(value)
     return value
 
 
@@ -218,9 +244,9 @@ def coerce_options(options_type: type, options: dict[str, Any], what: str) -> di
     to their types (``"0.5"`` → 0.5 for a float field, ``"none"`` → None where allowed).
 
     Raises:
-        ConfigError: an unknown key (the message lists the known ones), or a value of the
+        ConfigError: an unknown key (the message lists the known ones), a value of the
             wrong type, NaN or inf (the message names the option, the type it wants and the
-            value given).
+            value given), or one outside the field's declared domain (:mod:`pilot.domain`).
     """
     known = {f.name: f for f in dataclasses.fields(options_type)}
     unknown = sorted(set(options) - set(known))
@@ -228,6 +254,7 @@ def coerce_options(options_type: type, options: dict[str, Any], what: str) -> di
         raise ConfigError(f"{what} has no option {unknown[0]!r}; it takes: "
                           f"{', '.join(known) or 'none'}")
     hints = typing.get_type_hints(options_type)
+    declared = domains(options_type)
     coerced = {}
     for key, value in options.items():
         try:
@@ -235,6 +262,9 @@ def coerce_options(options_type: type, options: dict[str, Any], what: str) -> di
         except (TypeError, ValueError, OverflowError):
             raise ConfigError(f"{what} option {key!r} wants {_describe(hints[key])}, got "
                               f"{reprlib.repr(value)}") from None
+        if key in declared and not inside(coerced[key], declared[key]):
+            raise ConfigError(f"{what} option {key}={reprlib.repr(coerced[key])} is outside "
+                              f"its domain {declared[key].describe()}")
     return coerced
 
 
@@ -292,8 +322,8 @@ def apply_sets(config_type: type, data: dict[str, Any], pairs: Sequence[str],
     :func:`coerce_options` does (bool, int, float, str, ``none`` where optional, lists as
     ``[a, b]``). A dotted name descends into a nested dataclass field
     (``policy.encoder_width``), a list of them by index (``collect.0.episodes``) or a
-    mapping (``episode.vehicle.mode``; the value read as YAML). Ranges are the config's own
-    checks, run when it is built.
+    mapping (``episode.vehicle.mode``; the value read as YAML). A field's declared domain
+    (:mod:`pilot.domain`) is checked here; the config's other checks run when it is built.
 
     Raises:
         ConfigError: a malformed pair, an unknown name (the message lists the known ones at
@@ -319,6 +349,10 @@ def apply_sets(config_type: type, data: dict[str, Any], pairs: Sequence[str],
                     wants = _describe(hints[part]) if hints else "a YAML value"
                     raise ConfigError(f"{what}: --set {name} wants {wants}, got "
                                       f"{reprlib.repr(raw)}") from None
+                domain = domains(kind).get(part) if hints else None
+                if domain is not None and not inside(target[part], domain):
+                    raise ConfigError(f"{what}: --set {name}={raw} is outside its domain "
+                                      f"{domain.describe()}")
                 break
             nested = _nested_type(hints[part]) if hints else dict
             if nested is None:

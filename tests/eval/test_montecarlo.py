@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from pilot.cli import main
+from pilot.errors import ConfigError
 from pilot.eval.montecarlo import EvaluateConfig, evaluate
 from pilot.sim import EpisodeConfig, EpisodeLog
 from pilot.world import make_arena
@@ -353,10 +354,10 @@ def test_an_out_directory_that_is_a_file_is_one_line(tmp_path, capsys):
 
 
 @pytest.mark.parametrize(("extra", "message"), [
-    (["--trials", "0"], "trials must be a positive integer ≤ 1000000, got 0"),
-    (["--trials", "10000000"], "trials must be a positive integer ≤ 1000000"),
-    (["--workers", "0"], "workers must be a positive integer ≤ 1024, got 0"),
-    (["--seed", "-3"], "seed must be a non-negative integer, got -3"),
+    (["--trials", "0"], "--trials: 0 is outside 1 ≤ x ≤ 1000000"),
+    (["--trials", "10000000"], "--trials: 10000000 is outside 1 ≤ x ≤ 1000000"),
+    (["--workers", "0"], "--workers: 0 is outside 1 ≤ x ≤ 1024"),
+    (["--seed", "-3"], "--seed: -3 is outside 0 ≤ x ≤ 2^63 − 1"),
     (["--ray-address", "127.0.0.1:1"], "--ray-address 127.0.0.1:1 needs --executor ray"),
     (["--overwrite", "--resume"], "choose one of overwrite and resume"),
     (["--arena", "forest.JSON"], "forest.JSON: not a readable arena JSON file"),
@@ -366,6 +367,16 @@ def test_bad_settings_are_one_line_and_write_nothing(tmp_path, capsys, extra, me
     assert cli_evaluate(out, *extra) == 2
     assert message in one_line(capsys)
     assert not out.exists()
+
+
+def test_a_setting_outside_its_domain_is_one_config_error():
+    for bad, message in (({"trials": 0}, "EvaluateConfig.trials=0 is outside its domain 1 ≤ x"),
+                         ({"trials": 10**7}, "trials=10000000 is outside its domain"),
+                         ({"workers": 1025}, "workers=1025 is outside its domain"),
+                         ({"seed": -3}, "seed=-3 is outside its domain 0 ≤ x"),
+                         ({"trials": "5"}, "trials must be a positive integer, got '5'")):
+        with pytest.raises(ConfigError, match=message):
+            EvaluateConfig(planner="expert", **bad)
 
 
 def test_an_unreachable_ray_cluster_is_one_line_before_any_file(tmp_path, capfd):

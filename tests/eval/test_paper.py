@@ -109,6 +109,15 @@ def test_bad_arguments_are_one_line(capsys, tmp_path, argv, message):
     assert message in err and err.count("\n") == 1
 
 
+def test_a_trial_count_outside_its_domain_is_refused(tmp_path):
+    for bad, message in (({"trials": 0}, "PaperConfig.trials=0 is outside its domain 1 ≤ x"),
+                         ({"workers": 0}, "PaperConfig.workers=0 is outside its domain"),
+                         ({"seed": -1}, "PaperConfig.seed=-1 is outside its domain"),
+                         ({"trials": "100"}, "trials must be a positive integer")):
+        with pytest.raises(ConfigError, match=message):
+            PaperConfig(out=str(tmp_path / "p"), **bad)
+
+
 def test_from_a_directory_that_is_no_run_is_one_line(capsys, tmp_path):
     assert main(["paper", "--from", str(tmp_path)]) == 2
     assert "no paper.json" in capsys.readouterr().err

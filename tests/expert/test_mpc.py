@@ -93,7 +93,7 @@ def test_bad_options_and_missing_arena_are_refused():
         make("expert", obstacle_points="some")
     with pytest.raises(ValueError, match="no option"):
         make("expert", colour=1)
-    with pytest.raises(ValueError, match="must be > 0"):
+    with pytest.raises(ValueError, match="nearest_k=0 is outside its domain 1 ≤ x"):
         make("expert", nearest_k=0)
     expert = make("expert")
     episode = Episode(make_arena("quadrotor", "sparse", 0), 0, config=SMALL)

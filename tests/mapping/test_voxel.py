@@ -102,6 +102,10 @@ def test_rendered_obstacles_land_in_the_inflated_map():
 def test_bad_configs_and_frames_are_one_clear_error():
     with pytest.raises(ConfigError, match="inflation_voxels"):
         MapConfig(inflation_voxels=(1, -1, 1))
+    with pytest.raises(ConfigError, match=r"resolution_m=0\.001 is outside its domain"):
+        EGO_MAP.replace(resolution_m="0.001")  # a grid that would not fit in memory
+    with pytest.raises(ConfigError, match="p_min < p_miss"):
+        MapConfig(p_min=0.4)
     with pytest.raises(ConfigError, match="map has no option 'resolution'"):
         EGO_MAP.replace(resolution=0.2)
     with pytest.raises(ConfigError, match="lo < hi"):

@@ -103,14 +103,18 @@ def test_an_unknown_option_names_it_and_lists_the_known_ones():
     one_line_config_error(excinfo, "'chekpoint'", "checkpoint, threads, backend")
 
 
-def test_the_planners_own_checks_run_after_coercion():
-    with pytest.raises(ConfigError, match="speed_fraction must be in"):
+def test_the_domains_and_the_planners_own_checks_run_after_coercion():
+    with pytest.raises(ConfigError) as excinfo:
         make("straight", speed_fraction="1.5")
+    one_line_config_error(excinfo, "speed_fraction=1.5 is outside its domain", "0 < x ≤ 1")
+    with pytest.raises(ConfigError, match=r"StraightOptions\.speed_fraction=1\.5 is outside"):
+        StraightPlanner(1.5)
     with pytest.raises(ConfigError) as excinfo:
         make("pilot", threads="two")
     one_line_config_error(excinfo, "'threads'", "integer")
-    with pytest.raises(ConfigError, match="threads must be ≥ 1"):
+    with pytest.raises(ConfigError) as excinfo:
         make("pilot", threads="0")
+    one_line_config_error(excinfo, "threads=0 is outside its domain", "1 ≤ x ≤ 1024")
     with pytest.raises(ConfigError) as excinfo:
         make("pilot", backend="tensorrt")
     one_line_config_error(excinfo, "'tensorrt'", "onnx, torch")

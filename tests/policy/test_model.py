@@ -118,12 +118,16 @@ def test_bad_config_values_are_named():
         PolicyConfig(variant="pilot-x")
     with pytest.raises(ValueError, match="history must be 1"):
         PolicyConfig(temporal="none", history=10)
-    with pytest.raises(ValueError, match="receptive field"):
-        PolicyConfig(history=20)
-    with pytest.raises(ValueError, match="encoder_width"):
+    with pytest.raises(ValueError, match="history=20 is outside its domain 1 ≤ x ≤ 15"):
+        PolicyConfig(history=20)  # beyond the TCN's receptive field at any kernel ≥ 3
+    with pytest.raises(ValueError, match="encoder_width=0 is outside its domain"):
         PolicyConfig(encoder_width=0)
-    with pytest.raises(ValueError, match="encoder_output_stride must be 16 or 32"):
+    with pytest.raises(ValueError, match="encoder_width must be a positive integer"):
+        PolicyConfig(encoder_width=16.0)
+    with pytest.raises(ValueError, match="encoder_output_stride=8 is outside its domain"):
         PolicyConfig(encoder_output_stride=8)
+    with pytest.raises(ValueError, match="encoder_output_stride must be 16 or 32"):
+        PolicyConfig(encoder_output_stride=24)
     assert np.prod(PolicyConfig().output_shape) == 54
 
 

@@ -16,6 +16,7 @@ import pytest
 from pilot.cli import main
 from pilot.data import DatasetError, DemoStore
 from pilot.data.schema import OUTCOMES
+from pilot.errors import ConfigError
 from pilot.rollout import CollectConfig, collect
 from pilot.rollout.collect import collect_episode
 
@@ -178,6 +179,18 @@ def test_dataset_cli_on_a_path_that_is_not_a_dataset(tmp_path, capsys):
     assert main(["dataset", "info", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a pilot dataset" in err[0]
+
+
+def test_a_setting_outside_its_domain_is_one_config_error(tmp_path):
+    for bad, message in (({"episodes": 0}, "CollectConfig.episodes=0 is outside its domain"),
+                         ({"perturb_mps": -1.0}, "perturb_mps=-1.0 is outside its domain 0 ≤ x"),
+                         ({"slots": 257}, "slots=257 is outside its domain 1 ≤ x ≤ 256"),
+                         ({"workers": 1025}, "workers=1025 is outside its domain"),
+                         ({"seed": -1}, "seed=-1 is outside its domain"),
+                         ({"workers": "2"}, "workers must be a positive integer, got '2'"),
+                         ({"perturb_mps": "0.5"}, "perturb_mps must be a number")):
+        with pytest.raises(ConfigError, match=message):
+            config(tmp_path / "s.zarr", **bad)
 
 
 def test_collect_refuses_a_planner_without_constraints(tmp_path):

@@ -146,15 +146,7 @@ def test_collect_refuses_to_extend_a_store_that_check_flags(two, replay, capsys,
     assert err.split("fails its check: ")[1].split(" (and")[0] in capsys.readouterr().err
 
 
-def test_a_large_store_gets_the_cheap_check_and_is_extended(one, replay, small_store,
-                                                           monkeypatch):
-    monkeypatch.setattr(store_module, "RESUME_FULL_CHECK_BYTES", 0)
-    collect(config(one))
-    assert store_bytes(one) == store_bytes(small_store)
-
-
-def test_the_cheap_check_finds_a_missing_chunk(two, replay, monkeypatch, capsys):
-    monkeypatch.setattr(store_module, "RESUME_FULL_CHECK_BYTES", 0)
+def test_the_check_finds_a_missing_chunk(two, replay, capsys):
     (two / "data/fallback/c/0").unlink()
     before = store_bytes(two)
     assert "chunk data/fallback/c/0 is missing" in cli_error(collect_args(two, 3), capsys)

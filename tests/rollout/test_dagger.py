@@ -11,6 +11,7 @@ import pilot.rollout.dagger as dagger_module
 from pilot.cli import main
 from pilot.data.schema import STEP_ARRAYS
 from pilot.data.store import DemoStore
+from pilot.errors import ConfigError
 from pilot.policy.checkpoint import load_checkpoint
 from pilot.policy.config import TrainConfig
 from pilot.policy.train import train
@@ -129,11 +130,23 @@ def test_other_settings_are_refused_and_a_bad_config_is_one_line(small_store, st
     bad.write_text(f"data: [{small_store}]\ninit: {student[0]}\ntrain: {student[1]}\n"
                    f"beta: 2\n")
     assert main(["dagger", "--config", str(bad)]) == 2
-    assert "beta must be in [0, 1]" in capsys.readouterr().err
+    assert "DaggerConfig.beta=2 is outside its domain 0 ≤ x ≤ 1" in capsys.readouterr().err
     bad.write_text(f"data: [{small_store}]\ninit: {student[0]}\ntrain: {student[1]}\n"
                    f"planner: straight\n")
     assert main(["dagger", "--config", str(bad)]) == 2
     assert "labeller is the privileged expert" in capsys.readouterr().err
+
+
+def test_a_setting_outside_its_domain_is_one_config_error():
+    given = {"data": ["d.zarr"], "init": "m.safetensors", "train": "t.yaml"}
+    for bad, message in (({"rounds": 0}, "DaggerConfig.rounds=0 is outside its domain"),
+                         ({"learning_rate": 0.0}, "learning_rate=0.0 is outside its domain 0 <"),
+                         ({"eval_episodes": -1}, "eval_episodes=-1 is outside its domain"),
+                         ({"beta": "half"}, "beta must be a number in"),
+                         ({"epochs": 1.5}, "epochs must be a positive integer")):
+        with pytest.raises(ConfigError, match=message):
+            DaggerConfig.from_dict({**given, **bad})
+    assert DaggerConfig.from_dict({**given, "eval_episodes": 0}).eval_episodes == 0
 
 
 def test_a_pilot_s_student_is_flown_and_retrained_as_pilot_s(small_store, tmp_path):

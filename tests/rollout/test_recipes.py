@@ -86,6 +86,15 @@ def test_pilot_train_and_dagger_take_a_recipe_name():
         load_recipe("pilot-x")
 
 
+def test_a_ship_round_outside_its_domain_or_the_dagger_stage_is_refused():
+    with pytest.raises(ConfigError, match=r"--set ship_round=0 is outside its domain 1 ≤ x"):
+        load_recipe("pilot", sets=["ship_round=0"])
+    with pytest.raises(ConfigError, match="ship_round must be a round of the dagger stage"):
+        load_recipe("pilot", sets=["ship_round=4", "dagger.rounds=3"])
+    with pytest.raises(ConfigError, match=r"DaggerConfig\.rounds=0 is outside its domain"):
+        dagger_config("pilot", rounds=0)
+
+
 def test_the_cli_resolves_a_packaged_recipe_for_train(capsys):
     assert main(["train", "--config", "pilot", "--set", "policy.encoder_widht=8"]) == 2
     assert "has no field 'policy.encoder_widht'" in capsys.readouterr().err

@@ -228,6 +228,14 @@ def test_the_config_is_checked(tmp_path):
     path = tmp_path / "ros2.yaml"
     with pytest.raises(ConfigError, match="unknown ros2 sensor_reliability 'fast'"):
         NodeConfig(sensor_reliability="fast")
+    for bad, message in (({"sensor_depth": 0}, "sensor_depth=0 is outside its domain"),
+                         ({"domain_id": 233}, "domain_id=233 is outside its domain 0 ≤ x"),
+                         ({"planning_period_s": float("nan")}, "planning_period_s=nan is"),
+                         ({"setpoint_lookahead_s": -0.1}, "setpoint_lookahead_s=-0.1 is"),
+                         ({"sensor_depth": "1"}, "sensor_depth must be an integer"),
+                         ({"depth_scale_16uc1": "0.001"}, "depth_scale_16uc1 must be a number")):
+        with pytest.raises(ConfigError, match=message):
+            NodeConfig(**bad)
     path.write_text("odometry_timout_s: 0.5\n")
     with pytest.raises(ConfigError, match="odometry_timout_s"):
         NodeConfig.load(path)

@@ -89,7 +89,7 @@ class DemoDataset(torch.utils.data.Dataset):
             raise ConfigError("no dataset given")
         self.stores = stores = [DemoStore(p) for p in paths]
         for store in stores:
-            store.verify(full=False)
+            store.verify()  # in full: the data must agree with their statistics
         self.history = history
         #: int[S + 1]: the episodes of store s are [store_episodes[s], store_episodes[s + 1])
         self.store_episodes = np.cumsum([0] + [s.committed.episodes for s in stores])

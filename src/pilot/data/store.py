@@ -25,9 +25,11 @@ and ``episode_ends`` that do not rise strictly from > 0 to the committed step co
 each one :class:`DatasetError` line, never a ``KeyError`` or silent garbage. An episode is
 checked before any of its bytes are written (:meth:`DemoStore.append`): a non-finite or
 ill-shaped one is refused and the store keeps what it had committed. :meth:`DemoStore.check`
-is the whole verification (``pilot dataset check``); :meth:`DemoStore.resume` runs it before
-extending a store — in full up to :data:`RESUME_FULL_CHECK_BYTES` of committed data, above
-that its cheap part (see :meth:`DemoStore.check`).
+is the whole verification and :meth:`DemoStore.verify` the one guard every command that
+consumes a store runs before it reads or extends one: ``pilot dataset check``, ``pilot
+collect`` (:meth:`DemoStore.resume`), ``pilot train`` and ``pilot dagger``
+(:class:`pilot.data.dataset.DemoDataset`). It reads every committed chunk (about 1 s per
+30 MB here), so a store whose data disagree with its statistics is refused by all of them.
 """
 
 from __future__ import annotations
@@ -54,9 +56,6 @@ META_ARRAYS = {"episode_ends": "int64", "episode_seed": "int64", "episode_outcom
 STATS_ARRAYS = ("velocity_h", "goal_h", "control_points_h", "accel_cmd_h")
 STEP_CHUNK_BYTES = 4 << 20  # about 4 MiB of raw data per chunk
 META_CHUNK = 4096
-#: a store holding at most this much committed raw step data (about 45 default episodes)
-#: is read in full before it is extended; a larger one gets the cheap part of the check
-RESUME_FULL_CHECK_BYTES = 64 << 20
 #: relative tolerance of the normalisation sums recomputed by a full check (float64 sums
 #: of float32 values in another order differ by ~1e-12; a tampered array by far more)
 STATS_RTOL = 1e-6
@@ -409,7 +408,7 @@ class DemoStore:
         """Every problem found, one line each, without the store's path (empty: the store is
         sound).
 
-        The cheap part (``full=False``; what :meth:`resume` runs on a large store): the
+        The cheap part (``full=False``; for a quick look, never before data is used): the
         attributes (the config, finite bounds and normalisation sums, their counts against
         the commit record), the data and meta groups' metadata, every array present with its
         dtype, axes and row shapes consistent with each other and the config, at least as
@@ -490,8 +489,9 @@ class DemoStore:
         problems += self._stats_problems(arrays, sums)
         return problems
 
-    def verify(self, full: bool = False) -> None:
-        """:meth:`check`, raising its first problem as one :class:`DatasetError` line."""
+    def verify(self, full: bool = True) -> None:
+        """:meth:`check` (in full unless ``full`` is False), raising its first problem as one
+        :class:`DatasetError` line: the guard every consumer of a store runs."""
         problems = self.check(full)
         if problems:
             more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
@@ -613,18 +613,6 @@ class DemoStore:
                 if E else 0.0,
                 "platform": self.config.get("platform"), "arena": self.config.get("arena")}
 
-    def _committed_bytes(self) -> int:
-        """Raw bytes of the committed step data (0 when an array cannot be opened)."""
-        total = 0
-        for name in STEP_ARRAYS:
-            try:
-                array = self.array(name)
-            except DatasetError:
-                return 0
-            total += (self.committed.steps * int(np.prod(array.shape[1:], dtype=np.int64))
-                      * array.dtype.itemsize)
-        return total
-
     # --- writing ---------------------------------------------------------------------
     @classmethod
     def resume(cls, path: str | Path, config: dict[str, Any], episodes: int | None = None,
@@ -635,8 +623,8 @@ class DemoStore:
         stopped during its first episode leaves: it is cleared).
 
         ``content`` maps a config to what it means (e.g. options filled in with their
-        defaults): configs are equal when their contents are. The store is checked first
-        (:meth:`check`, in full up to :data:`RESUME_FULL_CHECK_BYTES` of committed data);
+        defaults): configs are equal when their contents are. The store is checked first,
+        in full (:meth:`check`);
         when it already holds ``episodes`` episodes it is returned as it is, read-only.
 
         Raises:
@@ -669,7 +657,7 @@ class DemoStore:
             _check_writable(path)
             store._clear()
             return None
-        problems = store.check(full=store._committed_bytes() <= RESUME_FULL_CHECK_BYTES)
+        problems = store.check(full=True)
         if problems:
             more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
             raise DatasetError(f"{path}: will not extend a store that fails its check: "

@@ -37,13 +37,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pilot.domain import MAX_SEED, bounded, check_domains
 from pilot.errors import ConfigError, require_ros2
 from pilot.eval.metrics import summarize
 from pilot.parallel import EXECUTORS, check_ray_address, map_unordered
 from pilot.planners import make as make_planner
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
 from pilot.sim.log import EpisodeLog
-from pilot.validation import check_choice, fingerprint
+from pilot.validation import check_choice, check_counts, fingerprint
 from pilot.vehicles import make_vehicle
 from pilot.world import PLATFORMS, Arena, make_arena
 
@@ -55,7 +56,10 @@ RUN_ONLY = ("workers", "executor", "ray_address", "overwrite", "resume", "progre
 NOT_COMPARED = ("out",)
 #: a path compared by the content hash recorded beside it, when both runs recorded one
 HASHED_PATHS = {"arena": "arena_sha256", "checkpoint": "checkpoint_sha256"}
+#: the most trials of one evaluation: a run must end (the paper flies 100 a cell)
 MAX_TRIALS = 1_000_000
+#: the most worker processes any machine here has
+MAX_WORKERS = 1024
 
 
 @dataclass(frozen=True)
@@ -65,9 +69,11 @@ class EvaluateConfig:
     planner: str
     platform: str = "quadrotor"
     arena: str = "dense"
-    trials: int = 100
-    seed: int = 1000
-    workers: int = 1
+    trials: int = bounded(100, ge=1, le=MAX_TRIALS, kind="computational",
+                          note="a run must end; the paper flies 100 a cell")
+    seed: int = bounded(1000, ge=0, le=MAX_SEED, kind="definition")
+    workers: int = bounded(1, ge=1, le=MAX_WORKERS, unit="processes", kind="computational",
+                           note="no machine here has more cores")
     out: str = "out/evaluate"
     planner_options: dict[str, Any] = field(default_factory=dict)
     checkpoint: str | None = None
@@ -82,12 +88,9 @@ class EvaluateConfig:
     def __post_init__(self) -> None:
         check_choice(self.platform, PLATFORMS, "platform")
         check_choice(self.executor, EXECUTORS, "executor")
-        for name, top in (("trials", MAX_TRIALS), ("workers", 1024)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= top:
-                raise ConfigError(f"{name} must be a positive integer ≤ {top}, got {value!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
+        check_domains(self)
+        check_counts(self, ("trials", "workers"))  # the types (check_domains: the ranges)
+        check_counts(self, ("seed",), minimum=0)
         if self.overwrite and self.resume:
             raise ConfigError("choose one of overwrite and resume")
         if self.ray_address is not None and self.executor != "ray":

@@ -44,11 +44,13 @@ from typing import Any
 
 import numpy as np
 
+from pilot.domain import MAX_SEED, bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.eval.metrics import control_changes, heading_ratios
-from pilot.eval.montecarlo import EvaluateConfig, evaluate
+from pilot.eval.montecarlo import MAX_TRIALS, MAX_WORKERS, EvaluateConfig, evaluate
 from pilot.parallel import shared_pool
 from pilot.sim.log import EpisodeLog
+from pilot.validation import check_counts
 
 QUADROTOR_ARENAS = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap")
 FIXEDWING_ARENAS = ("sparse", "moderate", "dense")
@@ -134,11 +136,13 @@ class PaperConfig:
     names added as rows of Table III (each with its default options)."""
 
     out: str
-    trials: int = 100
-    seed: int = 1000
+    trials: int = bounded(100, ge=1, le=MAX_TRIALS, unit="trials a cell", kind="computational",
+                          note="a run must end; the paper flies 100 a cell")
+    seed: int = bounded(1000, ge=0, le=MAX_SEED, kind="definition")
     only: tuple[str, ...] = ()
     planners: tuple[str, ...] = ()
-    workers: int = 2
+    workers: int = bounded(2, ge=1, le=MAX_WORKERS, unit="processes", kind="computational",
+                           note="no machine here has more cores")
     executor: str = "process"
     ray_address: str | None = None
     resume: bool = False
@@ -148,6 +152,9 @@ class PaperConfig:
     def __post_init__(self) -> None:
         from pilot.planners import available as names
 
+        check_domains(self)
+        check_counts(self, ("trials", "workers"))  # the types (check_domains: the ranges)
+        check_counts(self, ("seed",), minimum=0)
         unknown = [p for p in self.only if p not in PARTS]
         if unknown:
             raise ConfigError(f"--only: unknown part {unknown[0]!r} (known: "
@@ -158,9 +165,6 @@ class PaperConfig:
                                   f"{', '.join(names())})")
             if name in ROWS:
                 raise ConfigError(f"--planners: {name} is already a row of the grid")
-        if isinstance(self.trials, bool) or not isinstance(self.trials, int) or \
-                self.trials < 1:
-            raise ConfigError(f"trials must be a positive integer, got {self.trials!r}")
         if self.resume and self.overwrite:
             raise ConfigError("choose one of --resume and --overwrite")
 

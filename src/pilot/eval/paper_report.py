@@ -30,6 +30,7 @@ from pilot.errors import ConfigError
 from pilot.eval.metrics import wilson
 from pilot.eval.paper import PARTS, cell_dir
 from pilot.eval.paper_numbers import PAPER
+from pilot.eval.records import check_cell_walls, check_paper_record, check_summary
 from pilot.eval.report import arena_label
 
 Cell = tuple[str, str, str]  # (row, platform, arena)
@@ -52,28 +53,43 @@ class Run:
 
     def figure(self, cell: Cell) -> dict[str, Any] | None:
         path = cell_dir(self.root, cell) / "figure.json"
-        return json.loads(path.read_text()) if path.exists() else None
+        return _read_json(path) if path.exists() else None
 
 
 def load_run(root: str | Path) -> Run:
+    """A run's kept files, each checked against its schema (:mod:`pilot.eval.records`):
+    ``paper.json``, ``cells.json`` and every cell's ``summary.json``, whose folder must name
+    a row of the run and a platform and arena that its summary agrees with."""
+    from pilot.world import PLATFORMS
+
     root = Path(root)
     path = root / "paper.json"
     if not path.exists():
         raise ConfigError(f"{root}: no paper.json (not a pilot paper run)")
-    try:
-        record = json.loads(path.read_text())
-        walls = json.loads((root / "cells.json").read_text()) \
-            if (root / "cells.json").exists() else {}
-    except ValueError as err:
-        raise ConfigError(f"{root}: a run file is not valid JSON ({err})") from None
+    record = check_paper_record(_read_json(path), path)
+    walls_path = root / "cells.json"
+    walls = check_cell_walls(_read_json(walls_path), walls_path) if walls_path.exists() \
+        else {}
     summaries = {}
     for s in sorted((root / "cells").glob("*/*/summary.json")):
-        row, (platform, arena) = s.parent.parent.name, s.parent.name.split("_", 1)
-        try:
-            summaries[(row, platform, arena)] = json.loads(s.read_text())
-        except ValueError as err:
-            raise ConfigError(f"{s}: not valid JSON ({err})") from None
+        row, folder = s.parent.parent.name, s.parent.name
+        platform, _, arena = folder.partition("_")
+        if row not in record["rows"]:
+            raise ConfigError(f"{s}: row {row!r} is not one of the run's "
+                              f"({', '.join(record['rows'])})")
+        if platform not in PLATFORMS or not arena:
+            raise ConfigError(f"{s.parent}: a cell folder is PLATFORM_ARENA with PLATFORM one "
+                              f"of {', '.join(PLATFORMS)}, got {folder!r}")
+        summaries[(row, platform, arena)] = check_summary(
+            _read_json(s), s, trials=record["trials"], cell=(platform, arena))
     return Run(record, walls, summaries, root)
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        raise ConfigError(f"{path}: not a readable JSON file ({err})") from None
 
 
 # -- formatting ----------------------------------------------------------------------------
@@ -487,13 +503,45 @@ def report_markdown(run: Run, parts: Sequence[str], rendered: dict[str, tuple[st
     return "\n".join(lines)
 
 
-def render(root: str | Path, only: Sequence[str] = (), out: str | Path | None = None
-           ) -> dict[str, Path]:
+REDRAWN = ("tables", "figures", "report.md")
+
+
+def render(root: str | Path, only: Sequence[str] = (), out: str | Path | None = None,
+           overwrite: bool = False) -> dict[str, Path]:
     """Write the tables (``tables/<part>.md`` and ``.csv``), the figures
     (``figures/<label>.png``) and ``report.md`` of the run in ``root`` into ``out``
-    (default ``root``), from its kept files only; returns what was written."""
+    (default ``root``), from its kept files only; returns what was written.
+
+    ``only`` takes the part names a run takes; a part none of whose cells the run holds is
+    refused. An ``out`` other than ``root`` must be empty or absent, or, with ``overwrite``,
+    hold a redraw (its tables, figures and report are replaced); it is never another run.
+    Everything is checked before a file is written.
+    """
     run = load_run(root)
+    unknown = [p for p in only if p not in PARTS]
+    if unknown:
+        raise ConfigError(f"--only: unknown part {unknown[0]!r} (known: {', '.join(PARTS)})")
+    empty = [p for p in only if PARTS[p].cells
+             and not any(c in run.summaries for c in PARTS[p].cells)]
+    if empty:
+        raise ConfigError(f"{root}: the run holds no cell of {', '.join(empty)}")
     out = Path(out) if out is not None else Path(root)
+    if out.resolve() != Path(root).resolve() and out.exists():
+        held = sorted(p.name for p in out.iterdir())
+        if (out / "paper.json").exists():
+            raise ConfigError(f"{out} holds another pilot paper run; redraw into an empty "
+                              f"folder or into the run itself")
+        if held and not set(held) <= set(REDRAWN):
+            raise ConfigError(f"{out} holds other files ({', '.join(held[:5])}); choose "
+                              f"another --out")
+        if held and not overwrite:
+            raise ConfigError(f"{out} holds a redraw; pass --overwrite to replace it, or "
+                              f"choose another --out")
+        if overwrite:
+            import shutil
+
+            for name in ("tables", "figures"):
+                shutil.rmtree(out / name, ignore_errors=True)
     parts = [p for p in PARTS if not only or p in only]
     (out / "tables").mkdir(parents=True, exist_ok=True)
     (out / "figures").mkdir(parents=True, exist_ok=True)

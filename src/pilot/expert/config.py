@@ -5,14 +5,19 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
-from pilot.geometry.plan import DEFAULT_PLAN
+from pilot.geometry.plan import DEFAULT_PLAN, PLAN_DOMAINS
 from pilot.validation import check_choice
 
 OBSTACLE_POINT_MODES = ("nearest", "all")
 GUIDES = ("astar", "curvature", "none")
 LINEARIZE = ("guide", "previous")
 KNOWLEDGE = ("privileged", "seen")
+WEIGHT_NOTE = ("a cost weight: positive (of the wrong sign it rewards what it penalises), "
+               "and past 1e6 the QP is too ill-conditioned for OSQP to meet its tolerance")
+MARGIN_NOTE = ("kept inside the arena's bounds: 10 m leaves the fixed-wing's 120 × 80 m region "
+               "most of its width (the quadrotor's 2.5 m-tall band allows ~1 m)")
 
 
 @dataclass(frozen=True)
@@ -91,35 +96,83 @@ class MPCExpertConfig:
             fell back to braking 100 times over 100 trials and 5 of those ended in a wall).
     """
 
-    weight_goal: float = 8.0
-    weight_input: float = 0.4
-    weight_slack_linear: float = 70.0
-    weight_slack_quadratic: float = 50.0
-    safety_distance_m: float = 0.75
-    perception_range_m: float = 8.0
-    point_spacing_m: float | None = None
+    weight_goal: float = bounded(8.0, gt=0, le=1e6, kind="computational",
+                                 note=WEIGHT_NOTE)
+    weight_input: float = bounded(0.4, gt=0, le=1e6, kind="computational",
+                                  note=WEIGHT_NOTE)
+    weight_slack_linear: float = bounded(70.0, gt=0, le=1e6, kind="computational",
+                                         note=WEIGHT_NOTE)
+    weight_slack_quadratic: float = bounded(50.0, gt=0, le=1e6, kind="computational",
+                                            note=WEIGHT_NOTE)
+    safety_distance_m: float = bounded(0.75, gt=0, le=20.0, unit="m", kind="physical",
+                                       note="a clearance past 20 m, a quarter of the widest "
+                                            "arena, leaves no room to fly")
+    perception_range_m: float = bounded(8.0, gt=0, le=200.0, unit="m", kind="computational",
+                                        note="the points in range are the QP's rows; 200 m "
+                                             "already holds the fixed-wing's whole arena")
+    point_spacing_m: float | None = bounded(
+        None, ge=0.05, le=5.0, unit="m", kind="computational",
+        note="the cloud grows as 1/spacing² (at 0.2 m the `all` mode already takes ~10 s a "
+             "step); coarser than 5 m it misses the fixed-wing's 1 m-radius cylinders")
     obstacle_points: str = "nearest"
-    nearest_k: int = 10
-    horizon_samples: int = DEFAULT_PLAN.horizon_samples
-    polytope_directions: int = 8
-    vertical_fraction: float = 0.35
+    nearest_k: int = bounded(10, ge=1, le=1000, kind="computational",
+                             note="H × K half-spaces are QP rows: 15 000 at K = 1000, "
+                                  "seconds of OSQP a step")
+    horizon_samples: int = bounded(DEFAULT_PLAN.horizon_samples,
+                                   **PLAN_DOMAINS["horizon_samples"])
+    polytope_directions: int = bounded(
+        8, ge=4, le=64, kind="computational",
+        note="N facets per sample for speed and acceleration; at least 4 to bound the "
+             "plane, and at 64 the N-gon is within 0.2 % of the ball")
+    vertical_fraction: float = bounded(0.35, gt=0, lt=1, kind="definition",
+                                       note="the prism's half-height as a fraction of the "
+                                            "bound: at 1 it has no horizontal extent")
     guide: str = "astar"
-    guide_resolution_m: float = 0.25
-    guide_clearance_m: float = 0.4
-    guide_preferred_clearance_m: float = 1.0
-    guide_margin_m: float = 0.3
-    guide_turn_radius_m: float = 7.5
-    guide_search_clearance_m: float = 1.5
-    guide_clearance_weight: float = 2.0
-    guide_speed_m_s: float | None = None
-    guide_greed: float = 1.5
-    lookahead_m: float = 5.5
+    guide_resolution_m: float = bounded(
+        0.25, ge=0.1, le=5.0, unit="m", kind="computational",
+        note="the quadrotor's 3-D grid (24 × 16 × 2.5 m) holds ~1 M cells at 0.1 m, 13 "
+             "edges each; cells coarser than 5 m miss the fixed-wing's obstacles")
+    guide_clearance_m: float = bounded(0.4, gt=0, le=20.0, unit="m", kind="physical",
+                                       note="a clearance past 20 m, a quarter of the widest "
+                                            "arena, leaves no free cell")
+    guide_preferred_clearance_m: float = bounded(
+        1.0, gt=0, le=40.0, unit="m", kind="physical",
+        note="half the fixed-wing arena's 80 m width: every cell is nearer an obstacle")
+    guide_margin_m: float = bounded(0.3, gt=0, le=10.0, unit="m", kind="physical",
+                                    note=MARGIN_NOTE)
+    guide_turn_radius_m: float = bounded(7.5, gt=0, le=40.0, unit="m", kind="physical",
+                                         note="half the fixed-wing arena's 80 m width: a "
+                                              "wider turn does not fit")
+    guide_search_clearance_m: float = bounded(1.5, gt=0, le=20.0, unit="m", kind="physical",
+                                              note="a clearance past 20 m, a quarter of "
+                                                   "the widest arena, leaves no room to fly")
+    guide_clearance_weight: float = bounded(2.0, gt=0, le=1000.0, kind="computational",
+                                            note="past 1000 the distance heuristic is "
+                                                 "negligible beside the cost and the search "
+                                                 "expands nearly every state")
+    guide_speed_m_s: float | None = bounded(None, gt=0, le=40.0, unit="m/s",
+                                            kind="physical",
+                                            note="no vehicle here flies faster")
+    guide_greed: float = bounded(1.5, ge=1, le=10.0, kind="computational",
+                                 note="A*'s heuristic weight: 1 is optimal, and past 10 the "
+                                      "search is already greedy best-first")
+    lookahead_m: float = bounded(5.5, gt=0, le=200.0, unit="m", kind="physical",
+                                 note="past the fixed-wing arena's 120 m length it is "
+                                      "always the goal")
     linearize: str = "guide"
-    length_scale_m: float = 1.0
-    bounds_margin_m: float = 0.2
+    length_scale_m: float = bounded(1.0, ge=0.01, le=100.0, unit="m", kind="computational",
+                                    note="the weights are divided by L and L²: outside "
+                                         "[0.01, 100] m they span 1e8 and OSQP loses the "
+                                         "small terms")
+    bounds_margin_m: float = bounded(0.2, gt=0, le=10.0, unit="m", kind="physical",
+                                     note=MARGIN_NOTE)
     knowledge: str = "privileged"
-    max_iter: int | None = None
-    eps: float = 1e-3
+    max_iter: int | None = bounded(None, ge=1, le=1_000_000, kind="computational",
+                                   note="OSQP's iterations: a million of the `all` mode's "
+                                        "QP take minutes a step")
+    eps: float = bounded(1e-3, ge=1e-10, le=1.0, kind="computational",
+                         note="OSQP's tolerances: below 1e-10 double-precision ADMM never "
+                              "meets them, above 1 they accept nearly any iterate")
 
     def __post_init__(self) -> None:
         check_choice(self.obstacle_points, OBSTACLE_POINT_MODES, "obstacle_points")
@@ -128,16 +181,7 @@ class MPCExpertConfig:
         check_choice(self.knowledge, KNOWLEDGE, "knowledge")
         if self.linearize == "guide" and self.guide == "none":
             raise ConfigError("linearize='guide' needs a guide; use linearize='previous'")
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, (int, float)) and not isinstance(value, bool) and value <= 0:
-                raise ConfigError(f"MPCExpertConfig.{f.name} must be > 0, got {value}")
-        if self.polytope_directions < 4:
-            raise ConfigError("MPCExpertConfig.polytope_directions must be ≥ 4")
-        if self.guide_greed < 1:
-            raise ConfigError("MPCExpertConfig.guide_greed must be ≥ 1")
-        if not 0 < self.vertical_fraction < 1:
-            raise ConfigError("MPCExpertConfig.vertical_fraction must be in (0, 1)")
+        check_domains(self)
 
     def spacing_m(self, platform: str) -> float:
         """The point-cloud spacing in use (m)."""

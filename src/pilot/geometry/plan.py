@@ -14,12 +14,31 @@ configs agree when their ``PlanSpec`` (of the fields each has) are equal.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
+from pilot.domain import bounded, check_domains
 from pilot.geometry.bezier import BezierBasis
+
+#: the domain of each plan field (:func:`pilot.domain.bounded`'s keywords), shared by every
+#: config that carries the plan's flat fields: ``bounded(default, **PLAN_DOMAINS[name])``
+PLAN_DOMAINS: dict[str, dict[str, Any]] = {
+    "segments": dict(ge=1, le=20, kind="computational",
+                     note="M segments are M (m + 1) n QP variables and the student's output "
+                          "rows; 20 is far past the paper's 3"),
+    "degree": dict(ge=2, le=12, kind="computational",
+                   note="≥ 2 for C² junctions; the QP's variables and the student's "
+                        "outputs grow with m + 1: 12 is far past the paper's 5"),
+    "segment_duration_s": dict(ge=0.01, le=10.0, unit="s", kind="computational",
+                               note="the derivative maps scale as 1/T_s²: below 10 ms they "
+                                    "swamp the QP; a 10 s segment reaches past every "
+                                    "sensor's range"),
+    "horizon_samples": dict(ge=1, le=200, kind="computational",
+                            note="H sample times are H × K rows of the expert's QP and the "
+                                 "acceleration target's length; 200 is ~13× the paper's 15"),
+}
 
 
 @dataclass(frozen=True)
@@ -32,24 +51,25 @@ class PlanSpec:
         segment_duration_s: T_s, seconds per segment.
         horizon_samples: H, constraint sample times over the horizon.
 
-    Raises ValueError naming the field for a value of the wrong type or out of range.
+    Raises ValueError naming the field for a value of the wrong type, and
+    :class:`~pilot.errors.ConfigError` (a ValueError) for one outside its domain
+    (:data:`PLAN_DOMAINS`).
     """
 
-    segments: int = 3
-    degree: int = 5
-    segment_duration_s: float = 0.5
-    horizon_samples: int = 15
+    segments: int = bounded(3, **PLAN_DOMAINS["segments"])
+    degree: int = bounded(5, **PLAN_DOMAINS["degree"])
+    segment_duration_s: float = bounded(0.5, **PLAN_DOMAINS["segment_duration_s"])
+    horizon_samples: int = bounded(15, **PLAN_DOMAINS["horizon_samples"])
 
     def __post_init__(self) -> None:
-        for name, low in (("segments", 1), ("degree", 2), ("horizon_samples", 1)):
+        for name in ("segments", "degree", "horizon_samples"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"{name} must be an integer ≥ {low}, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"{name} must be an integer, got {value!r}")
         value = self.segment_duration_s
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value) or value <= 0:
-            raise ValueError(f"segment_duration_s must be a finite number > 0 (s), got "
-                             f"{value!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"segment_duration_s must be a number (s), got {value!r}")
+        check_domains(self)
 
     @classmethod
     def of(cls, config) -> PlanSpec:

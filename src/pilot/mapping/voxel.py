@@ -34,6 +34,7 @@ from dataclasses import dataclass, replace
 import numba
 import numpy as np
 
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.geometry.frames import R_BODY_OPTICAL
 from pilot.validation import coerce_options, field_vector
@@ -62,36 +63,57 @@ class MapConfig:
         updates_per_frame: log-odds steps per depth frame (see the module doc).
     """
 
-    resolution_m: float = 0.1
-    local_box_m: tuple[float, float, float] = (5.5, 5.5, 4.5)
-    inflation_voxels: tuple[int, int, int] = (1, 1, 1)
-    ceiling_m: float | None = 2.9
-    depth_min_m: float = 0.2
-    depth_max_m: float = 5.0
-    max_ray_m: float = 4.5
-    skip_px: int = 1
-    margin_px: int = 1
-    p_hit: float = 0.65
-    p_miss: float = 0.35
-    p_min: float = 0.12
-    p_max: float = 0.90
-    p_occ: float = 0.80
-    updates_per_frame: int = 2
+    resolution_m: float = bounded(
+        0.1, ge=0.05, le=0.5, unit="m", kind="computational",
+        note="29 B a voxel over the map box: 0.05 m is 0.2 GB for the quadrotor's 24 × 16 × "
+             "2.5 m arena; beyond 0.5 m a voxel is wider than the gaps it must show")
+    local_box_m: tuple[float, float, float] = bounded(
+        (5.5, 5.5, 4.5), gt=0, le=100, unit="m",
+        note="a half-extent of 100 m remembers the whole of any arena here (24 × 16 m)")
+    inflation_voxels: tuple[int, int, int] = bounded(
+        (1, 1, 1), ge=0, le=10, unit="voxels", kind="computational",
+        note="each occupied voxel marks its (2k+1)³ box: 9261 voxels at 10")
+    ceiling_m: float | None = bounded(
+        2.9, ge=0, le=100, unit="m",
+        note="world z, from the ground to 100 m, above any flight band here (the quadrotor's: "
+             "0.5–3 m)")
+    depth_min_m: float = bounded(
+        0.2, ge=0, le=1, unit="m", note="no depth camera here has a minimum range over 1 m "
+                                        "(the quadrotor's: 0.2 m)")
+    depth_max_m: float = bounded(
+        5.0, ge=1, le=30, unit="m",
+        note="at least 1 m (the vehicle stops in 1.1 m from 3 m/s), at most the longest depth "
+             "range here (the fixed-wing camera's 30 m)")
+    max_ray_m: float = bounded(
+        4.5, gt=0, le=30, unit="m",
+        note="the longest depth range here (the fixed-wing camera's 30 m); each pixel's ray "
+             "crosses max_ray ÷ resolution voxels")
+    skip_px: int = bounded(
+        1, ge=1, le=64, unit="px", note="the depth images here are 112 × 64 px: at 64 a frame "
+                                        "reads two pixels")
+    margin_px: int = bounded(
+        1, ge=0, lt=32, unit="px", note="under half the 64 px image height: at 32 a frame "
+                                        "reads no pixel")
+    p_hit: float = bounded(0.65, gt=0.5, lt=1, kind="definition")
+    p_miss: float = bounded(0.35, gt=0, lt=0.5, kind="definition")
+    p_min: float = bounded(0.12, gt=0, lt=0.5, kind="definition")
+    p_max: float = bounded(0.90, gt=0.5, lt=1, kind="definition")
+    p_occ: float = bounded(0.80, gt=0, lt=1, kind="definition")
+    updates_per_frame: int = bounded(
+        2, ge=1, le=10, note="one 10 Hz frame standing for 10 of upstream's 20 Hz updates: "
+                             "beyond, one frame saturates the log-odds clamp")
 
     def __post_init__(self) -> None:
-        if not (self.resolution_m > 0 and all(b > 0 for b in self.local_box_m)):
-            raise ConfigError("map: resolution_m and local_box_m must be > 0")
-        if any(not isinstance(k, int) or k < 0 for k in self.inflation_voxels):
-            raise ConfigError(f"map: inflation_voxels must be integers ≥ 0, got "
+        check_domains(self)
+        if any(not isinstance(k, int) for k in self.inflation_voxels):
+            raise ConfigError(f"map: inflation_voxels must be integers, got "
                               f"{self.inflation_voxels}")
-        if not 0 <= self.depth_min_m < self.depth_max_m or self.max_ray_m <= 0:
-            raise ConfigError("map: need 0 ≤ depth_min_m < depth_max_m and max_ray_m > 0")
-        if self.skip_px < 1 or self.margin_px < 0 or self.updates_per_frame < 1:
-            raise ConfigError("map: need skip_px ≥ 1, margin_px ≥ 0, updates_per_frame ≥ 1")
-        if not 0 < self.p_min < self.p_miss < 0.5 < self.p_hit < 1 or \
-                not self.p_min < self.p_occ < self.p_max < 1:
-            raise ConfigError("map: need 0 < p_min < p_miss < 0.5 < p_hit < 1 and "
-                              "p_min < p_occ < p_max < 1")
+        if not self.depth_min_m < self.depth_max_m:
+            raise ConfigError("map: need depth_min_m < depth_max_m")
+        if not (self.p_min < self.p_miss and self.p_min < self.p_occ < self.p_max):
+            raise ConfigError(f"map: need p_min < p_miss and p_min < p_occ < p_max, got "
+                              f"p_min={self.p_min}, p_miss={self.p_miss}, p_occ={self.p_occ}, "
+                              f"p_max={self.p_max}")
 
     def replace(self, **changes) -> MapConfig:
         """A copy with ``changes`` (typed values or KEY=VALUE strings); an unknown key is

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pilot.errors import ConfigError
+from pilot.domain import bounded, check_domains
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
 from pilot.planners.base import Observation, Plan, Planner
 from pilot.world import Arena
@@ -40,11 +40,11 @@ class StraightOptions:
     """Attributes: speed_fraction: the cruise speed as a fraction of the vehicle's limit,
     in (0, 1]."""
 
-    speed_fraction: float = 1.0
+    speed_fraction: float = bounded(1.0, gt=0, le=1, kind="definition",
+                                    note="a fraction of the vehicle's speed limit")
 
     def __post_init__(self) -> None:
-        if not 0 < self.speed_fraction <= 1:
-            raise ConfigError(f"speed_fraction must be in (0, 1], got {self.speed_fraction}")
+        check_domains(self)
 
 
 class StraightPlanner(Planner):

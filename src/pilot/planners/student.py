@@ -54,6 +54,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from pilot.deploy.runtime import Runtime, check_inputs, check_output
+from pilot.domain import bounded, check_domains
 from pilot.errors import CheckpointError, ConfigError, require_torch
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
 from pilot.models import shipped_files
@@ -84,15 +85,16 @@ class StudentOptions:
     """
 
     checkpoint: str | None = None
-    threads: int = 1
+    threads: int = bounded(1, ge=1, le=1024, kind="computational",
+                           note="intra-op threads: past the machine's cores there is no "
+                                "speed-up, and no machine here has 1024")
     backend: str = "onnx"
     limits: bool = True
     geofence: bool = False
 
     def __post_init__(self) -> None:
         check_choice(self.backend, BACKENDS, "backend")
-        if self.threads < 1:
-            raise ConfigError(f"threads must be ≥ 1, got {self.threads}")
+        check_domains(self)
         if self.geofence and not self.limits:
             raise ConfigError("geofence=true needs limits=true (the geofence is a row of "
                               "the limits projection)")

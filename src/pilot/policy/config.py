@@ -37,8 +37,9 @@ from dataclasses import asdict, dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
+from pilot.domain import MAX_SEED, bounded, check_domains
 from pilot.errors import ConfigError
-from pilot.geometry.plan import DEFAULT_PLAN, PlanSpec
+from pilot.geometry.plan import DEFAULT_PLAN, PLAN_DOMAINS, PlanSpec
 from pilot.validation import (  # noqa: F401 (RETIRED, drop_retired: read from here too)
     RETIRED,
     apply_sets,
@@ -49,6 +50,14 @@ from pilot.validation import (  # noqa: F401 (RETIRED, drop_retired: read from h
     field_number,
     read_config,
 )
+
+#: the most worker processes or threads any machine here has
+MAX_WORKERS = 1024
+#: the most epochs of one run: a run must end (the paper trains 200)
+MAX_EPOCHS = 100_000
+#: the longest input window: the TCN (dilations 1, 2, 4) sees 1 + 7·(kernel − 1) frames,
+#: 15 at its smallest kernel (3), the window of the longest variant (pilot-h15)
+MAX_HISTORY = 15
 
 #: where ``pilot train`` runs (``TrainConfig.device``)
 DEVICES = ("auto", "cpu", "cuda")
@@ -100,43 +109,70 @@ class PolicyConfig:
         plan_dim: n.
         horizon_samples: H (the acceleration target's length; Δt = T_h / H).
             M, m, T_s and H are the plan's :class:`~pilot.geometry.plan.PlanSpec`
-            (``plan``), whose defaults and checks they take.
+            (``plan``), whose defaults, domains and checks they take.
     """
 
     variant: str = "pilot"
     platform: str = "quadrotor"
-    history: int = 10
+    history: int = bounded(10, ge=1, le=MAX_HISTORY, unit="frames", kind="computational",
+                           note="the TCN sees 1 + 7·(kernel − 1) frames: 15 at its "
+                                "smallest kernel, pilot-h15's window")
     temporal: str = "tcn"
     target: str = "control_points"
-    depth_height: int = 64
-    depth_width: int = 112
-    max_depth_m: float = 7.0
-    max_speed_mps: float = 3.0
-    goal_saturation_m: float = 1.0
-    encoder_width: int = 16
-    encoder_last_multiplier: int = 8
-    encoder_output_stride: int = 32
-    tcn_channels: int = 128
-    tcn_kernel: int = 3
-    mlp_hidden: int = 256
-    segments: int = DEFAULT_PLAN.segments
-    degree: int = DEFAULT_PLAN.degree
-    segment_duration_s: float = DEFAULT_PLAN.segment_duration_s
-    plan_dim: int = 3
-    horizon_samples: int = DEFAULT_PLAN.horizon_samples
+    depth_height: int = bounded(64, ge=1, le=2048, unit="px", kind="computational",
+                                note="a batch of frames' activations must fit in memory; "
+                                     "depth cameras give at most 1280 × 720")
+    depth_width: int = bounded(112, ge=1, le=2048, unit="px", kind="computational",
+                               note="a batch of frames' activations must fit in memory; "
+                                    "depth cameras give at most 1280 × 720")
+    max_depth_m: float = bounded(7.0, gt=0, le=500, unit="m",
+                                 note="the depth scale, the camera's range: the fixed "
+                                      "wing's is 30 m, no depth camera sees 500")
+    max_speed_mps: float = bounded(3.0, gt=0, le=50, unit="m/s",
+                                   note="the velocity scale, the vehicle's top speed: the "
+                                        "fixed wing's is 12 m/s, none here flies 50")
+    goal_saturation_m: float = bounded(1.0, gt=0, le=1000, unit="m",
+                                       note="a distance to the goal: the farthest goal "
+                                            "here is 100 m away")
+    encoder_width: int = bounded(16, ge=1, le=256, unit="channels", kind="computational",
+                                 note="the ResNet's weights grow as its square: at 256, "
+                                      "4 × the standard width, ~180 M, it still trains")
+    encoder_last_multiplier: int = bounded(8, ge=1, le=16, kind="computational",
+                                           note="the last stage's channels, × width: "
+                                                "16 × 256 = 4096 still trains")
+    encoder_output_stride: int = bounded(32, ge=16, le=32, unit="px", kind="computational",
+                                         note="the encoder's two layouts: 16, its last "
+                                              "stage at stride 1; 32, at stride 2")
+    tcn_channels: int = bounded(128, ge=1, le=4096, unit="channels", kind="computational",
+                                note="the TCN's weights grow as its square")
+    tcn_kernel: int = bounded(3, ge=3, le=MAX_HISTORY, unit="frames", kind="computational",
+                              note="from 3 on the TCN sees the longest window, 15 frames; "
+                                   "a kernel longer than the window sees only padding")
+    mlp_hidden: int = bounded(256, ge=1, le=8192, unit="units", kind="computational",
+                              note="two hidden layers: 8192² = 67 M weights still train")
+    segments: int = bounded(DEFAULT_PLAN.segments, **PLAN_DOMAINS["segments"])
+    degree: int = bounded(DEFAULT_PLAN.degree, **PLAN_DOMAINS["degree"])
+    segment_duration_s: float = bounded(DEFAULT_PLAN.segment_duration_s,
+                                        **PLAN_DOMAINS["segment_duration_s"])
+    plan_dim: int = bounded(3, ge=2, le=3, unit="axes",
+                            note="2: a plan in the horizontal plane, the fixed wing's; 3: in "
+                                 "space, the quadrotor's")
+    horizon_samples: int = bounded(DEFAULT_PLAN.horizon_samples,
+                                   **PLAN_DOMAINS["horizon_samples"])
 
     def __post_init__(self) -> None:
         check_choice(self.variant, VARIANTS, "variant")
         check_choice(self.temporal, TEMPORAL, "temporal")
         check_choice(self.target, TARGETS, "target")
-        for f in fields(self):
+        check_domains(self)
+        for f in fields(self):  # the types (check_domains checked the ranges)
             value = getattr(self, f.name)
-            if f.type == "int" and (isinstance(value, bool) or not isinstance(value, int)
-                                    or value < 1):
+            if f.type == "int" and (isinstance(value, bool) or not isinstance(value, int)):
                 raise ConfigError(f"PolicyConfig.{f.name} must be a positive integer, "
                                   f"got {value!r}")
-            if f.type == "float" and not (isinstance(value, (int, float)) and value > 0):
-                raise ConfigError(f"PolicyConfig.{f.name} must be > 0, got {value!r}")
+            if f.type == "float" and (isinstance(value, bool)
+                                      or not isinstance(value, (int, float))):
+                raise ConfigError(f"PolicyConfig.{f.name} must be a number, got {value!r}")
         try:
             self.plan  # noqa: B018 (checks M, m, T_s and H)
         except ValueError as err:
@@ -183,7 +219,9 @@ class PolicyConfig:
 
 
 def _policy_overrides_post_init(self) -> None:
-    """Each entry given coerced to its field's type (one ConfigError naming it)."""
+    """Each entry given coerced to its field's type, inside its field's domain (one
+    ConfigError naming it)."""
+    check_domains(self, "policy")  # numbers as given (coerce_options: those given as text)
     given = {f.name: getattr(self, f.name) for f in fields(self)
              if getattr(self, f.name) is not None}
     for name, value in coerce_options(PolicyConfig, given, "policy").items():
@@ -196,11 +234,13 @@ def _policy_overrides_to_dict(self) -> dict[str, Any]:
             if getattr(self, f.name) is not None}
 
 
-#: ``TrainConfig.policy``: every :class:`PolicyConfig` field, optional; None (the default)
-#: means "what the variant, the preset and the data's platform set" (``policy_config``)
+#: ``TrainConfig.policy``: every :class:`PolicyConfig` field, optional, with its domain;
+#: None (the default) means "what the variant, the preset and the data's platform set"
+#: (``policy_config``)
 PolicyOverrides = make_dataclass(
     "PolicyOverrides",
-    [(f.name, f"{f.type} | None", field(default=None)) for f in fields(PolicyConfig)],
+    [(f.name, f"{f.type} | None", field(default=None, metadata=f.metadata))
+     for f in fields(PolicyConfig)],
     frozen=True,
     namespace={"__module__": __name__, "__post_init__": _policy_overrides_post_init,
                "to_dict": _policy_overrides_to_dict,
@@ -208,22 +248,29 @@ PolicyOverrides = make_dataclass(
                           "field, optional (None: the variant, preset or platform default)."})
 
 
+#: the domain of a constraint term's weight λ
+_WEIGHT: dict[str, Any] = dict(
+    ge=0, le=1e6, kind="computational",
+    note="a penalty's weight: a negative one rewards the violation; beyond 10⁶ it drowns "
+         "the imitation loss")
+
+
 @dataclass(frozen=True)
 class LossWeights:
     """λ of the constraint terms (paper eq. 21): lower and upper dynamic bounds, C²
-    continuity, obstacle clearance; each a finite number ≥ 0. The paper gives no values;
-    ours come from a short sweep (README): 1.0 on the bound and continuity terms cost
-    imitation accuracy, 0.1 did not."""
+    continuity, obstacle clearance; each a finite number in [0, 10⁶]. The paper gives no
+    values; ours come from a short sweep (README): 1.0 on the bound and continuity terms
+    cost imitation accuracy, 0.1 did not."""
 
-    lower: float = 0.1
-    upper: float = 0.1
-    continuity: float = 0.1
-    obstacle: float = 1.0
+    lower: float = bounded(0.1, **_WEIGHT)
+    upper: float = bounded(0.1, **_WEIGHT)
+    continuity: float = bounded(0.1, **_WEIGHT)
+    obstacle: float = bounded(1.0, **_WEIGHT)
 
     def __post_init__(self) -> None:
+        check_domains(self, "loss")
         for name, value in asdict(self).items():
-            if field_number(value, f"loss.{name}") < 0:
-                raise ConfigError(f"loss.{name} must be ≥ 0, got {value!r}")
+            field_number(value, f"loss.{name}")  # the type (check_domains: the range)
 
 
 def _typed(value: Any, kind: type, what: str) -> Any:
@@ -280,24 +327,34 @@ class TrainConfig:
     init: str | None = None
     preset: str = "cpu"
     policy: PolicyOverrides = field(default_factory=lambda: PolicyOverrides(variant="pilot"))
-    epochs: int = 10
-    batch_size: int = 64
-    window: int = 8
-    learning_rate: float = 1e-4
+    epochs: int = bounded(10, ge=1, le=MAX_EPOCHS, kind="computational",
+                          note="a run must end; the paper trains 200 epochs")
+    batch_size: int = bounded(64, ge=8, le=8192, unit="samples", kind="computational",
+                              note="below 8 the encoder's batch-norm statistics are noise; "
+                                   "8192 samples' activations still fit a GPU")
+    window: int = bounded(8, ge=1, le=64, unit="steps", kind="computational",
+                          note="consecutive steps of one episode, 6.4 s at 10 Hz; a batch "
+                               "holds whole windows, the default one a window of 64")
+    learning_rate: float = bounded(1e-4, gt=0, le=1, kind="computational",
+                                   note="Adam's step: beyond 1 training diverges")
     lr_schedule: str = "constant"
-    validation_fraction: float = 0.1
+    validation_fraction: float = bounded(0.1, ge=0, lt=1, kind="definition")
     success_only: bool | list[bool] = True
-    seed: int = 0
+    seed: int = bounded(0, ge=0, le=MAX_SEED, kind="definition")
     loss: LossWeights = field(default_factory=LossWeights)
-    threads: int = 0
+    threads: int = bounded(0, ge=0, le=MAX_WORKERS, kind="computational",
+                           note="0: torch's default; no machine here has more cores")
     bf16: bool = False
     device: str = "auto"
-    workers: int = 0
+    workers: int = bounded(0, ge=0, le=MAX_WORKERS, unit="processes", kind="computational",
+                           note="0: in the training process; no machine here has more "
+                                "cores")
     mirror: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "policy", _typed(self.policy, PolicyOverrides, "policy"))
         object.__setattr__(self, "loss", _typed(self.loss, LossWeights, "loss"))
+        check_domains(self)
         datasets = [self.dataset] if isinstance(self.dataset, str) else self.dataset
         if not (isinstance(datasets, list) and datasets
                 and all(isinstance(d, str) and d for d in datasets)):
@@ -316,14 +373,14 @@ class TrainConfig:
         for name in ("mirror", "bf16"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be true or false, got {getattr(self, name)!r}")
+        # the types (check_domains checked the ranges)
         check_counts(self, ("workers", "threads", "seed"), minimum=0)
         check_counts(self, ("epochs", "batch_size", "window"))
+        field_number(self.validation_fraction, "validation_fraction")
+        field_number(self.learning_rate, "learning_rate")
         if self.batch_size % self.window:
             raise ConfigError(f"batch_size ({self.batch_size}) must be a multiple of window "
                               f"({self.window})")
-        if not 0 <= field_number(self.validation_fraction, "validation_fraction") < 1:
-            raise ConfigError("validation_fraction must be in [0, 1)")
-        field_number(self.learning_rate, "learning_rate", positive=True)
         self.policy_config(self.policy.platform or "quadrotor")  # the policy's own checks
 
     def policy_config(self, platform: str = "quadrotor") -> PolicyConfig:

@@ -13,12 +13,10 @@ next to the resolved directory), and planner and vehicle options are compared wi
 defaults filled in (``--planner-option obstacle_points=nearest``, the default, is the run
 without it), as is the default goal tolerance.
 
-Before an existing store is extended (or reported as complete) it is checked
-(:meth:`~pilot.data.store.DemoStore.resume`): in full when it holds at most
-:data:`~pilot.data.store.RESUME_FULL_CHECK_BYTES` of committed data (a second or so), else
-the cheap part — attributes, meta arrays, shapes, the chunk files' presence and the last
-chunk of each array; ``pilot dataset check`` reads the rest. A store that fails is refused
-with one line and left as it is. An episode whose arrays hold a NaN or an infinity is never
+Before an existing store is extended (or reported as complete) it is checked in full
+(:meth:`~pilot.data.store.DemoStore.resume`; the guard ``pilot dataset check``, ``pilot
+train`` and ``pilot dagger`` run too). A store that fails is refused with one line and left
+as it is. An episode whose arrays hold a NaN or an infinity is never
 committed: the run stops with one line naming its seed, the array and the step, keeping what
 was committed. The expert does not produce one (its unused half-space slots are stored as
 zeros), so such a value is a bug to report, not data to keep or patch.
@@ -39,6 +37,7 @@ from typing import Any
 
 from pilot.data.schema import Demonstration
 from pilot.data.store import DemoStore
+from pilot.domain import MAX_SEED, bounded, check_domains
 from pilot.errors import ConfigError, PilotError
 from pilot.parallel import EXECUTORS, map_unordered
 from pilot.planners import make as make_planner
@@ -51,6 +50,12 @@ from pilot.world import PLATFORMS, make_arena
 
 # settings that do not change the store's contents
 RUN_ONLY = ("episodes", "workers", "executor", "ray_address", "progress", "out")
+#: the most episodes one store holds: each adds megabytes of depth frames
+MAX_EPISODES = 100_000
+#: the most worker processes any machine here has
+MAX_WORKERS = 1024
+#: K's bound: each step stores H × K half-spaces
+MAX_SLOTS = 256
 
 
 @dataclass(frozen=True)
@@ -73,14 +78,21 @@ class CollectConfig:
 
     platform: str = "quadrotor"
     arena: str = "train"
-    episodes: int = 400
-    seed: int = 0
-    workers: int = 1
+    episodes: int = bounded(400, ge=1, le=MAX_EPISODES, kind="computational",
+                            note="each episode adds megabytes of depth frames to the store: "
+                                 "10⁵ fill a large disk")
+    seed: int = bounded(0, ge=0, le=MAX_SEED, kind="definition")
+    workers: int = bounded(1, ge=1, le=MAX_WORKERS, unit="processes", kind="computational",
+                           note="no machine here has more cores")
     out: str = "data/quadrotor.zarr"
     planner: str = "expert"
     planner_options: dict[str, Any] = field(default_factory=dict)
-    slots: int = 10
-    perturb_mps: float = 0.0
+    slots: int = bounded(10, ge=1, le=MAX_SLOTS, unit="half-spaces", kind="computational",
+                         note="each step stores H × K half-spaces: 15 × 256 × 4 floats "
+                              "are 60 kB")
+    perturb_mps: float = bounded(0.0, ge=0, le=20, unit="m/s",
+                                 note="a σ of drift, 0: none; beyond the fastest vehicle's "
+                                      "12 m/s it is no demonstration")
     executor: str = "process"
     ray_address: str | None = None
     progress: bool = True
@@ -89,9 +101,10 @@ class CollectConfig:
     def __post_init__(self) -> None:
         check_choice(self.platform, PLATFORMS, "platform")
         check_choice(self.executor, EXECUTORS, "executor")
-        check_counts(self, ("episodes", "workers", "slots"))
-        if not (isinstance(self.perturb_mps, (int, float)) and self.perturb_mps >= 0):
-            raise ConfigError(f"perturb_mps must be >= 0, got {self.perturb_mps!r}")
+        check_domains(self)
+        check_counts(self, ("episodes", "workers", "slots"))  # the types (the domains: ranges)
+        if isinstance(self.perturb_mps, bool) or not isinstance(self.perturb_mps, (int, float)):
+            raise ConfigError(f"perturb_mps must be a number, got {self.perturb_mps!r}")
         typed_options(self)
         check_counts(self, ("seed",), minimum=0)
 

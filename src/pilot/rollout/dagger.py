@@ -52,10 +52,18 @@ import numpy as np
 
 from pilot.data.schema import OUTCOMES, Demonstration
 from pilot.data.store import DemoStore
+from pilot.domain import MAX_SEED, bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.parallel import EXECUTORS, map_unordered
-from pilot.policy.config import TrainConfig
-from pilot.rollout.collect import cached_planner, in_order, settings_content
+from pilot.policy.config import MAX_EPOCHS, TrainConfig
+from pilot.rollout.collect import (
+    MAX_EPISODES,
+    MAX_SLOTS,
+    MAX_WORKERS,
+    cached_planner,
+    in_order,
+    settings_content,
+)
 from pilot.rollout.record import StepRecorder, timed_plan
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
 from pilot.validation import apply_sets, check_choice, check_counts, coerce_options, read_config
@@ -64,6 +72,8 @@ from pilot.world import PLATFORMS, make_arena
 # settings that do not change the store or the rounds' students
 RUN_ONLY = ("rounds", "select", "workers", "executor", "ray_address", "progress", "out")
 SELECT = ("best_held_out", "last")
+#: the most rounds of one run: each flies its episodes and trains a student (hours on CPUs)
+MAX_ROUNDS = 100
 
 
 @dataclass(frozen=True)
@@ -102,19 +112,30 @@ class DaggerConfig:
     out: str = "runs/dagger"
     platform: str = "quadrotor"
     arena: str = "varied"
-    rounds: int = 3
-    episodes: int = 100
-    epochs: int = 3
-    learning_rate: float | None = None
-    beta: float = 0.5
-    seed: int = 100_000
-    eval_episodes: int = 20
-    eval_seed: int = 900_000
+    rounds: int = bounded(3, ge=1, le=MAX_ROUNDS, kind="computational",
+                          note="each round flies its episodes and trains a student: a run "
+                               "of more cannot end")
+    episodes: int = bounded(100, ge=1, le=MAX_EPISODES, unit="episodes a round",
+                            kind="computational",
+                            note="each episode adds megabytes of depth frames to the store")
+    epochs: int = bounded(3, ge=1, le=MAX_EPOCHS, unit="epochs a round", kind="computational",
+                          note="a round must end: the training config's bound")
+    learning_rate: float | None = bounded(None, gt=0, le=1, kind="computational",
+                                          note="Adam's step: beyond 1 training diverges")
+    beta: float = bounded(0.5, ge=0, le=1, kind="definition")
+    seed: int = bounded(100_000, ge=0, le=MAX_SEED, kind="definition")
+    eval_episodes: int = bounded(20, ge=0, le=MAX_EPISODES, unit="episodes a round",
+                                 kind="computational",
+                                 note="each round's student flies them all; 0: none")
+    eval_seed: int = bounded(900_000, ge=0, le=MAX_SEED, kind="definition")
     select: str = "best_held_out"
     planner: str = "expert"
     planner_options: dict[str, Any] = field(default_factory=dict)
-    slots: int = 10
-    workers: int = 1
+    slots: int = bounded(10, ge=1, le=MAX_SLOTS, unit="half-spaces", kind="computational",
+                         note="each step stores H × K half-spaces: 15 × 256 × 4 floats "
+                              "are 60 kB")
+    workers: int = bounded(1, ge=1, le=MAX_WORKERS, unit="processes", kind="computational",
+                           note="no machine here has more cores")
     executor: str = "process"
     ray_address: str | None = None
     progress: bool = True
@@ -124,6 +145,7 @@ class DaggerConfig:
         check_choice(self.platform, PLATFORMS, "platform")
         check_choice(self.executor, EXECUTORS, "executor")
         check_choice(self.select, SELECT, "select")
+        check_domains(self)
         if self.planner != "expert":
             raise ConfigError(f"planner: DAgger's labeller is the privileged expert, got "
                               f"{self.planner!r}")
@@ -139,14 +161,14 @@ class DaggerConfig:
             value = getattr(self, name)
             if not (isinstance(value, str) and value) and not isinstance(value, TrainConfig):
                 raise ConfigError(f"{name} must be a path, got {value!r}")
+        # the types (check_domains checked the ranges)
         check_counts(self, ("rounds", "episodes", "epochs", "slots", "workers"))
         check_counts(self, ("seed", "eval_seed", "eval_episodes"), minimum=0)
-        if isinstance(self.beta, bool) or not (isinstance(self.beta, (int, float))
-                                               and 0.0 <= self.beta <= 1.0):
-            raise ConfigError(f"beta must be in [0, 1], got {self.beta!r}")
-        if self.learning_rate is not None and not (
-                isinstance(self.learning_rate, (int, float)) and self.learning_rate > 0):
-            raise ConfigError(f"learning_rate must be > 0, got {self.learning_rate!r}")
+        if isinstance(self.beta, bool) or not isinstance(self.beta, (int, float)):
+            raise ConfigError(f"beta must be a number in [0, 1], got {self.beta!r}")
+        if self.learning_rate is not None and (isinstance(self.learning_rate, bool) or
+                                               not isinstance(self.learning_rate, (int, float))):
+            raise ConfigError(f"learning_rate must be a number, got {self.learning_rate!r}")
         typed_options(self)
         make_arena(self.platform, self.arena, self.seed)
 
@@ -342,7 +364,7 @@ def dagger(config: DaggerConfig) -> DaggerResult:
     out = Path(config.out)
     fingerprint = config.fingerprint()
     for store in config.data:
-        DemoStore(store).verify(full=False)
+        DemoStore(store).verify()
     _check_run(out, fingerprint)
     rows = _rounds(out)
     for row in rows:

@@ -32,10 +32,11 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.policy.config import TrainConfig
 from pilot.rollout.collect import CollectConfig
-from pilot.rollout.dagger import DaggerConfig
+from pilot.rollout.dagger import MAX_ROUNDS, DaggerConfig
 from pilot.rollout.train_rl import RLConfig
 from pilot.sim.episode import EpisodeConfig
 from pilot.validation import apply_sets, check_choice, coerce_options, read_config
@@ -92,10 +93,13 @@ class Recipe:
     train: TrainConfig | None = None
     train_rl: RLConfig | None = None
     dagger: DaggerConfig | None = None
-    ship_round: int | None = None
+    ship_round: int | None = bounded(None, ge=1, le=MAX_ROUNDS, kind="computational",
+                                     note="a round of the dagger stage, 1 … its rounds: "
+                                          "DaggerConfig.rounds' bound")
 
     def __post_init__(self) -> None:
         check_choice(self.platform, PLATFORMS, "platform")
+        check_domains(self)
         for name in ("name", "planner", "stem"):
             if not (isinstance(getattr(self, name), str) and getattr(self, name)):
                 raise ConfigError(f"recipe {name} must be a non-empty string")

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.sim.navrl_env import NavRLEnv
 
@@ -51,31 +52,53 @@ class RLConfig:
     steps (10 Hz decisions) over all envs."""
 
     out: str
-    total_steps: int = 2_000_000
-    seed: int = 0
-    envs: int = 8
+    total_steps: int = bounded(
+        2_000_000, ge=1, le=10**9, unit="steps", kind="computational",
+        note="10⁶ took ~1 h on the 2-core VM: 10⁹ is ~40 days (upstream's run: 4.3 × 10⁸)")
+    seed: int = bounded(0, ge=0, le=2**32 - 1, kind="computational",
+                        note="SB3 seeds numpy's legacy np.random.seed, which takes < 2³²")
+    envs: int = bounded(8, ge=1, le=256, kind="computational",
+                        note="each env is a process of its own")
     arena: str = "varied"
-    n_steps: int = 256
-    batch_size: int = 128
-    epochs: int = 4
-    learning_rate: float = 5e-4
-    clip_range: float = 0.1
-    gamma: float = 0.94
-    gae_lambda: float = 0.95
-    ent_coef: float = 1e-3 / 3
-    vf_coef: float = 1 / 3
-    max_grad_norm: float = 5.0
-    eval_every_steps: int = 100_000
-    eval_episodes: int = 20
+    n_steps: int = bounded(
+        256, ge=1, le=100_000, unit="steps", kind="computational",
+        note="the rollout buffer holds n_steps × envs observations of 152 floats: 10⁵ × 8 is "
+             "0.5 GB")
+    batch_size: int = bounded(
+        128, ge=2, le=100_000, kind="computational",
+        note="SB3 normalises advantages per minibatch, which needs 2; a minibatch is one "
+             "forward and backward pass over that many observations")
+    epochs: int = bounded(4, ge=1, le=100, kind="computational",
+                          note="passes over each rollout: 100 is 25 × the default 4")
+    learning_rate: float = bounded(5e-4, gt=0, le=1, kind="computational",
+                                   note="Adam's step size: beyond 1 it diverges (default 5 × 10⁻⁴)")
+    clip_range: float = bounded(0.1, gt=0, lt=1, kind="definition",
+                                note="PPO clips the probability ratio to [1 − ε, 1 + ε]")
+    gamma: float = bounded(0.94, ge=0, le=1, kind="definition")
+    gae_lambda: float = bounded(0.95, ge=0, le=1, kind="definition")
+    ent_coef: float = bounded(1e-3 / 3, ge=0, le=1, kind="computational",
+                              note="a loss weight, not a sign flip: beyond 1 the entropy bonus "
+                                   "outweighs the policy loss (default 10⁻³/3)")
+    vf_coef: float = bounded(1 / 3, ge=0, le=10, kind="computational",
+                             note="a loss weight, not a sign flip: beyond 10 the value loss "
+                                  "swamps the policy loss (default 1/3)")
+    max_grad_norm: float = bounded(5.0, gt=0, le=1e3, kind="computational",
+                                   note="the gradient-norm clip (default 5): 10³, 200 × it, "
+                                        "is no clip in effect")
+    eval_every_steps: int = bounded(100_000, ge=1, le=10**9, unit="steps", kind="computational",
+                                    note="steps between evaluations: at most total_steps' "
+                                         "bound")
+    eval_episodes: int = bounded(
+        20, ge=1, le=10_000, kind="computational",
+        note="each evaluation flies its episodes in one process: 10⁴ is hours")
 
     def __post_init__(self) -> None:
+        check_domains(self)
         for name in ("total_steps", "envs", "n_steps", "batch_size", "epochs",
                      "eval_every_steps", "eval_episodes"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"train-rl: {name} must be a positive integer, got {value!r}")
-        if self.seed < 0:
-            raise ConfigError(f"train-rl: seed must be >= 0, got {self.seed}")
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"train-rl: {name} must be an integer, got {value!r}")
 
 
 def evaluate_policy(network, arena: str, episodes: int, seed: int = HELD_OUT_SEED

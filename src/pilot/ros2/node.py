@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError, PilotError
 from pilot.ros2 import dds
 from pilot.ros2.messages import OPTICAL_IN_BASE_XYZW, PATH_STEP_S, lift
@@ -92,18 +93,33 @@ class NodeConfig:
     planner: str = "pilot"
     platform: str = "quadrotor"
     limits: bool = False
-    domain_id: int = 0
+    domain_id: int = bounded(0, ge=0, le=232, kind="computational",
+                             note="DDS maps domain d to UDP ports 7400 + 250·d: 232 is the "
+                                  "last that fits")
     topics: dict[str, str] = field(default_factory=lambda: dict(TOPICS))
     sensor_reliability: str = "best_effort"
-    sensor_depth: int = 1
+    sensor_depth: int = bounded(1, ge=1, le=1000, unit="messages", kind="computational",
+                                note="a QoS history deeper than this only queues stale "
+                                     "frames")
     map_frame: str = "map"
-    camera_rotation_xyzw: tuple[float, ...] = OPTICAL_IN_BASE_XYZW
-    odometry_timeout_s: float = 0.2
-    depth_scale_16uc1: float = 0.001
-    setpoint_lookahead_s: float = 0.1
-    planning_period_s: float = 0.1
+    camera_rotation_xyzw: tuple[float, ...] = OPTICAL_IN_BASE_XYZW  # one value: checked so
+    odometry_timeout_s: float = bounded(0.2, gt=0, le=10, unit="s",
+                                        note="odometry seconds old is no estimate of the "
+                                             "vehicle's state")
+    depth_scale_16uc1: float = bounded(0.001, gt=0, le=1, unit="m",
+                                       note="metres per unit, RealSense's 0.001; a unit of "
+                                            "a metre or more resolves no obstacle")
+    setpoint_lookahead_s: float = bounded(0.1, ge=0, le=10, unit="s",
+                                          note="a time on the plan, taken at most at its "
+                                               "end: 1.5 s for the shipped students")
+    planning_period_s: float = bounded(0.1, gt=0, le=10, unit="s",
+                                       note="the student's k frames span k × 0.1 s in "
+                                            "training; a plan seconds old is no plan")
 
     def __post_init__(self) -> None:
+        if not isinstance(self.topics, dict):
+            raise ConfigError(f"ros2 config: topics must be a mapping of roles to topic "
+                              f"names, got {self.topics!r:.60}")
         unknown = set(self.topics) - set(TOPICS)
         if unknown:
             raise ConfigError(f"ros2 config: unknown topic role {sorted(unknown)[0]!r} "
@@ -111,20 +127,21 @@ class NodeConfig:
         object.__setattr__(self, "topics", {**TOPICS, **self.topics})
         check_choice(self.sensor_reliability, ("best_effort", "reliable"),
                      "ros2 sensor_reliability")
-        if isinstance(self.sensor_depth, bool) or not isinstance(self.sensor_depth, int) or \
-                self.sensor_depth < 1:
-            raise ConfigError(f"ros2 config: sensor_depth must be a positive integer, got "
-                              f"{self.sensor_depth!r}")
+        check_domains(self)
+        for name in ("domain_id", "sensor_depth"):  # the types (check_domains: the ranges)
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"ros2 config: {name} must be an integer, got {value!r}")
         q = np.asarray(self.camera_rotation_xyzw, float)
         if q.shape != (4,) or abs(abs(float(q @ np.asarray(OPTICAL_IN_BASE_XYZW))) - 1) > 1e-3:
             raise ConfigError(f"ros2 config: camera_rotation_xyzw {q.tolist()} is not the "
                               f"model's camera (optical frame along base_link x: "
                               f"{list(OPTICAL_IN_BASE_XYZW)})")
-        for name in ("odometry_timeout_s", "depth_scale_16uc1", "planning_period_s"):
+        for name in ("odometry_timeout_s", "depth_scale_16uc1", "setpoint_lookahead_s",
+                     "planning_period_s"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"ros2 config: {name} must be a positive number, got "
-                                  f"{value!r}")
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ConfigError(f"ros2 config: {name} must be a number, got {value!r}")
 
     @classmethod
     def load(cls, path: str | Path | None, **overrides: Any) -> NodeConfig:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.geometry.frames import R_BODY_OPTICAL, check_rotation
 from pilot.validation import check_choice, field_vector
@@ -36,18 +37,30 @@ NATIVE_CX, NATIVE_CY = 423.4, 240.0
 #: Sensor range per platform (m): the D435i's ~7 m, and a platform-scaled 30 m for the
 #: fixed-wing, whose ~6 m turn radius at 10 m/s needs more warning (docs/design.md §6).
 PLATFORM_RANGE_M = {"quadrotor": 7.0, "fixedwing": 30.0}
+#: the largest image side the intrinsics take (px)
+MAX_PIXELS = 4096
+FOCAL_NOTE = "f = side / (2 tan(FOV/2)): 1e5 px is a ~2° field of view at 4096 px"
+CENTRE_NOTE = "the principal point lies on the sensor, whose pixel edges are at −0.5 … side − 0.5"
+SIZE_NOTE = "every frame casts one ray per pixel: 4096 a side is 16 M rays"
 
 
 @dataclass(frozen=True)
 class Intrinsics:
     """Pinhole intrinsics in pixels; pixel (row v, col u) has its centre at (u, v)."""
 
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    width: int
-    height: int
+    fx: float = bounded(gt=0, le=1e5, unit="px", kind="physical", note=FOCAL_NOTE)
+    fy: float = bounded(gt=0, le=1e5, unit="px", kind="physical", note=FOCAL_NOTE)
+    cx: float = bounded(ge=-0.5, le=MAX_PIXELS - 0.5, unit="px", kind="physical",
+                        note=CENTRE_NOTE)
+    cy: float = bounded(ge=-0.5, le=MAX_PIXELS - 0.5, unit="px", kind="physical",
+                        note=CENTRE_NOTE)
+    width: int = bounded(ge=1, le=MAX_PIXELS, unit="px", kind="computational",
+                         note=SIZE_NOTE)
+    height: int = bounded(ge=1, le=MAX_PIXELS, unit="px", kind="computational",
+                          note=SIZE_NOTE)
+
+    def __post_init__(self) -> None:
+        check_domains(self)
 
 
 class DepthCamera:

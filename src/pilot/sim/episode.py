@@ -23,9 +23,10 @@ from typing import Any
 import numpy as np
 
 from pilot.data.schema import OUTCOMES
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import BezierBasis, PiecewiseBezier
-from pilot.geometry.plan import DEFAULT_PLAN, PlanSpec
+from pilot.geometry.plan import DEFAULT_PLAN, PLAN_DOMAINS, PlanSpec
 from pilot.planners import planner_class
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 from pilot.sensors import DepthCamera
@@ -56,30 +57,49 @@ class EpisodeConfig:
         vehicle: options of the vehicle's config (e.g. ``{"mode": "point_mass"}``).
     """
 
-    planning_hz: int = 10
-    history: int = 10
-    depth_height: int = 64
-    depth_width: int = 112
+    planning_hz: int = bounded(10, ge=1, le=200, unit="Hz", kind="computational",
+                               note="a depth frame and a plan each period, at most one per "
+                                    "physics step (the quadrotor's 200 Hz; the rate must "
+                                    "divide the physics rate)")
+    history: int = bounded(10, ge=1, le=100, kind="computational",
+                           note="k frames held per observation (k·H·W floats); the "
+                                "students take 5–15")
+    depth_height: int = bounded(64, ge=1, le=480, unit="px", kind="physical",
+                                note="the D435i's native 480 rows, which the intrinsics are "
+                                     "scaled from")
+    depth_width: int = bounded(112, ge=1, le=848, unit="px", kind="physical",
+                               note="the D435i's native 848 columns, which the intrinsics "
+                                    "are scaled from")
     depth_noise: bool = True
-    degree: int = DEFAULT_PLAN.degree
-    segments: int = DEFAULT_PLAN.segments
-    segment_duration_s: float = DEFAULT_PLAN.segment_duration_s
-    yaw_rate_max: float = 2.0
-    lookahead_s: float = 1.0
-    time_limit_factor: float = 2.5
-    goal_tolerance_m: float | None = None
+    degree: int = bounded(DEFAULT_PLAN.degree, **PLAN_DOMAINS["degree"])
+    segments: int = bounded(DEFAULT_PLAN.segments, **PLAN_DOMAINS["segments"])
+    segment_duration_s: float = bounded(DEFAULT_PLAN.segment_duration_s,
+                                        **PLAN_DOMAINS["segment_duration_s"])
+    yaw_rate_max: float = bounded(2.0, gt=0, le=35.0, unit="rad/s", kind="physical",
+                                  note="a MEMS gyro's 2000 °/s range; the body rate is "
+                                       "limited by the vehicle anyway")
+    lookahead_s: float = bounded(1.0, gt=0, le=10.0, unit="s", kind="physical",
+                                 note="10 s ahead is past the longest arena at the "
+                                      "fixed-wing's top speed; past the plan's horizon "
+                                      "(1.5 s by default) the aim is the plan's end")
+    time_limit_factor: float = bounded(2.5, gt=0, le=1000.0, kind="computational",
+                                       note="the log is allocated for the whole limit: "
+                                            "1000 × the quadrotor's straight-line time is "
+                                            "~1.3 M physics steps, ~160 MB")
+    goal_tolerance_m: float | None = bounded(None, gt=0, le=100.0, unit="m",
+                                             kind="physical",
+                                             note="a success sphere past the longest arena's "
+                                                  "100 m would hold the start")
     vehicle: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         for name in ("planning_hz", "history", "depth_height", "depth_width"):
             value = getattr(self, name)
-            if not isinstance(value, int) or value < 1:
-                raise ConfigError(f"EpisodeConfig.{name} must be a positive integer, got {value!r}")
-        for name in ("yaw_rate_max", "lookahead_s", "time_limit_factor"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"EpisodeConfig.{name} must be > 0")
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"EpisodeConfig.{name} must be an integer, got {value!r}")
+        check_domains(self)
         try:
-            self.plan  # noqa: B018 (checks the plan's fields)
+            self.plan  # noqa: B018 (checks the plan's fields' types)
         except ValueError as err:
             raise ConfigError(f"EpisodeConfig.{err}") from None
 
@@ -274,6 +294,12 @@ def typed_options(config: Any) -> None:
     """Coerce a frozen job config's ``planner_options`` and ``episode.vehicle`` to their
     types in place (``KEY=VALUE`` strings from the command line), so that a bad one fails
     before anything runs and the saved config holds typed values."""
+    if not isinstance(config.episode, EpisodeConfig):
+        raise ConfigError(f"episode must be a mapping of EpisodeConfig fields, got "
+                          f"{config.episode!r:.60}")
+    if not isinstance(config.planner_options, dict):
+        raise ConfigError(f"planner_options must be a mapping, got "
+                          f"{config.planner_options!r:.60}")
     planner = planner_class(config.planner)
     options = coerce_options(planner.options_type, config.planner_options,
                              f"planner {config.planner!r}")

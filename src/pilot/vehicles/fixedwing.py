@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.geometry.frames import rotation_z
 from pilot.vehicles.base import Reference, Vehicle, VehicleState
@@ -25,23 +26,38 @@ from pilot.vehicles.base import Reference, Vehicle, VehicleState
 class FixedWingConfig:
     """Fixed-wing parameters (SI units)."""
 
-    rate_hz: int = 100
-    altitude_m: float = 10.0
-    min_speed: float = 8.0
-    max_speed: float = 12.0
-    cruise_speed: float = 10.0
-    max_lateral_acceleration: float = 16.0
-    max_longitudinal_acceleration: float = 2.0
-    speed_lag_s: float = 0.5
-    radius_m: float = 0.5
+    rate_hz: int = bounded(100, ge=10, le=2000, unit="Hz", kind="computational",
+                           note="at least the 10 Hz planning rate it must divide; a step "
+                                "costs ~0.1 ms of Python, so 2 kHz makes a trial 20× slower")
+    altitude_m: float = bounded(10.0, gt=0, le=120.0, unit="m", kind="physical",
+                                note="above the ground, below the 120 m (400 ft) ceiling "
+                                     "small UAVs fly under")
+    min_speed: float = bounded(8.0, gt=0, le=40.0, unit="m/s", kind="physical",
+                               note="a stall speed; small fixed-wing UAVs fly 5–35 m/s")
+    max_speed: float = bounded(12.0, gt=0, le=40.0, unit="m/s", kind="physical",
+                               note="small fixed-wing UAVs fly 5–35 m/s")
+    cruise_speed: float = bounded(10.0, gt=0, le=40.0, unit="m/s", kind="physical",
+                                  note="small fixed-wing UAVs fly 5–35 m/s")
+    max_lateral_acceleration: float = bounded(
+        16.0, gt=0, le=60.0, unit="m/s²", kind="physical",
+        note="g·tan φ: 60 m/s² is an 80° bank")
+    max_longitudinal_acceleration: float = bounded(
+        2.0, gt=0, le=20.0, unit="m/s²", kind="physical",
+        note="~2 g, an aerobatic model's thrust-to-weight of 2")
+    speed_lag_s: float = bounded(0.5, ge=0.01, le=10.0, unit="s", kind="physical",
+                                 note="an airframe's speed responds in seconds; ≥ one 100 Hz "
+                                      "physics step (a shorter lag overshoots)")
+    radius_m: float = bounded(0.5, gt=0, le=5.0, unit="m", kind="physical",
+                              note="a 10 m wingspan; the fixed-wing arenas' obstacles stand "
+                                   "5 m from start and goal")
 
     def __post_init__(self) -> None:
+        check_domains(self)
         if not 0 < self.min_speed <= self.cruise_speed <= self.max_speed:
             raise ConfigError("FixedWingConfig needs 0 < min_speed ≤ cruise_speed ≤ max_speed")
-        for name in ("rate_hz", "max_lateral_acceleration", "max_longitudinal_acceleration",
-                     "speed_lag_s", "radius_m"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"FixedWingConfig.{name} must be > 0")
+        if self.speed_lag_s < 1.0 / self.rate_hz:
+            raise ConfigError(f"FixedWingConfig: speed_lag_s={self.speed_lag_s} is shorter "
+                              f"than one physics step (1/rate_hz = {1 / self.rate_hz:g} s)")
 
 
 def l1_lateral_acceleration(position: np.ndarray, heading: float, speed: float,

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.geometry.frames import rotation_z
 from pilot.validation import check_choice
@@ -33,30 +34,62 @@ class QuadrotorConfig:
     """Quadrotor parameters (SI units); ``mode`` is ``rigid`` or ``point_mass``."""
 
     mode: str = "rigid"
-    rate_hz: int = 200
-    mass_kg: float = 0.75
-    inertia_kgm2: tuple[float, float, float] = (2.5e-3, 2.1e-3, 4.3e-3)
-    gravity: float = 9.81
-    thrust_to_weight: float = 2.5
-    max_body_rate: float = 8.0
-    position_bandwidth: float = 4.0  # ω_p (rad/s)
-    attitude_bandwidth: float = 25.0  # ω_a (rad/s)
-    damping: float = 0.9  # ζ of both loops
-    point_mass_lag_s: float = 0.05
-    radius_m: float = 0.15
-    max_speed: float = 3.0
-    max_acceleration: float = 4.0
+    rate_hz: int = bounded(200, ge=50, le=2000, unit="Hz", kind="computational",
+                           note="below ~30 Hz the default loops (ω_a = 25 rad/s) no longer "
+                                "settle under semi-implicit Euler; a step costs ~0.1 ms of "
+                                "Python, so 2 kHz makes a trial 10× slower")
+    mass_kg: float = bounded(0.75, ge=0.02, le=50.0, unit="kg", kind="physical",
+                             note="a 20 g micro-quadrotor to a 50 kg heavy-lift multirotor")
+    inertia_kgm2: tuple[float, float, float] = bounded(
+        (2.5e-3, 2.1e-3, 4.3e-3), ge=1e-6, le=10.0, unit="kg·m²", kind="physical",
+        note="principal moments, a micro-quadrotor's ~1e-5 to a heavy lifter's few kg·m²")
+    gravity: float = bounded(9.81, ge=1.0, le=25.0, unit="m/s²", kind="physical",
+                             note="a world's surface gravity: Mars 3.7, Earth 9.81, "
+                                  "Jupiter 24.8")
+    thrust_to_weight: float = bounded(2.5, gt=1.0, le=20.0, kind="physical",
+                                      note="must exceed 1 to hover; racing quadrotors "
+                                           "reach ~15")
+    max_body_rate: float = bounded(8.0, gt=0, le=35.0, unit="rad/s", kind="physical",
+                                   note="a MEMS gyro's 2000 °/s range")
+    position_bandwidth: float = bounded(  # ω_p
+        4.0, gt=0, le=10.0, unit="rad/s", kind="physical",
+        note="the outer loop stays below the attitude loop: with ω_a = 25 rad/s the cascade "
+             "no longer settles at ω_p = 12")
+    attitude_bandwidth: float = bounded(  # ω_a
+        25.0, gt=0, le=100.0, unit="rad/s", kind="physical",
+        note="motors and propellers hold real attitude loops to tens of rad/s; at 200 Hz "
+             "the integration diverges past ~150")
+    damping: float = bounded(0.9, ge=0.1, le=3.0, kind="physical",  # ζ of both loops
+                             note="a damping ratio (1: critical): below 0.1 the loops ring, "
+                                  "above 3 they creep")
+    point_mass_lag_s: float = bounded(
+        0.05, ge=0.005, le=0.25, unit="s", kind="physical",
+        note="real quadrotors respond in 20–100 ms; ≥ one 200 Hz physics step (a shorter "
+             "lag overshoots), and past ~0.3 s the position loop oscillates")
+    radius_m: float = bounded(0.15, gt=0, le=2.0, unit="m", kind="physical",
+                              note="a 4 m-wide multirotor; the quadrotor arenas' gaps are "
+                                   "1.3 m")
+    max_speed: float = bounded(3.0, gt=0, le=20.0, unit="m/s", kind="physical",
+                               note="the 7 m depth range leaves 0.35 s of warning at 20 m/s")
+    max_acceleration: float = bounded(4.0, gt=0, le=50.0, unit="m/s²", kind="physical",
+                                      note="~5 g, the most a racing quadrotor sustains")
 
     def __post_init__(self) -> None:
         check_choice(self.mode, MODES, "quadrotor mode")
-        positive = ("rate_hz", "mass_kg", "gravity", "max_body_rate", "position_bandwidth",
-                    "attitude_bandwidth", "damping", "point_mass_lag_s", "radius_m",
-                    "max_speed", "max_acceleration")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"QuadrotorConfig.{name} must be > 0, got {getattr(self, name)}")
-        if self.thrust_to_weight <= 1:
-            raise ConfigError("QuadrotorConfig.thrust_to_weight must exceed 1 to hover")
+        check_domains(self)
+        # couplings the domains cannot say: the integration step against the loops' time
+        # constants (a lag shorter than a step diverges to infinity)
+        step_s = 1.0 / self.rate_hz
+        if self.point_mass_lag_s < step_s:
+            raise ConfigError(f"QuadrotorConfig: point_mass_lag_s={self.point_mass_lag_s} is "
+                              f"shorter than one physics step (1/rate_hz = {step_s:g} s)")
+        if self.attitude_bandwidth * step_s > 0.5:
+            raise ConfigError(f"QuadrotorConfig: attitude_bandwidth × step = "
+                              f"{self.attitude_bandwidth * step_s:g} > 0.5: the attitude loop "
+                              f"does not settle at rate_hz={self.rate_hz}")
+        if self.position_bandwidth >= self.attitude_bandwidth:
+            raise ConfigError(f"QuadrotorConfig: position_bandwidth={self.position_bandwidth} "
+                              f"must stay below attitude_bandwidth={self.attitude_bandwidth}")
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

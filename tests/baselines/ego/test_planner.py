@@ -66,5 +66,10 @@ def test_options_and_errors():
     assert planner.config.replans_per_call == 3 and planner.config.strict_limits is True
     with pytest.raises(ConfigError, match="dist0_m"):
         make("ego", dist0_m="-1")
+    # a speed no quadrotor here flies, or a pool or replan budget that would hang a trial
+    for option, value in (("max_vel", "1000.0"), ("astar_pool", "1000"),
+                          ("replans_per_call", "1000000"), ("lambda_collision", "-1.0")):
+        with pytest.raises(ConfigError, match=rf"{option}={value} is outside its domain"):
+            make("ego", **{option: value})
     with pytest.raises(ConfigError, match="quadrotor only"):
         run_episode(make("ego"), make_arena("fixedwing", "sparse", 1000), 1000)

@@ -115,6 +115,8 @@ def test_the_shipped_policy_flies_by_name_with_its_provenance():
 def test_bad_options_and_files_are_one_clear_error(weights, tmp_path):
     with pytest.raises(ConfigError, match="action_limit"):
         make("navrl", checkpoint=str(weights[1]), action_limit="0")
+    with pytest.raises(ConfigError, match=r"action_limit=50\.0 is outside its domain"):
+        make("navrl", checkpoint=str(weights[1]), action_limit="50")
     with pytest.raises(ConfigError, match="inflation_voxels"):
         make("navrl", checkpoint=str(weights[1]), inflation_voxels="-1")
     with pytest.raises(ConfigError, match="no option 'radius'"):

@@ -96,6 +96,8 @@ def test_the_height_planes():
 def test_a_bad_config_is_refused():
     with pytest.raises(ConfigError):
         ShieldConfig(time_horizon_s=0.0)
-    with pytest.raises(ConfigError):
+    with pytest.raises(ConfigError, match="low < high"):
         ShieldConfig(z_band_m=(2.0, 1.0))
+    with pytest.raises(ConfigError, match=r"z_band_m=.* is outside its domain"):
+        ShieldConfig(z_band_m=(0.7, float("nan")))
     assert math.isclose(CONFIG.cluster_radius_m ** 2, 0.2)

@@ -43,11 +43,17 @@ from pilot.baselines.ego.costs import (
     fitness_cost,
     smoothness_cost,
 )
+from pilot.domain import bounded, check_domains
 from pilot.mapping.voxel import VoxelMap
 
 ENOUGH_INTERVAL = 2
 MAX_REBOUNDS = 20
 MAX_RESTARTS = 3
+#: why a cost weight and the clearance (here and in :class:`~pilot.baselines.ego.planner.EgoConfig`)
+WEIGHT_NOTE = ("a cost weight, not a sign flip; EGO's gradient stop is absolute, so beyond 10³ "
+               "solves run to their iteration cap")
+CLEARANCE_NOTE = ("wider than the arenas' 1.3 m openings: beyond 2 m every path through them "
+                  "costs")
 _BLAS: ThreadpoolController | None = None
 
 
@@ -63,11 +69,14 @@ def one_blas_thread():
 class Weights:
     """λ_s, λ_c, λ_d, λ_f and the clearance ``dist0`` (m) of ``advanced_param.xml``."""
 
-    smooth: float = 1.0
-    collision: float = 0.5
-    feasibility: float = 0.1
-    fitness: float = 1.0
-    clearance_m: float = 0.5
+    smooth: float = bounded(1.0, ge=0, le=1e3, kind="computational", note=WEIGHT_NOTE)
+    collision: float = bounded(0.5, ge=0, le=1e3, kind="computational", note=WEIGHT_NOTE)
+    feasibility: float = bounded(0.1, ge=0, le=1e3, kind="computational", note=WEIGHT_NOTE)
+    fitness: float = bounded(1.0, ge=0, le=1e3, kind="computational", note=WEIGHT_NOTE)
+    clearance_m: float = bounded(0.5, gt=0, le=2, unit="m", note=CLEARANCE_NOTE)
+
+    def __post_init__(self) -> None:
+        check_domains(self)
 
 
 @dataclass

@@ -44,8 +44,16 @@ import numpy as np
 from pilot.baselines.camera import camera_model
 from pilot.baselines.ego import bspline
 from pilot.baselines.ego.astar import AStar
-from pilot.baselines.ego.optimizer import ControlPoints, ReboundOptimizer, Weights, one_blas_thread
+from pilot.baselines.ego.optimizer import (
+    CLEARANCE_NOTE,
+    WEIGHT_NOTE,
+    ControlPoints,
+    ReboundOptimizer,
+    Weights,
+    one_blas_thread,
+)
 from pilot.baselines.ego.paths import GlobalReference, polynomial_samples, previous_samples
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.mapping.voxel import EGO_MAP, VoxelMap
@@ -54,6 +62,13 @@ from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 GEN_NEW, REPLAN, EXEC, EMERGENCY, WAIT = "gen_new", "replan", "exec", "emergency", "wait"
 RETIME_STEP_S = 0.02
 COLLISION_STEP_S = 0.01
+_FASTEST = "no quadrotor here flies faster (the vehicle's max_speed: 3 m/s, at most 20)"
+_HARDEST = "~5 g, the most a racing quadrotor sustains (the vehicle's max_acceleration: 4)"
+_FLIGHT = "no flight here is longer (the quadrotor's arenas are 24 × 16 m, 20 m start to goal)"
+_INFLATION = ("0.5 m a side at the map's 0.1 m voxels, over 3× the vehicle's 0.15 m radius: the "
+              "arenas' 1.3 m openings close")
+_UPDATES = ("one 10 Hz frame standing for 10 of upstream's 20 Hz updates: beyond, one frame "
+            "saturates the log-odds clamp")
 
 
 @dataclass(frozen=True)
@@ -81,43 +96,50 @@ class EgoConfig:
         start_from_odometry: start each replan from odometry instead of the current spline.
     """
 
-    max_vel: float | None = None
-    max_acc: float | None = None
+    max_vel: float | None = bounded(None, gt=0, le=20, unit="m/s", note=_FASTEST)
+    max_acc: float | None = bounded(None, gt=0, le=50, unit="m/s²", note=_HARDEST)
     strict_limits: bool = False
-    planning_horizon_m: float = 7.5
-    control_point_distance_m: float = 0.4
-    feasibility_tolerance: float = 0.05
-    lambda_smooth: float = 1.0
-    lambda_collision: float = 0.5
-    lambda_feasibility: float = 0.1
-    lambda_fitness: float = 1.0
-    dist0_m: float = 0.5
-    replan_distance_m: float = 1.5
-    no_replan_distance_m: float = 2.0
-    emergency_time_s: float = 1.0
-    fsm_ticks: int = 10
-    replans_per_call: int = 2
-    astar_pool: int = 100
-    astar_max_expansions: int = 50_000
-    inflation_voxels: int = 1
-    updates_per_frame: int = 2
+    planning_horizon_m: float = bounded(
+        7.5, ge=1, le=50, unit="m",
+        note="from beyond the vehicle's stopping distance (1.1 m at 3 m/s, 4 m/s²; a target "
+             "under 0.2 m away fails) to beyond the 20 m flights of the 24 × 16 m arenas")
+    control_point_distance_m: float = bounded(
+        0.4, ge=0.05, le=2, unit="m", kind="computational",
+        note="the optimiser's variables are the control points, horizon ÷ spacing (150 at "
+             "0.05 m); beyond 2 m the control polygon cuts past the 1.3 m openings")
+    feasibility_tolerance: float = bounded(
+        0.05, ge=0, le=0.5, note="a fraction of the limits: beyond 50 % a spline flies far "
+                                 "past the vehicle's speed and acceleration unrefined")
+    lambda_smooth: float = bounded(1.0, ge=0, le=1e3, kind="computational", note=WEIGHT_NOTE)
+    lambda_collision: float = bounded(0.5, ge=0, le=1e3, kind="computational", note=WEIGHT_NOTE)
+    lambda_feasibility: float = bounded(0.1, ge=0, le=1e3, kind="computational", note=WEIGHT_NOTE)
+    lambda_fitness: float = bounded(1.0, ge=0, le=1e3, kind="computational", note=WEIGHT_NOTE)
+    dist0_m: float = bounded(0.5, gt=0, le=2, unit="m", note=CLEARANCE_NOTE)
+    replan_distance_m: float = bounded(1.5, gt=0, le=50, unit="m", note=_FLIGHT)
+    no_replan_distance_m: float = bounded(2.0, gt=0, le=50, unit="m", note=_FLIGHT)
+    emergency_time_s: float = bounded(
+        1.0, gt=0, le=10, unit="s",
+        note="longer than a spline here lasts (its horizon at the vehicle's speed: 2.5 s)")
+    fsm_ticks: int = bounded(
+        10, ge=1, le=100, kind="computational",
+        note="ticks of one 0.1 s call: 100 is the FSM at 1 kHz, 10 × upstream's 100 Hz")
+    replans_per_call: int = bounded(
+        2, ge=1, le=30, kind="computational",
+        note="each attempt may run 20 A* searches at the cap (≈ 0.3 s); 30 is every init of "
+             "10 ticks")
+    astar_pool: int = bounded(
+        100, ge=8, le=300, unit="nodes a side", kind="computational",
+        note="40 B a node × pool³, allocated per planner: 300 is 1.1 GB (100: 40 MB)")
+    astar_max_expansions: int = bounded(
+        50_000, ge=1, le=1_000_000, kind="computational",
+        note="≈ 0.3 s a search at 10⁶ (50 000 ≈ 15 ms), which the rebound loop repeats up to "
+             "20 times a replan")
+    inflation_voxels: int = bounded(1, ge=0, le=5, unit="voxels", note=_INFLATION)
+    updates_per_frame: int = bounded(2, ge=1, le=10, note=_UPDATES)
     start_from_odometry: bool = False
 
     def __post_init__(self) -> None:
-        positive = ("planning_horizon_m", "control_point_distance_m", "dist0_m",
-                    "replan_distance_m", "no_replan_distance_m", "emergency_time_s")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"ego: {name} must be > 0, got {getattr(self, name)}")
-        for name in ("max_vel", "max_acc"):
-            if getattr(self, name) is not None and not getattr(self, name) > 0:
-                raise ConfigError(f"ego: {name} must be > 0, got {getattr(self, name)}")
-        if self.replans_per_call < 1:
-            raise ConfigError(f"ego: replans_per_call must be ≥ 1, got {self.replans_per_call}")
-        if self.fsm_ticks < 1 or self.astar_pool < 8 or self.astar_max_expansions < 1:
-            raise ConfigError("ego: need fsm_ticks ≥ 1, astar_pool ≥ 8, astar_max_expansions ≥ 1")
-        if self.inflation_voxels < 0 or self.updates_per_frame < 1:
-            raise ConfigError("ego: need inflation_voxels ≥ 0 and updates_per_frame ≥ 1")
+        check_domains(self)
 
 
 @dataclass

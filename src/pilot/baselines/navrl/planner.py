@@ -44,6 +44,7 @@ import numpy as np
 from pilot.baselines.camera import camera_model
 from pilot.baselines.navrl import observation as nav
 from pilot.baselines.navrl.shield import ShieldConfig, shield
+from pilot.domain import bounded, check_domains
 from pilot.errors import CheckpointError, ConfigError, require_torch
 from pilot.mapping.voxel import NAVRL_MAP, VoxelMap
 from pilot.models import shipped_files
@@ -70,17 +71,20 @@ class NavRLOptions:
     shield: bool = True
     gating: bool = True
     slow_down: bool = False
-    action_limit: float = nav.ACTION_LIMIT_MPS
-    inflation_voxels: int = NAVRL_MAP.inflation_voxels[0]
-    threads: int = 1
+    action_limit: float = bounded(
+        nav.ACTION_LIMIT_MPS, gt=0, le=20, unit="m/s",
+        note="no quadrotor here flies faster (the command is clipped to the vehicle's max "
+             "speed, 3 m/s by default)")
+    inflation_voxels: int = bounded(
+        NAVRL_MAP.inflation_voxels[0], ge=0, le=5, unit="voxels",
+        note="0.5 m a side at the map's 0.1 m voxels, over 3× the vehicle's 0.15 m radius: "
+             "the arenas' 1.3 m openings close")
+    threads: int = bounded(1, ge=1, le=256, kind="computational",
+                           note="onnxruntime's intra-op threads: more than any machine here "
+                                "has cores")
 
     def __post_init__(self) -> None:
-        if not self.action_limit > 0:
-            raise ConfigError(f"action_limit must be > 0 m/s, got {self.action_limit}")
-        if self.threads < 1:
-            raise ConfigError(f"threads must be ≥ 1, got {self.threads}")
-        if self.inflation_voxels < 0:
-            raise ConfigError(f"inflation_voxels must be ≥ 0, got {self.inflation_voxels}")
+        check_domains(self)
 
 
 class OnnxPolicy:

@@ -27,6 +27,8 @@ import numpy as np
 import osqp
 from scipy import sparse
 
+from pilot.baselines.navrl.observation import NUM_RAYS
+from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 
 ACCEPTED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
@@ -37,19 +39,37 @@ class ShieldConfig:
     """Attributes: time_horizon_s (τ), inside_dt_s (Δt), cluster_radius_m, min_points,
     min_spread_m, z_band_m (the height planes' band, m), slack_weight (ρ)."""
 
-    time_horizon_s: float = 2.0
-    inside_dt_s: float = 0.05
-    cluster_radius_m: float = math.sqrt(0.2)
-    min_points: int = 2
-    min_spread_m: float = 0.1
-    z_band_m: tuple[float, float] = (0.7, 2.8)
-    slack_weight: float = 1e4
+    time_horizon_s: float = bounded(
+        2.0, ge=0.1, le=10, unit="s",
+        note="from one 0.1 s decision to 10 s: beyond, every obstacle the 4 m rays see is an "
+             "imminent one at 0.4 m/s")
+    inside_dt_s: float = bounded(
+        0.05, ge=0.01, le=1, unit="s",
+        note="the time to leave an obstacle one is inside (upstream 0.05 s): the rule divides "
+             "by it; beyond 1 s it no longer hurries")
+    cluster_radius_m: float = bounded(
+        math.sqrt(0.2), gt=0, le=4, unit="m",
+        note="the rays' 4 m range: a wider radius joins every hit into one cluster")
+    min_points: int = bounded(
+        2, ge=1, le=NUM_RAYS, kind="definition",
+        note="a cluster has a point, and no more points than the 144 rays have hits")
+    min_spread_m: float = bounded(
+        0.1, ge=0, le=2, unit="m",
+        note="a sphere's radius is 1.5 × the spread: beyond 2 m one hit closes the arenas' "
+             "1.3 m openings")
+    z_band_m: tuple[float, float] = bounded(
+        (0.7, 2.8), ge=0, le=100, unit="m",
+        note="world z, from the ground to 100 m, above any flight band here (the quadrotor's: "
+             "0.5–3 m)")
+    slack_weight: float = bounded(
+        1e4, gt=0, le=1e8, kind="computational",
+        note="ρ against the velocity's unit weight: beyond 10⁸ the QP is ill-conditioned for "
+             "OSQP")
 
     def __post_init__(self) -> None:
-        if not (self.time_horizon_s > 0 and self.inside_dt_s > 0 and self.cluster_radius_m > 0
-                and self.min_points >= 1 and self.slack_weight > 0
-                and self.z_band_m[0] < self.z_band_m[1]):
-            raise ConfigError(f"invalid shield config {self}")
+        check_domains(self)
+        if not self.z_band_m[0] < self.z_band_m[1]:
+            raise ConfigError(f"ShieldConfig.z_band_m needs low < high, got {self.z_band_m}")
 
 
 @numba.njit(cache=True)
