@@ -12,6 +12,7 @@ import pytest
 from pilot.cli import main
 from pilot.errors import ConfigError
 from pilot.eval.montecarlo import EvaluateConfig, evaluate
+from pilot.eval.records import check_summary
 from pilot.sim import EpisodeConfig, EpisodeLog
 from pilot.world import make_arena
 
@@ -42,11 +43,13 @@ def test_outputs_and_summary(tmp_path):
     result = evaluate(config(tmp_path / "a"))
     out = result.out
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {"planner", "platform", "arena", "trials", "seed", "sr", "d2no",
-                            "tl", "ct_ms", "ths_mean", "ths_var", "tcs_mean", "tcs_var",
+    assert set(summary) == {"schema_version", "planner", "platform", "arena", "trials",
+                            "seed", "sr", "d2no", "tl", "ct_ms", "ths_mean", "ths_var",
+                            "tcs_mean", "tcs_var",
                             "over_speed_pct", "over_accel_pct", "under_speed_pct",
                             "under_speed_cmd_pct", "outcomes"}
     assert sum(summary["outcomes"].values()) == 4
+    check_summary(summary, "summary.json", trials=4)  # what it writes, its reader accepts
     lines = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     assert [line["seed"] for line in lines] == [10, 11, 12, 13]
     with np.load(out / "trials" / "10.npz") as npz:

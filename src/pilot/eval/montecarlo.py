@@ -40,6 +40,7 @@ from typing import Any
 from pilot.domain import MAX_SEED, bounded, check_domains
 from pilot.errors import ConfigError, require_ros2
 from pilot.eval.metrics import summarize
+from pilot.eval.records import SUMMARY_VERSION
 from pilot.parallel import EXECUTORS, check_ray_address, map_unordered
 from pilot.planners import make as make_planner
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
@@ -327,7 +328,8 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
     tmp = out / "trials.jsonl.tmp"
     tmp.write_text(lines)
     os.replace(tmp, out / "trials.jsonl")  # now in seed order
-    summary = {"planner": config.planner, "platform": config.platform, "arena": config.arena,
+    summary = {"schema_version": SUMMARY_VERSION, "planner": config.planner,
+               "platform": config.platform, "arena": config.arena,
                "trials": config.trials, "seed": config.seed, **summarize(logs)}
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     write_table([summary], out / "table.md")

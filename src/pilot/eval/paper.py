@@ -325,12 +325,16 @@ def figure_data(logs: list[EpisodeLog]) -> dict[str, Any]:
 # -- flying ---------------------------------------------------------------------------------
 
 def _cell_done(directory: Path, trials: int, seed: int) -> bool:
+    """Whether a cell holds a finished run of ``trials`` from ``seed``: a summary that passes
+    its schema (one that does not, torn or tampered, is flown again) and its figure data."""
+    from pilot.eval.records import check_summary
+
+    path = directory / "summary.json"
     try:
-        s = json.loads((directory / "summary.json").read_text())
-    except (OSError, ValueError):
+        s = check_summary(json.loads(path.read_text()), path, trials=trials)
+    except (OSError, ValueError):  # ConfigError is a ValueError
         return False
-    return s.get("trials") == trials and s.get("seed") == seed and \
-        (directory / "figure.json").exists()
+    return s["seed"] == seed and (directory / "figure.json").exists()
 
 
 def _prepare(config: PaperConfig) -> dict[str, Any]:

@@ -17,7 +17,11 @@ from pilot.sim.episode import OUTCOMES
 
 PERCENT = {"ge": 0, "le": 100}
 
+#: the version of ``summary.json`` this pilot writes (files without one are version 1)
+SUMMARY_VERSION = 1
+
 SUMMARY = {
+    "schema_version": integer(ge=1, le=SUMMARY_VERSION, required=False),
     "planner": text(), "platform": text(), "arena": text(),
     "trials": integer(ge=1), "seed": integer(ge=0),
     "sr": number(**PERCENT),
