@@ -118,6 +118,12 @@ CASES = [
      "option max_vel=1000.0 is outside its domain 0 < x ≤ 20 m/s"),
     (["paper", "--trials", "0", "--out", "{tmp}/p"], "argument --trials: 0 is outside"),
     (["paper", "--only", "", "--out", "{tmp}/p"], "--only takes comma-separated names"),
+    (["train", "--config", "{tmp}/twice.yaml"], "key 'epochs' is given twice in one mapping"),
+    (["train", "--config", "{tmp}/out_list.yaml"], "TrainConfig.out must be a string"),
+    (["train", "--config", "{tmp}/out_empty.yaml"], "TrainConfig.out must name a folder"),
+    (["make", "pilot-s", "--set", "dagger.rounds=2", "--out", "{tmp}/mk"],
+     "recipe has no dagger (it is none); --set cannot make one"),
+    (["make", "{tmp}/escape.yaml", "--out", "{tmp}/mk"], "must be a plain file name"),
     (["dagger", "--config", "{tmp}/dagger_rounds.yaml", "--rounds", "2"],
      "data/none.zarr: no such dataset"),
     # export
@@ -151,6 +157,11 @@ def _bad_files(tmp):
     (tmp / "dagger_arena.yaml").write_text(dagger + "arena: forest\n")
     (tmp / "dagger_episode.yaml").write_text(dagger + "episode: {bogus: 1}\n")
     (tmp / "threads.yaml").write_text("threads: -1\n")
+    (tmp / "twice.yaml").write_text("epochs: 1\nepochs: 2\n")
+    (tmp / "out_list.yaml").write_text("out: [runs/x]\n")
+    (tmp / "out_empty.yaml").write_text("out: ''\n")
+    recipe = (Path(__file__).resolve().parents[1] / "src/pilot/configs/models/pilot-s.yaml")
+    (tmp / "escape.yaml").write_text(recipe.read_text().replace("stem: ", "stem: ../../x-", 1))
 
 
 @pytest.fixture(scope="module")

@@ -45,7 +45,7 @@ def test_each_command_help_is_plain_and_opens_with_its_purpose(command, capsys):
 def test_help_names_the_defaults_and_not_the_absent_ones(capsys):
     text = " ".join(_help(["evaluate"], capsys).split())
     assert re.search(r"Monte Carlo trials \[1 ≤ TRIALS ≤ \d+\] \(default: 100\)", text), text
-    assert "trial i uses seed SEED + i [0 ≤ SEED ≤ 2^63 − 1] (default: 1000)" in text
+    assert "trial i uses seed SEED + i [0 ≤ SEED ≤ 2^62 − 1] (default: 1000)" in text
     assert "(default: None)" not in text and "(default: False)" not in text
     assert "(default: [])" not in text
 

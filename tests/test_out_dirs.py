@@ -47,3 +47,37 @@ def test_demo_refuses_a_demo_of_other_settings_or_foreign_files_before_flying(tm
     assert _snapshot(out) == before
     (out / "thesis.tex").write_text("")
     _refused(["demo", "--out", str(out), "--overwrite"], capsys, "holds other files")
+
+
+def test_evaluate_and_train_refuse_a_folder_of_other_files(tmp_path, capsys):
+    out = tmp_path / "u"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    _refused(["evaluate", "--planner", "straight", "--trials", "1", "--no-progress",
+              "--out", str(out)], capsys, "holds other files (notes.txt)")
+    config = tmp_path / "t.yaml"
+    config.write_text(f"dataset: {tmp_path / 'none.zarr'}\nout: {out}\n")
+    _refused(["train", "--config", str(config)], capsys, "holds other files (notes.txt)")
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+def test_train_refuses_the_folder_of_an_evaluation(tmp_path, capsys):
+    out = tmp_path / "e"
+    assert main(["evaluate", "--planner", "straight", "--trials", "1", "--no-progress",
+                 "--vehicle-option", "mode=point_mass", "--arena", "sparse",
+                 "--out", str(out)]) == 0
+    before = _snapshot(out)
+    config = tmp_path / "t.yaml"
+    config.write_text(f"dataset: {tmp_path / 'none.zarr'}\nout: {out}\n")
+    _refused(["train", "--config", str(config)], capsys, "holds other files")
+    assert _snapshot(out) == before
+
+
+def test_dagger_reads_its_checkpoint_before_writing_its_run(small_store, tmp_path, capsys):
+    (tmp_path / "bad.safetensors").write_bytes(b"garbage")
+    config = tmp_path / "d.yaml"
+    config.write_text(f"data: [{small_store}]\ninit: {tmp_path / 'bad.safetensors'}\n"
+                      f"train: {{epochs: 1}}\nout: {tmp_path / 'run'}\n")
+    _refused(["dagger", "--config", str(config), "--no-progress"], capsys,
+             "not a readable safetensors file")
+    assert not (tmp_path / "run").exists()

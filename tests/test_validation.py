@@ -72,3 +72,12 @@ def test_the_cli_reports_a_bad_set_in_one_line(tmp_path, capsys):
     assert err.startswith("pilot: error: ") and len(err.strip().splitlines()) == 1
     assert main(["train", "--config", str(config), "--set", "epochs=-1"]) == 2
     assert "--set epochs=-1 is outside its domain" in capsys.readouterr().err
+
+
+def test_a_list_of_numbers_refuses_strings_and_booleans():
+    from pilot.validation import field_vector
+
+    for value in (["-2", "22"], [True, 1.0], [1.0, b"2"]):
+        with pytest.raises(ConfigError, match="must be a list of 2 numbers"):
+            field_vector(value, "bounds.x", 2)
+    assert field_vector([1, 2.5], "bounds.x", 2).tolist() == [1.0, 2.5]

@@ -31,9 +31,10 @@ from typing import Any
 from pilot.errors import ConfigError
 
 KINDS = ("physical", "computational", "definition")
-#: the largest seed any generator here takes (numpy's SeedSequence takes any non-negative
-#: integer; torch's manual_seed 64 bits): trial i's seed SEED + i stays below it
-MAX_SEED = 2**63 - 1
+#: the largest root seed: torch's manual_seed and the stores' int64 seed arrays take
+#: 2^63 − 1, and trial (episode) i of a run flies SEED + i, so a run of up to 2^62 trials
+#: stays inside
+MAX_SEED = 2**62 - 1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,13 +138,20 @@ def check_value(value: Any, domain: Domain, name: str) -> None:
 
 
 def check_domains(config: Any, what: str | None = None) -> None:
-    """Each declared field of the dataclass instance ``config`` inside its domain; else one
-    ConfigError naming ``what.field`` (``what`` defaults to the class name)."""
+    """Each declared field of the dataclass instance ``config`` inside its domain, and each
+    text field (``str``) a string (``out``, a path, a non-empty one); else one ConfigError
+    naming ``what.field`` (``what`` defaults to the class name)."""
     what = what or type(config).__name__
     for field in dataclasses.fields(config):
         domain = domain_of(field)
+        value = getattr(config, field.name)
         if domain is not None:
-            check_value(getattr(config, field.name), domain, f"{what}.{field.name}")
+            check_value(value, domain, f"{what}.{field.name}")
+        elif field.type in ("str", str) and not isinstance(value, str):
+            raise ConfigError(f"{what}.{field.name} must be a string, got "
+                              f"{reprlib.repr(value)}")
+        if field.name == "out" and isinstance(value, str) and not value.strip():
+            raise ConfigError(f"{what}.out must name a folder, got {value!r}")
 
 
 class Flag:

@@ -35,6 +35,7 @@ class Entry:
     required: bool = True
     items: Entry | None = None
     fields: dict[str, Entry] | None = None
+    min_items: int = 0
 
 
 def number(ge: float | None = None, le: float | None = None, *, gt: float | None = None,
@@ -64,8 +65,9 @@ def mapping(fields: dict[str, Entry] | None = None, items: Entry | None = None,
     return Entry((dict,), None, nullable, required, items, fields)
 
 
-def listing(items: Entry | None = None, required: bool = True) -> Entry:
-    return Entry((list,), None, False, required, items)
+def listing(items: Entry | None = None, required: bool = True, min_items: int = 0) -> Entry:
+    """A list of at least ``min_items``, each ``items``."""
+    return Entry((list,), None, False, required, items, None, min_items)
 
 
 def _type_ok(value: Any, types: tuple[type, ...]) -> bool:
@@ -90,6 +92,9 @@ def _check(value: Any, entry: Entry, name: str, where: str, error: type[PilotErr
     if entry.domain is not None and not inside(value, entry.domain):
         raise error(f"{where}: field {name!r}={reprlib.repr(value)} is outside "
                     f"{entry.domain.text()}")
+    if isinstance(value, list) and len(value) < entry.min_items:
+        raise error(f"{where}: field {name!r} holds {len(value)} items, fewer than "
+                    f"{entry.min_items}")
     if entry.fields is not None:
         check_document(value, entry.fields, where, error, prefix=f"{name}.")
     if entry.items is not None:

@@ -62,7 +62,12 @@ def field_number(value: Any, name: str, positive: bool = False) -> float:
 
 
 def field_vector(value: Any, name: str, length: int) -> np.ndarray:
-    """A finite float[length] (read-only), else ValueError naming the field."""
+    """A finite float[length] (read-only), else ValueError naming the field; each item a
+    number (not a string or a boolean, which numpy would convert)."""
+    items = list(value) if isinstance(value, (list, tuple, np.ndarray)) else None
+    if items is not None and any(isinstance(v, (str, bytes, bool, np.bool_)) for v in items):
+        raise ConfigError(f"field '{name}' must be a list of {length} numbers, "
+                          f"got {reprlib.repr(value)}")
     try:
         v = np.array(value, dtype=np.float64)
     except (TypeError, ValueError, OverflowError):
@@ -100,7 +105,7 @@ def read_config(path: Any, what: str, known: set[str],
 
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text()) or {}
+        data = yaml.load(path.read_text(), Loader=_unique_keys_loader()) or {}
     except (OSError, yaml.YAMLError) as err:
         why = " ".join(str(err).split())  # YAML's messages span lines
         raise ConfigError(f"{path}: cannot read the {what} ({why})") from None
@@ -123,7 +128,8 @@ def check_out_dir(out: Any, owned: Sequence[str], what: str, overwrite: bool,
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"{out} is a file, not an output folder; choose another --out")
-    held = sorted(p.name for p in out.iterdir()) if out.exists() else []
+    held = sorted(p.name for p in out.iterdir() if not p.name.endswith(".tmp")) \
+        if out.exists() else []  # a .tmp: what a stopped writer left, replaced next time
     foreign = [name for name in held if name not in owned]
     if foreign:
         raise ConfigError(f"{out} holds other files ({', '.join(foreign[:5])}); choose "
@@ -132,6 +138,29 @@ def check_out_dir(out: Any, owned: Sequence[str], what: str, overwrite: bool,
         raise ConfigError(f"{out} holds {what} of other settings; pass --overwrite to "
                           f"replace it, or choose another --out")
     return out
+
+
+def _unique_keys_loader() -> type:
+    """yaml's SafeLoader, except that a key given twice in one mapping is an error (the
+    safe loader keeps the last one silently)."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    def mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen = set()
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} is given twice in one mapping",
+                    key_node.start_mark)
+            seen.add(key)
+        return yaml.SafeLoader.construct_mapping(loader, node, deep)
+
+    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
+    return Loader
 
 
 def fingerprint(config: Any, drop: tuple[str, ...]) -> dict[str, Any]:
@@ -357,7 +386,10 @@ def apply_sets(config_type: type, data: dict[str, Any], pairs: Sequence[str],
             nested = _nested_type(hints[part]) if hints else dict
             if nested is None:
                 raise ConfigError(f"{what}: {name} has no fields; give --set {name}=VALUE")
-            child = target[part] = _as_fields(target.get(part) or {})
+            current = target.get(part)
+            if current is None and type(None) in typing.get_args(hints[part] if hints else dict):
+                raise ConfigError(f"{what} has no {name} (it is none); --set cannot make one")
+            child = target[part] = _as_fields(current if current is not None else {})
             if isinstance(nested, tuple):  # a list of dataclasses: an index, then a field
                 index = parts[i + 1]
                 if not (index.isdigit() and int(index) < len(child) and i + 2 < len(parts)):

@@ -360,7 +360,7 @@ def test_an_out_directory_that_is_a_file_is_one_line(tmp_path, capsys):
     (["--trials", "0"], "--trials: 0 is outside 1 ≤ x ≤ 1000000"),
     (["--trials", "10000000"], "--trials: 10000000 is outside 1 ≤ x ≤ 1000000"),
     (["--workers", "0"], "--workers: 0 is outside 1 ≤ x ≤ 1024"),
-    (["--seed", "-3"], "--seed: -3 is outside 0 ≤ x ≤ 2^63 − 1"),
+    (["--seed", "-3"], "--seed: -3 is outside 0 ≤ x ≤ 2^62 − 1"),
     (["--ray-address", "127.0.0.1:1"], "--ray-address 127.0.0.1:1 needs --executor ray"),
     (["--overwrite", "--resume"], "choose one of overwrite and resume"),
     (["--arena", "forest.JSON"], "forest.JSON: not a readable arena JSON file"),

@@ -65,6 +65,37 @@ def test_an_inconsistent_summary_is_one_line_naming_file_and_field(run, capsys, 
     assert _snapshot(run) == before  # nothing drawn
 
 
+@pytest.mark.parametrize(("fields", "needles"), [
+    ({"planner": "ego"}, ("planner 'ego' from seed 1000; the run's row mpc flies 'expert'",)),
+    ({"seed": 5}, ("from seed 5",)),
+])
+def test_a_summary_that_disagrees_with_the_run_is_refused(run, capsys, fields, needles):
+    _edit(run / CELL / "summary.json", **fields)
+    _refused(["paper", "--from", str(run)], capsys, *needles)
+
+
+def test_a_figure_file_is_checked_before_anything_is_drawn(run, tmp_path, capsys):
+    figure = run / CELL / "figure.json"
+    data = json.loads(figure.read_text())
+    del data["position"]
+    figure.write_text(json.dumps(data))
+    _refused(["paper", "--from", str(run), "--out", str(tmp_path / "r")], capsys,
+             "figure.json: field 'position' is missing")
+    assert not (tmp_path / "r").exists()
+    data["position"] = [[0.0, 0.0, 0.0]]  # one point for 83 times
+    figure.write_text(json.dumps(data))
+    _refused(["paper", "--from", str(run)], capsys, "not one 2- or 3-vector for each")
+
+
+def test_a_cell_of_no_arena_or_a_wall_time_of_no_row_is_refused(run, capsys):
+    (run / CELL).rename(run / "cells" / "mpc" / "quadrotor_forest")
+    _refused(["paper", "--from", str(run)], capsys, "no quadrotor arena 'forest'")
+    (run / "cells" / "mpc" / "quadrotor_forest").rename(run / CELL)
+    _edit(run / "cells.json", **{"nope/quadrotor_dense": {
+        "wall_s": 1.0, "started_utc": "x", "load_average_at_start": [0.0]}})
+    _refused(["paper", "--from", str(run)], capsys, "rows ['nope'] are not the run's")
+
+
 def test_a_renamed_cell_folder_or_row_is_one_line(run, capsys):
     (run / CELL).rename(run / "cells" / "mpc" / "dense")
     _refused(["paper", "--from", str(run)], capsys, "cell folder is PLATFORM_ARENA")

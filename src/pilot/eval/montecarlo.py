@@ -45,7 +45,7 @@ from pilot.parallel import EXECUTORS, check_ray_address, map_unordered
 from pilot.planners import make as make_planner
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
 from pilot.sim.log import EpisodeLog
-from pilot.validation import check_choice, check_counts, fingerprint
+from pilot.validation import check_choice, check_counts, check_out_dir, fingerprint
 from pilot.vehicles import make_vehicle
 from pilot.world import PLATFORMS, Arena, make_arena
 
@@ -223,7 +223,8 @@ def _holds_trials(out: Path) -> bool:
 def _prepare_out(config: EvaluateConfig, arena_sha256: str | None = None
                  ) -> tuple[Path, set[int]]:
     """Create or check the output directory; returns it and the seeds already done."""
-    out = Path(config.out)
+    out = check_out_dir(config.out, RESULT_FILES, "an evaluation", overwrite=False,
+                        same=True)  # foreign files: refused; another run: below
     existing = [name for name in RESULT_FILES if (out / name).exists()]
     if existing and not _holds_trials(out):
         existing = []  # a run that failed before its first trial: nothing to keep

@@ -30,7 +30,12 @@ from pilot.errors import ConfigError
 from pilot.eval.metrics import wilson
 from pilot.eval.paper import PARTS, cell_dir
 from pilot.eval.paper_numbers import PAPER
-from pilot.eval.records import check_cell_walls, check_paper_record, check_summary
+from pilot.eval.records import (
+    check_cell_walls,
+    check_figure,
+    check_paper_record,
+    check_summary,
+)
 from pilot.eval.report import arena_label
 
 Cell = tuple[str, str, str]  # (row, platform, arena)
@@ -51,16 +56,19 @@ class Run:
     def paper_name(self, row: str) -> str | None:
         return self.record["rows"].get(row, {}).get("paper")
 
+    figures: dict[Cell, dict[str, Any]]
+
     def figure(self, cell: Cell) -> dict[str, Any] | None:
-        path = cell_dir(self.root, cell) / "figure.json"
-        return _read_json(path) if path.exists() else None
+        return self.figures.get(cell)
 
 
 def load_run(root: str | Path) -> Run:
-    """A run's kept files, each checked against its schema (:mod:`pilot.eval.records`):
-    ``paper.json``, ``cells.json`` and every cell's ``summary.json``, whose folder must name
-    a row of the run and a platform and arena that its summary agrees with."""
+    """A run's kept files, each checked against its schema (:mod:`pilot.eval.records`)
+    before anything is drawn: ``paper.json``, ``cells.json``, every cell's ``summary.json``
+    (its folder must name a row of the run, and a platform and arena its summary agrees
+    with) and ``figure.json``."""
     from pilot.world import PLATFORMS
+    from pilot.world.arenas import arena_names
 
     root = Path(root)
     path = root / "paper.json"
@@ -80,9 +88,21 @@ def load_run(root: str | Path) -> Run:
         if platform not in PLATFORMS or not arena:
             raise ConfigError(f"{s.parent}: a cell folder is PLATFORM_ARENA with PLATFORM one "
                               f"of {', '.join(PLATFORMS)}, got {folder!r}")
-        summaries[(row, platform, arena)] = check_summary(
+        if arena not in arena_names(platform):
+            raise ConfigError(f"{s.parent}: no {platform} arena {arena!r}")
+        summary = summaries[(row, platform, arena)] = check_summary(
             _read_json(s), s, trials=record["trials"], cell=(platform, arena))
-    return Run(record, walls, summaries, root)
+        flown = record["rows"][row]["planners"].get(platform)
+        if summary["planner"] != flown or summary["seed"] != record["seed"]:
+            raise ConfigError(f"{s}: planner {summary['planner']!r} from seed "
+                              f"{summary['seed']}; the run's row {row} flies {flown!r} from "
+                              f"seed {record['seed']}")
+    unknown = sorted({key.split("/")[0] for key in walls} - set(record["rows"]))
+    if unknown:
+        raise ConfigError(f"{walls_path}: rows {unknown} are not the run's")
+    figures = {cell: check_figure(_read_json(path), path) for cell in summaries
+               if (path := cell_dir(root, cell) / "figure.json").exists()}
+    return Run(record, walls, summaries, root, figures)
 
 
 def _read_json(path: Path) -> Any:

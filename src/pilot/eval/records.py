@@ -39,13 +39,42 @@ SUMMARY = {
 
 PAPER_ROW = mapping({"label": text(), "planners": mapping(items=text()),
                      "options": mapping(), "paper": text(nullable=True, required=False)})
+#: a student of Table I: its policy config and training settings
+STUDENT = mapping({
+    "model": text(),
+    "config": mapping({"encoder_width": integer(ge=1), "encoder_output_stride": integer(ge=1),
+                       "temporal": text(), "mlp_hidden": integer(ge=1),
+                       "history": integer(ge=1)}),
+    "training": mapping(),
+    "training_config": mapping({
+        "learning_rate": number(gt=0, nullable=True, required=False),
+        "lr_schedule": text(required=False), "epochs": integer(ge=1, required=False),
+        "batch_size": integer(ge=1, required=False)}, nullable=True, required=False)})
+#: an expert of Table II: its weights and its vehicle's bounds
+EXPERT = mapping({name: number(ge=0) for name in (
+    "weight_goal", "weight_input", "weight_slack_linear", "weight_slack_quadratic",
+    "safety_distance_m", "max_speed", "min_speed", "max_acceleration")})
+PLATFORMS = ("quadrotor", "fixedwing")
 PAPER_RECORD = {
     "trials": integer(ge=1), "seed": integer(ge=0), "planners": listing(text()),
-    "rows": mapping(items=PAPER_ROW), "machine": mapping(required=False),
-    "configs": mapping(required=False),
+    "rows": mapping(items=PAPER_ROW),
+    "machine": mapping({"cpu": text(), "cores": integer(ge=1), "system": text(),
+                        "python": text(), "commit": text(nullable=True),
+                        "versions": mapping(items=text(nullable=True))}),
+    "configs": mapping({"students": mapping({p: STUDENT for p in PLATFORMS}),
+                        "experts": mapping({p: EXPERT for p in PLATFORMS})}),
 }
-CELL_WALL = mapping({"wall_s": number(ge=0), "started_utc": text(required=False),
-                     "load_average_at_start": listing(number(ge=0), required=False)})
+CELL_WALL = mapping({"wall_s": number(ge=0), "started_utc": text(),
+                     "load_average_at_start": listing(number(ge=0), min_items=1)})
+_SERIES = listing(listing(number(), min_items=2))
+#: a cell's first trial, as the figures draw it
+FIGURE = {
+    "seed": integer(ge=0), "outcome": text(), "t": listing(number(ge=0)),
+    "position": _SERIES, "velocity": _SERIES, "acceleration": _SERIES,
+    "max_speed": number(gt=0), "max_acceleration": number(ge=0, nullable=True),
+    "min_speed": number(ge=0, nullable=True),
+    "ths": listing(number()), "tcs": listing(number()),
+}
 
 
 def check_summary(summary: Any, where: str | Path, trials: int | None = None,
@@ -91,3 +120,18 @@ def check_cell_walls(walls: Any, where: str | Path) -> dict[str, Any]:
         check_document({key: value}, {key: CELL_WALL}, str(where))
     return walls
 
+
+
+def check_figure(figure: Any, where: str | Path) -> dict[str, Any]:
+    """A cell's ``figure.json`` checked against :data:`FIGURE`: a known outcome, and one
+    position, velocity and acceleration (of 2 or 3 axes) per time."""
+    where = str(where)
+    f = check_document(figure, FIGURE, where)
+    if f["outcome"] not in OUTCOMES:
+        raise ConfigError(f"{where}: field 'outcome' is {f['outcome']!r}, not one of "
+                          f"{', '.join(OUTCOMES)}")
+    for name in ("position", "velocity", "acceleration"):
+        if len(f[name]) != len(f["t"]) or len({len(row) for row in f[name]} - {2, 3}):
+            raise ConfigError(f"{where}: field {name!r} is not one 2- or 3-vector for each "
+                              f"of the {len(f['t'])} times")
+    return f

@@ -51,6 +51,7 @@ from pilot.policy.config import PolicyConfig, TrainConfig, drop_retired
 from pilot.policy.distributed import Ranks
 from pilot.policy.loss import TERMS, PilotLoss
 from pilot.policy.model import PilotPolicy
+from pilot.validation import check_out_dir
 
 #: settings a resumed run may change: they do not change the batches or the loss
 RESUME_FREE = ("device", "workers")
@@ -137,6 +138,11 @@ def _step_loss(model: torch.nn.Module, loss_fn: PilotLoss, batch, bf16: bool,
     return total, terms, prediction, targets
 
 
+#: what a training run's directory holds
+RUN_FILES = ("config.json", "history.jsonl", "history.jsonl.tmp", "model.safetensors",
+             "train_state.pt", "tb")
+
+
 def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
     """Refuse to resume with other settings; ``epochs`` may grow (train longer) under a
     constant learning rate (a cosine schedule spans the epochs: changing them changes it).
@@ -144,7 +150,13 @@ def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
     training config is read as :meth:`TrainConfig.from_dict` reads an old one (the loss
     weights written out, a removed experiment's neutral fields dropped)."""
     path = out / "config.json"
-    saved = json.loads(path.read_text())
+    try:
+        saved = json.loads(path.read_text())
+        if not (isinstance(saved, dict) and isinstance(saved.get("train"), dict)
+                and isinstance(saved.get("policy"), dict)):
+            raise ValueError("not a mapping with 'train' and 'policy' mappings")
+    except (OSError, ValueError) as err:
+        raise ConfigError(f"{path}: not a training run's config ({err})") from None
     for part, cls in (("train", TrainConfig), ("policy", PolicyConfig)):
         later = {f.name: f.default for f in fields(cls) if f.default is not MISSING}
         saved[part] = {**later, **drop_retired(part, saved.get(part, {}), str(path))}
@@ -174,7 +186,11 @@ def _train(config: TrainConfig, ranks: Ranks, resume: bool, progress: bool) -> T
     from tqdm import tqdm
 
     started = time.perf_counter()
-    out = Path(config.out)
+    out = check_out_dir(config.out, RUN_FILES, "a training run", overwrite=False, same=True)
+    if (out / "config.json").exists() and not (out / "train_state.pt").exists() and \
+            not (out / "history.jsonl").exists():
+        raise ConfigError(f"{out} holds another kind of run (its config.json); choose another "
+                          f"--out")
     policy_config = config.policy_config(dataset_platform(config.dataset))
     resolved = {"train": config.to_dict(), "policy": policy_config.to_dict()}
     checkpoint, state_path = out / "model.safetensors", out / "train_state.pt"

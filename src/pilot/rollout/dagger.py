@@ -359,12 +359,14 @@ def _held_out_sr(config: DaggerConfig, student: str) -> float | None:
 def dagger(config: DaggerConfig) -> DaggerResult:
     """Run (or resume, or extend) a DAgger run; one row per finished round."""
     from pilot.deploy.export import export_onnx
+    from pilot.policy.checkpoint import load_checkpoint
     from pilot.policy.train import _writer, train
 
     out = Path(config.out)
     fingerprint = config.fingerprint()
-    for store in config.data:
+    for store in config.data:  # everything it reads is checked before anything is written
         DemoStore(store).verify()
+    load_checkpoint(config.init)
     _check_run(out, fingerprint)
     rows = _rounds(out)
     for row in rows:

@@ -103,6 +103,12 @@ class Recipe:
         for name in ("name", "planner", "stem"):
             if not (isinstance(getattr(self, name), str) and getattr(self, name)):
                 raise ConfigError(f"recipe {name} must be a non-empty string")
+        if Path(self.stem).name != self.stem or self.stem in (".", ".."):
+            raise ConfigError(f"recipe stem {self.stem!r} must be a plain file name (the "
+                              f"shipped files are written into the make's root)")
+        from pilot.planners import available
+
+        check_choice(self.planner, available(), "planner")
         if not isinstance(self.collect, list):
             raise ConfigError(f"collect must be a list of collections, got {self.collect!r}")
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -112,6 +118,10 @@ class Recipe:
         set_("train_rl", _build(RLConfig, self.train_rl, "train_rl"))
         if (self.train is None) == (self.train_rl is None):
             raise ConfigError("a recipe has one training stage: train or train_rl")
+        for i, c in enumerate(self.collect):
+            if c.platform != self.platform:
+                raise ConfigError(f"collect.{i} flies the {c.platform}; the recipe makes a "
+                                  f"{self.platform} model")
         if self.dagger is not None:
             if self.train is None:
                 raise ConfigError("dagger needs the train stage (its round 0)")

@@ -34,13 +34,13 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import numpy as np
 
 from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.sim.navrl_env import NavRLEnv
+from pilot.validation import check_out_dir
 
 #: training envs draw trial seeds below 2³¹ − 1; the held-out ones start here
 HELD_OUT_SEED = 2**31
@@ -122,6 +122,11 @@ def evaluate_policy(network, arena: str, episodes: int, seed: int = HELD_OUT_SEE
     return {"success_rate": successes / episodes, "return": float(np.mean(returns))}
 
 
+#: what a run's directory holds
+RUN_FILES = ("config.json", "last.zip", "vecnormalize.pkl", "tb", "history.jsonl",
+             "best.safetensors", "model.safetensors")
+
+
 def _make_env(arena: str):
     def build():
         import numba
@@ -143,7 +148,7 @@ def train_rl(config: RLConfig, resume: bool = False, progress: bool = True) -> d
 
     from pilot.baselines.navrl.ppo import NavRLPolicy, network_from_policy
 
-    out = Path(config.out)
+    out = check_out_dir(config.out, RUN_FILES, "a training run", overwrite=False, same=True)
     last = out / "last.zip"
     if last.exists() and not resume:
         raise ConfigError(f"{out} holds a training run; pass --resume to continue it or "
