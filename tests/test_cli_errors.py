@@ -124,6 +124,8 @@ CASES = [
     (["make", "pilot-s", "--set", "dagger.rounds=2", "--out", "{tmp}/mk"],
      "recipe has no dagger (it is none); --set cannot make one"),
     (["make", "{tmp}/escape.yaml", "--out", "{tmp}/mk"], "must be a plain file name"),
+    ([*EV, "--platform", "fixedwing", "--arena", "sparse", "--vehicle-option", "altitude_m=50",
+      "--out", "{tmp}/e"], "altitude_m=50.0 lies outside the arena's height [5, 15] m"),
     (["dagger", "--config", "{tmp}/dagger_rounds.yaml", "--rounds", "2"],
      "data/none.zarr: no such dataset"),
     # export

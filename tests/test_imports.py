@@ -21,8 +21,9 @@ import pilot
 
 SRC = Path(pilot.__file__).parent
 TORCH = ("torch", "torchvision", "safetensors", "onnx", "tensorboard")
-#: the modules every layer may use: the error types and the declared domains
-BOTTOM = {"errors", "domain"}
+#: the modules every layer may use: the error types, the declared domains and the schema
+#: walker of the files read back
+BOTTOM = {"errors", "domain", "schema"}
 
 
 def module_name(path: Path) -> str:
@@ -117,7 +118,7 @@ def test_policy_never_imports_the_simulator_the_planners_or_deployment():
 def test_low_layers_stay_low():
     assert uses("data") <= {*BOTTOM, "validation"}  # the schema and store: no simulator
     assert uses("errors") == set() and uses("domain") <= {"errors"}
-    assert uses("validation") <= BOTTOM and uses("schema") <= BOTTOM
+    assert uses("validation") <= BOTTOM and uses("schema") <= {"errors", "domain"}
     assert uses("models") == set()
     assert uses("deploy") <= {*BOTTOM, "validation", "geometry", "policy", "models"}
     runtime = MODULE_GRAPH["pilot.deploy.runtime"]

@@ -54,3 +54,23 @@ def test_collect_will_not_extend_it(tampered, capsys):
                      "--no-progress", "--vehicle-option", "mode=point_mass"], capsys)
     assert MISMATCH in err or "other settings" in err
     assert sorted(p.stat().st_mtime_ns for p in tampered.rglob("*") if p.is_file()) == before
+
+
+@pytest.mark.parametrize(("change", "needle"), [
+    ({"platform": "boat"}, "platform 'boat' is not one of quadrotor, fixedwing"),
+    ({"slots": -1}, "field 'slots'=-1 is outside"),
+    ({"perturb_mps": 1e300}, "field 'perturb_mps'"),
+    ({"episode": {"vehicle": [1, 2]}}, "field 'episode.vehicle' must be a mapping"),
+])
+def test_a_collection_config_out_of_its_schema_is_refused(small_store, tmp_path, capsys,
+                                                          change, needle):
+    import json
+
+    out = tmp_path / "q.zarr"
+    shutil.copytree(small_store, out)
+    doc = json.loads((out / "zarr.json").read_text())
+    doc["attributes"]["config"].update(change)
+    (out / "zarr.json").write_text(json.dumps(doc))
+    assert needle in _one_line(["dataset", "check", str(out)], capsys)
+    with pytest.raises(DatasetError, match="attribute config"):
+        DemoDataset(out, history=2)

@@ -47,6 +47,7 @@ import numpy as np
 
 from pilot.data.schema import OUTCOMES, STEP_ARRAYS, STEP_ROWS, Demonstration
 from pilot.errors import ConfigError, DatasetError
+from pilot.schema import check_document, integer, mapping, number, text
 from pilot.validation import check_format
 
 FORMAT = "pilot-demonstrations"
@@ -104,6 +105,33 @@ def _num(value: Any) -> str:
 
 def _key(name: str) -> str:
     return f"meta/{name}" if name in META_ARRAYS else f"data/{name}"
+
+
+#: the platforms a store is flown on (pilot.world.PLATFORMS, which this layer does not import)
+STORE_PLATFORMS = ("quadrotor", "fixedwing")
+#: what a store's ``config`` attribute (the collection's settings) must hold
+STORE_CONFIG = {
+    "platform": text(), "seed": integer(ge=0), "arena": text(required=False),
+    "planner": text(required=False), "planner_options": mapping(required=False),
+    "slots": integer(ge=1, le=256, required=False),
+    "perturb_mps": number(ge=0, le=20, required=False),
+    "episode": mapping({"vehicle": mapping(required=False),
+                        "planning_hz": integer(ge=1, le=200, required=False),
+                        "degree": integer(ge=2, required=False),
+                        "segments": integer(ge=1, required=False)}, required=False),
+}
+
+
+def _config_problem(config: dict[str, Any]) -> str | None:
+    """What is wrong with the ``config`` attribute's fields (None: it is sound)."""
+    try:
+        check_document(config, STORE_CONFIG, "zarr.json attribute config", DatasetError)
+    except DatasetError as err:
+        return str(err)
+    if config["platform"] not in STORE_PLATFORMS:
+        return (f"zarr.json attribute config: platform {config['platform']!r} is not one of "
+                f"{', '.join(STORE_PLATFORMS)}")
+    return None
 
 
 def _bounds_problem(bounds: Any) -> str | None:
@@ -438,6 +466,8 @@ class DemoStore:
         except DatasetError as err:
             note(err)
             config = {}
+        if config and (problem := _config_problem(config)):
+            problems.append(problem)
         arrays = {}
         for name in (*META_ARRAYS, *STEP_ARRAYS):
             try:

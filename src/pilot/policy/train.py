@@ -143,6 +143,16 @@ RUN_FILES = ("config.json", "history.jsonl", "history.jsonl.tmp", "model.safeten
              "train_state.pt", "tb")
 
 
+def _is_training_config(path: Path) -> bool:
+    """Whether ``path`` is a training run's config.json (a mapping of ``train`` and
+    ``policy``), as a run stopped in its first epoch leaves it."""
+    try:
+        saved = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(saved, dict) and {"train", "policy"} <= set(saved)
+
+
 def _check_resume(out: Path, resolved: dict[str, Any]) -> None:
     """Refuse to resume with other settings; ``epochs`` may grow (train longer) under a
     constant learning rate (a cosine schedule spans the epochs: changing them changes it).
@@ -187,8 +197,7 @@ def _train(config: TrainConfig, ranks: Ranks, resume: bool, progress: bool) -> T
 
     started = time.perf_counter()
     out = check_out_dir(config.out, RUN_FILES, "a training run", overwrite=False, same=True)
-    if (out / "config.json").exists() and not (out / "train_state.pt").exists() and \
-            not (out / "history.jsonl").exists():
+    if (out / "config.json").exists() and not _is_training_config(out / "config.json"):
         raise ConfigError(f"{out} holds another kind of run (its config.json); choose another "
                           f"--out")
     policy_config = config.policy_config(dataset_platform(config.dataset))

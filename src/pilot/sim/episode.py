@@ -141,8 +141,13 @@ class Episode:
         self.planner_rng = np.random.default_rng(planner_seq)
         distance = float(np.linalg.norm(arena.goal - arena.start))
         self.time_limit_s = cfg.time_limit_factor * distance / self.vehicle.max_speed
-        self.goal_tolerance_m = cfg.goal_tolerance_m or GOAL_TOLERANCE_M[platform]
+        self.goal_tolerance_m = GOAL_TOLERANCE_M[platform] if cfg.goal_tolerance_m is None \
+            else cfg.goal_tolerance_m
         self._lo, self._hi = arena.bounds.lo, arena.bounds.hi
+        altitude = getattr(self.vehicle.config, "altitude_m", None)  # a fixed-wing flies level
+        if altitude is not None and not self._lo[2] < altitude < self._hi[2]:
+            raise ConfigError(f"the fixed-wing's altitude_m={altitude} lies outside the "
+                              f"arena's height [{self._lo[2]:g}, {self._hi[2]:g}] m")
         self.log: EpisodeLog | None = None
         #: wall time (s) spent rendering depth and stepping the vehicle since ``reset``
         self.render_s = self.physics_s = 0.0
