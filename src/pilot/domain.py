@@ -17,7 +17,7 @@ supports) or ``definition`` (a probability lies in [0, 1], a count is not negati
 ``pilot.validation.coerce_options`` and ``apply_sets`` apply the same domains to
 ``KEY=VALUE`` options and ``--set`` overrides, the CLI's numeric flags take theirs from the
 config field they set (:class:`Flag`), and ``docs/domains.md`` is generated from the
-declarations (``python tools/domains.py``).
+declarations (``python tools/tables.py``).
 """
 
 from __future__ import annotations
