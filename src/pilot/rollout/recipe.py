@@ -119,6 +119,9 @@ class Recipe:
         if (self.train is None) == (self.train_rl is None):
             raise ConfigError("a recipe has one training stage: train or train_rl")
         for i, c in enumerate(self.collect):
+            if not isinstance(c, CollectConfig):
+                raise ConfigError(f"collect.{i} must be a mapping of collection settings, got "
+                                  f"{c!r:.40}")
             if c.platform != self.platform:
                 raise ConfigError(f"collect.{i} flies the {c.platform}; the recipe makes a "
                                   f"{self.platform} model")
