@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from pilot.cli import main
 from pilot.policy.checkpoint import save_checkpoint
 from pilot.policy.config import PolicyConfig
 from pilot.policy.model import PilotPolicy
 
 
+@pytest.mark.slow
 def test_demo_writes_the_figure_and_both_summaries(tmp_path, capsys):
     model = PilotPolicy(PolicyConfig.from_variant("pilot", encoder_width=4, tcn_channels=16,
                                                   mlp_hidden=32))

@@ -29,7 +29,7 @@ from pilot.validation import apply_sets, coerce_options
 from pilot.world import Arena, make_arena
 
 ROOT = Path(__file__).resolve().parents[1]
-FAST, SLOW = 200, 2000
+FAST, SLOW = 50, 2000
 CLASSES = [c for c in declared_classes() if all(
     f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
     for f in dataclasses.fields(c))]

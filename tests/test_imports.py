@@ -23,7 +23,7 @@ SRC = Path(pilot.__file__).parent
 TORCH = ("torch", "torchvision", "safetensors", "onnx", "tensorboard")
 #: the modules every layer may use: the error types, the declared domains and the schema
 #: walker of the files read back
-BOTTOM = {"errors", "domain", "schema"}
+BOTTOM = {"errors", "domain", "schema", "threads"}
 
 
 def module_name(path: Path) -> str:

@@ -189,6 +189,7 @@ def test_ray_equals_a_serial_map_and_surfaces_errors(local_ray, tmp_path):
     assert list(map_unordered(draw_here, [], executor="ray")) == []
 
 
+@pytest.mark.slow
 def test_ray_yields_in_the_order_jobs_finish(local_ray, tmp_path):
     flag = tmp_path / "fast-received"
 

@@ -50,6 +50,12 @@ FIXEDWING_ARENAS = ("sparse", "moderate", "dense")
 FIXEDWING_HARD = ("sparse-hard", "moderate-hard", "dense-hard")
 SEVERAL = ("sparse", "moderate", "dense")  # Tables IV and V
 
+#: the in-process paths of benchmarks/bench_load.py, by their JSON keys
+LOAD_PATHS = {"render_64x112_ms": "depth render, 64×112 (ms)",
+              "expert_step_ms": "expert planning step (ms)",
+              "student_step_ms": "student planning step (ms)", "demo_s": "`pilot demo` (s)"}
+LOAD_SETTINGS = {"serial": "serial (default)", "threads": "parallel, all cores (before)"}
+
 BLOCK = re.compile(r"(<!-- table: ([\w-]+) -->\n)(.*?)(<!-- /table -->)", re.S)
 
 
@@ -789,6 +795,32 @@ TABLES: dict[str, Table] = {
          ("× onnx", lambda r, d: f"{r['us'] / d['student_step']['plan_us_median']['onnx']:.2f}")),
         head=lambda d: (f"backend ({d['student_step']['steps']} recorded steps)",
                         "`plan` median (µs)", "× onnx")),
+    "bench_load_paths": Json(
+        bench("bench_load"),
+        lambda d: [{"path": path, "setting": tag, **{load: runs[load][path] for load in runs}}
+                   for path in d["paths"]["serial"]["idle"]
+                   for tag, runs in d["paths"].items()],
+        (("path", lambda r, d: LOAD_PATHS[r["path"]]),
+         ("kernels", lambda r, d: LOAD_SETTINGS[r["setting"]]),
+         ("idle", lambda r, d: sig(r["idle"])), ("busy", lambda r, d: sig(r["busy"])),
+         ("beside numba", lambda r, d: sig(r["numba"])),
+         ("busy / idle", lambda r, d: f"{r['busy'] / r['idle']:.2f}"),
+         ("numba / idle", lambda r, d: f"{r['numba'] / r['idle']:.2f}"))),
+    "bench_load_crossover": Json(
+        bench("bench_load"),
+        lambda d: [{"kernel": kernel, **row, "busy": busy, "numba": numba}
+                   for kernel, rows in d["crossover"]["idle"].items()
+                   for row, busy, numba in zip(rows, d["crossover"]["busy"][kernel],
+                                               d["crossover"]["numba"][kernel])],
+        (("kernel", "{kernel}"),
+         ("size", lambda r, d: r.get("resolution", str(r["size"]))),
+         ("serial idle", lambda r, d: sig(r["serial_ms"])),
+         ("parallel idle", lambda r, d: sig(r["parallel_ms"])),
+         ("parallel busy", lambda r, d: sig(r["busy"]["parallel_ms"])),
+         ("serial beside numba", lambda r, d: sig(r["numba"]["serial_ms"])),
+         ("parallel beside numba", lambda r, d: sig(r["numba"]["parallel_ms"])),
+         ("crossover", lambda r, d: "◀" if d["crossover_size"][r["kernel"]] == r["size"]
+          else ""))),
     "bench_latency": Computed(_bench_latency, ("benchmarks/results",)),
     "bench_baselines": Computed(_bench_baselines, ("benchmarks/results",)),
     "bench_ros2": Computed(_bench_ros2, ("benchmarks/results",)),

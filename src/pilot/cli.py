@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pilot import threads
 from pilot.domain import MAX_SEED, Domain, Flag
 from pilot.errors import ConfigError, PilotError, require_ros2, require_torch
 from pilot.rollout.train_rl import RLConfig
@@ -455,6 +456,9 @@ class Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="pilot", description="PILOT: learned, vision-based UAV motion "
                     "planning. Run 'pilot COMMAND --help' for a command's options.")
+    parser.add_argument("--kernel-threads", type=Flag(threads.THREADS), help="numba threads "
+                        "an in-process kernel may use (default $PILOT_KERNEL_THREADS, else 1: "
+                        "threads pay only on an idle machine; see pilot.threads)")
     sub = parser.add_subparsers(dest="command", required=True)
     arena = sub.add_parser("arena", help="generate an arena: JSON, top view and depth image")
     arena.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")
@@ -657,6 +661,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             args = build_parser().parse_args(argv)
             command = f"pilot {args.command}"
+            if args.kernel_threads is not None:
+                threads.set_kernel_threads(args.kernel_threads)
             return args.func(args)
         except (PilotError, OSError) as err:
             message = " ".join(str(err).split())  # one line, whatever the message held

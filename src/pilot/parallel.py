@@ -89,7 +89,10 @@ def _init_worker() -> None:
     # fails that job only
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
+    from pilot.threads import set_kernel_threads
+
     numba.set_num_threads(1)  # one process per core already
+    set_kernel_threads(1)  # whatever the parent allowed
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # read by torch when a planner imports it
 
 

@@ -60,6 +60,7 @@ def test_outputs_and_summary(tmp_path):
         assert (out / png).stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_workers_do_not_change_the_results(tmp_path):
     evaluate(config(tmp_path / "one", workers=1))
     evaluate(config(tmp_path / "two", workers=2))

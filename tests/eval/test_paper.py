@@ -60,6 +60,7 @@ def test_a_toy_run_writes_the_parts_it_was_asked_for(toy):
     assert figure["seed"] == 1000 and len(figure["t"]) == len(figure["velocity"]) > 10
 
 
+@pytest.mark.slow
 def test_two_workers_in_one_shared_pool_fly_the_same_cells(toy, tmp_path):
     """The cells share one pool of two workers (``shared_pool``); each cell's trials equal
     the one-worker run's, timing aside."""

@@ -119,6 +119,7 @@ def test_resume_after_sigkill_equals_an_uninterrupted_run(tmp_path, reference):
     assert store_bytes(out) == store_bytes(reference)
 
 
+@pytest.mark.slow
 def test_worker_count_does_not_change_the_store(tmp_path, reference):
     out = tmp_path / "q.zarr"
     collect(config(out, workers=2))

@@ -52,6 +52,7 @@ def arrays(path) -> dict[str, np.ndarray]:
     return {name: store.read(name) for name in names}
 
 
+@pytest.mark.slow
 def test_a_round_flies_labels_appends_and_retrains(small_store, student, tmp_path, capsys):
     result = dagger(config(small_store, student, tmp_path / "run", eval_episodes=1))
     out = tmp_path / "run"
@@ -121,6 +122,7 @@ def test_a_killed_round_resumes_to_the_store_of_an_uninterrupted_one(
     assert last.chosen["checkpoint"].endswith("round-1/model.safetensors")
 
 
+@pytest.mark.slow
 def test_other_settings_are_refused_and_a_bad_config_is_one_line(small_store, student,
                                                                  tmp_path, capsys):
     dagger(config(small_store, student, tmp_path / "run"))
@@ -149,6 +151,7 @@ def test_a_setting_outside_its_domain_is_one_config_error():
     assert DaggerConfig.from_dict({**given, "eval_episodes": 0}).eval_episodes == 0
 
 
+@pytest.mark.slow
 def test_a_pilot_s_student_is_flown_and_retrained_as_pilot_s(small_store, tmp_path):
     """The planner that flies the rounds is the init checkpoint's variant (PILOT-S has no
     TCN; the ``pilot`` planner would refuse its export)."""

@@ -47,6 +47,7 @@ def recipe(tmp_path):
     return path
 
 
+@pytest.mark.slow
 def test_make_from_nothing_then_a_rerun_does_nothing(tmp_path, capsys):
     path = tmp_path / "tiny-dagger.yaml"
     path.write_text(TINY + DAGGER)
@@ -74,6 +75,7 @@ def test_make_from_nothing_then_a_rerun_does_nothing(tmp_path, capsys):
     assert {p: p.stat().st_mtime_ns for p in root.glob("*.*")} == before
 
 
+@pytest.mark.slow
 def test_an_interrupted_make_resumes_where_it_stopped(recipe, tmp_path, monkeypatch, capsys):
     root = tmp_path / "made"
     real = ship_module.ship

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pilot.world import Arena, Box, Cylinder, arena_names, make_arena
+from pilot.world import Arena, Box, Cylinder, arena_names, kernels, make_arena
 from pilot.world.arenas import ARENAS, GAP_SIDE_M, LAYOUTS, WALL_THICKNESS_M
 
 ALL = [(p, n) for p in ARENAS for n in ARENAS[p]]
@@ -214,11 +214,10 @@ def test_queries_check_their_inputs_and_agree_across_kernels():
     with pytest.raises(ValueError, match="finite"):
         arena.raycast(np.array([[np.nan, 0, 1.0]]), np.array([[1.0, 0, 0]]))
     points = np.random.default_rng(0).uniform(arena.bounds.lo, arena.bounds.hi, (2000, 3))
-    big = arena.sdf(points)  # the parallel kernel
-    small = np.concatenate([arena.sdf(points[i:i + 100]) for i in range(0, 2000, 100)])
-    np.testing.assert_array_equal(big, small)
+    serial = arena.sdf(points)
+    np.testing.assert_array_equal(kernels.sdf_parallel(points, *arena.packed[:2]), serial)
     brute = np.min([o.sdf(points) for o in arena.obstacles], axis=0)
-    np.testing.assert_array_equal(big, brute)
+    np.testing.assert_array_equal(serial, brute)
 
 
 def test_empty_arena():

@@ -154,9 +154,7 @@ class Arena:
         """Signed distance (m) of float[N, 3] world points to the nearest obstacle surface:
         float[N], negative inside, ``inf`` in an arena without obstacles."""
         p = check_points(points)
-        kernel = kernels.sdf_parallel if len(p) >= kernels.PARALLEL_MIN_POINTS else \
-            kernels.sdf_serial
-        return kernel(p, self._kinds, self._params)
+        return kernels.sdf(p, self._kinds, self._params)
 
     def raycast(self, origins: np.ndarray, directions: np.ndarray,
                 max_range: float = math.inf) -> np.ndarray:
@@ -165,7 +163,7 @@ class Arena:
         o, d = check_rays(origins, directions)
         if not max_range > 0:
             raise ConfigError(f"max_range must be > 0 m, got {max_range!r}")
-        return kernels.raycast_rays(o, d, float(max_range), *self.packed)
+        return kernels.raycast(o, d, float(max_range), *self.packed)
 
     def surface_points(self, spacing_m: float) -> np.ndarray:
         """Privileged point cloud: float[N, 3] points on every obstacle surface, each surface

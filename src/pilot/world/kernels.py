@@ -16,11 +16,19 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from pilot.threads import parallel
+
 CYLINDER = 0
 BOX = 1
 PARAM_WIDTH = 8
 EDGE_TOLERANCE_M = 1e-9  # rays grazing an edge count as hits despite rounding
-PARALLEL_MIN_POINTS = 512  # below this, the serial kernels beat numba's thread start-up
+# Each batch kernel has a serial and a parallel (prange) form; the parallel one runs only
+# when threads are allowed (pilot.threads) and the batch is at least its crossover, the
+# smallest size at which it beat the serial form on an idle machine
+# (benchmarks/bench_load.py, "crossover"; a test holds these to the committed result).
+SDF_PARALLEL_MIN = 64  # points
+RAYS_PARALLEL_MIN = 64  # rays
+RENDER_PARALLEL_MIN = 1008  # pixels
 
 
 @njit(cache=True, inline="always")
@@ -111,11 +119,17 @@ def sdf_serial(points, kinds, params):
 
 @njit(cache=True, parallel=True)
 def sdf_parallel(points, kinds, params):
-    """``sdf_serial`` over threads, for large batches."""
+    """``sdf_serial`` over numba's threads."""
     out = np.empty(points.shape[0])
     for i in prange(points.shape[0]):
         out[i] = _sdf_union(points, i, kinds, params)
     return out
+
+
+def sdf(points, kinds, params):
+    """``sdf_serial`` or ``sdf_parallel`` by :func:`pilot.threads.parallel`."""
+    kernel = sdf_parallel if parallel(points.shape[0], SDF_PARALLEL_MIN) else sdf_serial
+    return kernel(points, kinds, params)
 
 
 @njit(cache=True, inline="always")
@@ -131,26 +145,54 @@ def _misses_sphere(ox, oy, oz, dx, dy, dz, cx, cy, cz, radius, max_range):
     return dist2 - tca * tca > radius * radius
 
 
-@njit(cache=True, parallel=True)
-def raycast_rays(origins, directions, max_range, kinds, params, lo, hi):
-    """First hit distance of each unit ray within ``max_range``: float64[N] (inf: none)."""
-    n_prim = kinds.shape[0]
+@njit(cache=True)
+def _bounding_spheres(lo, hi):
+    """Centre float64[N, 3] and radius float64[N] of each primitive's bounding-box sphere."""
     centre = (lo + hi) * 0.5
-    radius = np.empty(n_prim)
-    for k in range(n_prim):
+    radius = np.empty(lo.shape[0])
+    for k in range(lo.shape[0]):
         radius[k] = 0.5 * math.sqrt(((hi[k] - lo[k]) ** 2).sum())
+    return centre, radius
+
+
+@njit(cache=True, inline="always")
+def _first_hit(origins, directions, i, max_range, kinds, params, centre, radius):
+    ox, oy, oz = origins[i, 0], origins[i, 1], origins[i, 2]
+    dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
+    best = math.inf
+    for k in range(kinds.shape[0]):
+        if _misses_sphere(ox, oy, oz, dx, dy, dz, centre[k, 0], centre[k, 1], centre[k, 2],
+                          radius[k], max_range):
+            continue
+        best = min(best, _ray_one(kinds[k], params[k], ox, oy, oz, dx, dy, dz))
+    return best if best <= max_range else math.inf
+
+
+@njit(cache=True)
+def raycast_serial(origins, directions, max_range, kinds, params, lo, hi):
+    """First hit distance of each unit ray within ``max_range``: float64[N] (inf: none)."""
+    centre, radius = _bounding_spheres(lo, hi)
+    out = np.empty(origins.shape[0])
+    for i in range(origins.shape[0]):
+        out[i] = _first_hit(origins, directions, i, max_range, kinds, params, centre, radius)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def raycast_parallel(origins, directions, max_range, kinds, params, lo, hi):
+    """``raycast_serial`` over numba's threads."""
+    centre, radius = _bounding_spheres(lo, hi)
     out = np.empty(origins.shape[0])
     for i in prange(origins.shape[0]):
-        ox, oy, oz = origins[i, 0], origins[i, 1], origins[i, 2]
-        dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
-        best = math.inf
-        for k in range(n_prim):
-            if _misses_sphere(ox, oy, oz, dx, dy, dz, centre[k, 0], centre[k, 1],
-                              centre[k, 2], radius[k], max_range):
-                continue
-            best = min(best, _ray_one(kinds[k], params[k], ox, oy, oz, dx, dy, dz))
-        out[i] = best if best <= max_range else math.inf
+        out[i] = _first_hit(origins, directions, i, max_range, kinds, params, centre, radius)
     return out
+
+
+def raycast(origins, directions, max_range, kinds, params, lo, hi):
+    """``raycast_serial`` or ``raycast_parallel`` by :func:`pilot.threads.parallel`."""
+    kernel = raycast_parallel if parallel(origins.shape[0], RAYS_PARALLEL_MIN) else \
+        raycast_serial
+    return kernel(origins, directions, max_range, kinds, params, lo, hi)
 
 
 @njit(cache=True)
@@ -191,9 +233,29 @@ def screen_rects(origin, rotation_wo, lo, hi, fx, fy, cx, cy, width, height, max
     return rects
 
 
-@njit(cache=True, parallel=True)
-def render_depth(origin, rotation_wo, directions_o, z_per_distance, kinds, params, lo, hi, fx,
-                 fy, cx, cy, min_range, max_range):
+@njit(cache=True, inline="always")
+def _render_row(out, v, origin, r, directions_o, z_per_distance, kinds, params, rects,
+                min_range, max_range):
+    width = directions_o.shape[1]
+    row = np.full(width, math.inf)
+    ox, oy, oz = origin[0], origin[1], origin[2]
+    for k in range(kinds.shape[0]):
+        if rects[k, 0] < 0 or v < rects[k, 0] or v > rects[k, 1]:
+            continue
+        for u in range(rects[k, 2], rects[k, 3] + 1):
+            a, b, c = directions_o[v, u, 0], directions_o[v, u, 1], directions_o[v, u, 2]
+            dx = r[0, 0] * a + r[0, 1] * b + r[0, 2] * c
+            dy = r[1, 0] * a + r[1, 1] * b + r[1, 2] * c
+            dz = r[2, 0] * a + r[2, 1] * b + r[2, 2] * c
+            row[u] = min(row[u], _ray_one(kinds[k], params[k], ox, oy, oz, dx, dy, dz))
+    for u in range(width):
+        z = row[u] * z_per_distance[v, u]
+        out[v, u] = max_range if z >= max_range else (0.0 if z < min_range else z)
+
+
+@njit(cache=True)
+def render_depth_serial(origin, rotation_wo, directions_o, z_per_distance, kinds, params, lo,
+                        hi, fx, fy, cx, cy, min_range, max_range):
     """Z-depth image of a pinhole camera: float32[H, W] metres, ``max_range`` where no
     surface lies within range and 0 where the surface is closer than ``min_range``.
 
@@ -206,20 +268,30 @@ def render_depth(origin, rotation_wo, directions_o, z_per_distance, kinds, param
     rects = screen_rects(origin, rotation_wo, lo, hi, fx, fy, cx, cy, width, height,
                          max_range)
     out = np.empty((height, width), dtype=np.float32)
-    ox, oy, oz = origin[0], origin[1], origin[2]
-    r = rotation_wo
-    for v in prange(height):
-        row = np.full(width, math.inf)
-        for k in range(kinds.shape[0]):
-            if rects[k, 0] < 0 or v < rects[k, 0] or v > rects[k, 1]:
-                continue
-            for u in range(rects[k, 2], rects[k, 3] + 1):
-                a, b, c = directions_o[v, u, 0], directions_o[v, u, 1], directions_o[v, u, 2]
-                dx = r[0, 0] * a + r[0, 1] * b + r[0, 2] * c
-                dy = r[1, 0] * a + r[1, 1] * b + r[1, 2] * c
-                dz = r[2, 0] * a + r[2, 1] * b + r[2, 2] * c
-                row[u] = min(row[u], _ray_one(kinds[k], params[k], ox, oy, oz, dx, dy, dz))
-        for u in range(width):
-            z = row[u] * z_per_distance[v, u]
-            out[v, u] = max_range if z >= max_range else (0.0 if z < min_range else z)
+    for v in range(height):
+        _render_row(out, v, origin, rotation_wo, directions_o, z_per_distance, kinds, params,
+                    rects, min_range, max_range)
     return out
+
+
+@njit(cache=True, parallel=True)
+def render_depth_parallel(origin, rotation_wo, directions_o, z_per_distance, kinds, params,
+                          lo, hi, fx, fy, cx, cy, min_range, max_range):
+    """``render_depth_serial`` with its rows over numba's threads."""
+    height, width = directions_o.shape[0], directions_o.shape[1]
+    rects = screen_rects(origin, rotation_wo, lo, hi, fx, fy, cx, cy, width, height,
+                         max_range)
+    out = np.empty((height, width), dtype=np.float32)
+    for v in prange(height):
+        _render_row(out, v, origin, rotation_wo, directions_o, z_per_distance, kinds, params,
+                    rects, min_range, max_range)
+    return out
+
+
+def render_depth(origin, rotation_wo, directions_o, *args):
+    """``render_depth_serial`` or ``render_depth_parallel`` by :func:`pilot.threads.parallel`
+    (the crossover counts pixels)."""
+    pixels = directions_o.shape[0] * directions_o.shape[1]
+    kernel = render_depth_parallel if parallel(pixels, RENDER_PARALLEL_MIN) else \
+        render_depth_serial
+    return kernel(origin, rotation_wo, directions_o, *args)

@@ -132,7 +132,7 @@ class Primitive(ABC):
                 max_range: float = math.inf) -> np.ndarray:
         """Distance along each unit ray to the surface: float[N] (0 from inside, inf: none)."""
         origins, directions = check_rays(origins, directions)
-        return kernels.raycast_rays(origins, directions, float(max_range), *self._arrays())
+        return kernels.raycast(origins, directions, float(max_range), *self._arrays())
 
 
 @dataclass(frozen=True, eq=False)

@@ -78,6 +78,7 @@ def test_ppo_improves_the_return_of_a_toy_task(trained):
     assert after > before + 0.2, (before, after)
 
 
+@pytest.mark.slow
 def test_the_shipped_layout_holds_the_policy(trained):
     model, _ = trained
     network = network_from_policy(model.policy)
