@@ -21,8 +21,8 @@ import pilot
 
 SRC = Path(pilot.__file__).parent
 TORCH = ("torch", "torchvision", "safetensors", "onnx", "tensorboard")
-#: the modules every layer may use: the error types, the declared domains and the schema
-#: walker of the files read back
+#: the modules every layer may use: the error types, the declared domains, the schema
+#: walker of the files read back and the kernels' thread setting
 BOTTOM = {"errors", "domain", "schema", "threads"}
 
 
