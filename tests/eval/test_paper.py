@@ -58,6 +58,8 @@ def test_a_toy_run_writes_the_parts_it_was_asked_for(toy):
     figure = json.loads((cell_dir(toy, ("pilot-a", "quadrotor", "dense")) /
                          "figure.json").read_text())
     assert figure["seed"] == 1000 and len(figure["t"]) == len(figure["velocity"]) > 10
+    # a cell draws no figures of its own (pilot paper draws them from figure.json)
+    assert not list(toy.glob("cells/*/*/*.png"))
 
 
 @pytest.mark.slow

@@ -10,7 +10,7 @@ results are the same for any number of workers or executor. Output directory::
     trials.jsonl         one line per finished trial (appended as trials finish)
     summary.json         the metrics (pilot.eval.metrics.summarize) and outcome counts
     table.md             the paper's table layout
-    trajectories.png     top view with every trial's path
+    trajectories.png     top view with every trial's path (unless ``figures=False``)
     profiles.png         speed and acceleration over time of one trial, with the limits
 
 An interrupted run keeps every finished trial; ``resume=True`` runs only the missing ones.
@@ -52,7 +52,8 @@ from pilot.world import PLATFORMS, Arena, make_arena
 RESULT_FILES = ("config.json", "trials.jsonl", "trials", "bags", "summary.json", "table.md",
                 "trajectories.png", "profiles.png")
 # settings that do not change the results, so a resumed run may differ in them
-RUN_ONLY = ("workers", "executor", "ray_address", "overwrite", "resume", "progress")
+RUN_ONLY = ("workers", "executor", "ray_address", "overwrite", "resume", "progress",
+            "figures")
 #: recorded in config.json (resolved) but not compared on --resume: where the run lives
 NOT_COMPARED = ("out",)
 #: a path compared by the content hash recorded beside it, when both runs recorded one
@@ -85,6 +86,7 @@ class EvaluateConfig:
     progress: bool = True
     record: bool = False
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+    figures: bool = True  # the two PNGs (about 1 s a run); pilot paper draws its own
 
     def __post_init__(self) -> None:
         check_choice(self.platform, PLATFORMS, "platform")
@@ -334,9 +336,9 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
                "trials": config.trials, "seed": config.seed, **summarize(logs)}
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     write_table([summary], out / "table.md")
-    first = config.arena_for(seeds[0], saved)
-    plot_trajectories(first, logs, out / "trajectories.png")
-    vehicle = make_vehicle(config.platform, **config.episode.vehicle)
-    plot_profiles(next((log for log in logs if log.success), logs[0]), vehicle,
-                  out / "profiles.png")
+    if config.figures:
+        plot_trajectories(config.arena_for(seeds[0], saved), logs, out / "trajectories.png")
+        vehicle = make_vehicle(config.platform, **config.episode.vehicle)
+        plot_profiles(next((log for log in logs if log.success), logs[0]), vehicle,
+                      out / "profiles.png")
     return EvaluationResult(summary, logs, out)

@@ -11,8 +11,8 @@ Output directory (``out``)::
         config.json, summary.json, trials.jsonl    as ``pilot evaluate`` writes them
         figure.json             what the figures need of the cell: trial 0's path and
                                 profiles at the planning rate, each success's THS and TCS
-        trials/, *.png          the per-step arrays and the cell's own figures (not kept
-                                in results/paper)
+        trials/                 the per-step arrays (not kept in results/paper); a cell
+                                draws no figures of its own (``figures=False``)
     cells.json                  each cell's wall time, start time and load average
     tables/<table>.md, .csv     Tables I–VI, ours beside the paper's
     figures/<label>.png         the paper's figures from our runs
@@ -393,7 +393,7 @@ def run(config: PaperConfig) -> Path:
                     trials=config.trials, seed=config.seed, workers=config.workers,
                     out=str(directory), planner_options=dict(rows[row].options),
                     executor=config.executor, ray_address=config.ray_address,
-                    resume=directory.exists(), progress=config.progress))
+                    resume=directory.exists(), progress=config.progress, figures=False))
                 _write_json(directory / "figure.json", figure_data(result.logs))
                 walls[f"{row}/{platform}_{arena}"] = {
                     "wall_s": round(time.time() - started, 1),
