@@ -754,10 +754,11 @@ TABLES: dict[str, Table] = {
          ("simulated s per wall s", "{simulated_s_per_wall_s:.0f}"))),
     "bench_expert": Json(
         bench("bench_expert"), lambda d: d["cases"],
-        (("obstacle_points", "`{obstacle_points}`"), ("arena", "{platform} {arena}"),
+        (("case", "{case}"), ("arena", "{platform} {arena}"),
          ("plans", "{plans}"), ("step median (ms)", lambda r, d: sig(r["step_ms_median"])),
          ("step p95 (ms)", lambda r, d: sig(r["step_ms_p95"])),
-         ("× nearest", lambda r, d: f"{r['step_ms_median'] / next(c['step_ms_median'] for c in d['cases'] if c['obstacle_points'] == 'nearest'):.1f}"),  # noqa: E501
+         ("× nearest", lambda r, d: f"{r['step_ms_median'] / d['cases'][0]['step_ms_median']:.1f}"),
+         ("planning wall (s)", "{wall_s:.1f}"), ("QP builds", "{qp_builds}"),
          ("OSQP iterations median", "{osqp_iterations_median:.0f}"),
          ("p95", "{osqp_iterations_p95:.0f}"),
          ("obstacle rows median", "{obstacle_slots_per_step_median:.0f}"),
@@ -811,7 +812,7 @@ TABLES: dict[str, Table] = {
         lambda d: [{"kernel": kernel, **row, "busy": busy, "numba": numba}
                    for kernel, rows in d["crossover"]["idle"].items()
                    for row, busy, numba in zip(rows, d["crossover"]["busy"][kernel],
-                                               d["crossover"]["numba"][kernel])],
+                                               d["crossover"]["numba"][kernel], strict=True)],
         (("kernel", "{kernel}"),
          ("size", lambda r, d: r.get("resolution", str(r["size"]))),
          ("serial idle", lambda r, d: sig(r["serial_ms"])),

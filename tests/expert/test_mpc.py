@@ -111,9 +111,11 @@ def test_fixed_wing_expert_flies_its_curvature_guide_through_the_dense_arena():
     assert len(planner.guide.points) > 50  # the hybrid-A* guide, not the grid's corners
 
 
-def test_all_mode_drops_only_halfspaces_that_cannot_bind():
-    """Solved tightly from one state, the `all` QP less the points that cannot bind gives
-    the plan of the QP with every point in range."""
+TIGHT = {"obstacle_points": "all", "eps": 1e-7, "max_iter": 50000}
+
+
+def _approaching_a_pole():
+    """(arena, episode, observation) 3.5 m before a pole, flying straight at it."""
     lay = LAYOUTS["quadrotor"]
     pole = Cylinder((10.0, 0.0, 2.0), (0, 0, 1), 0.3, 4.0)
     arena = Arena("quadrotor", "hand", 0, [0, 0, 1.5], [20, 0, 1.5], lay.bounds, [pole])
@@ -121,9 +123,16 @@ def test_all_mode_drops_only_halfspaces_that_cannot_bind():
     observation = episode.reset()
     straight = make("straight")
     straight.reset(episode.context())
-    while observation.position_w[0] < 6.5:  # 3.5 m before the pole, flying at it
+    while observation.position_w[0] < 6.5:
         observation = episode.advance(straight.plan(observation))
-    tight = {"obstacle_points": "all", "eps": 1e-7, "max_iter": 50000}
+    return arena, episode, observation
+
+
+def test_all_mode_drops_only_halfspaces_that_cannot_bind():
+    """Solved tightly from one state, the `all` QP less the points that cannot bind gives
+    the plan of the QP with every point in range."""
+    arena, episode, observation = _approaching_a_pole()
+    lay, tight = LAYOUTS["quadrotor"], TIGHT
     pruned, full = make("expert", **tight), make("expert", **tight)
     full._can_bind = lambda p0, v0, p_bar, points: np.ones((len(p_bar), len(points)), bool)
     plans = []
@@ -140,3 +149,23 @@ def test_all_mode_drops_only_halfspaces_that_cannot_bind():
     empty = Arena("quadrotor", "hand", 0, [0, 0, 1.5], [20, 0, 1.5], lay.bounds, [])
     assert np.abs(free.plan(observation, empty).trajectory.position(t)
                   - plans[0].trajectory.position(t)).max() > 0.1
+
+
+def test_unused_slots_do_not_change_the_all_mode_plan(monkeypatch):
+    """The `all` QP is sized to the points that can bind (slot_capacity); solved tightly,
+    the same step with 30 % + 8 padding slots per sample plans the same trajectory."""
+    from pilot.expert import mpc
+
+    assert list(mpc.slot_capacity(np.array([0, 3, 5]))) == [1, 3, 5]
+    arena, episode, observation = _approaching_a_pole()
+    plans, rows = [], []
+    for capacity in (mpc.slot_capacity, lambda c: np.ceil(1.3 * c).astype(int) + 8):
+        monkeypatch.setattr(mpc, "slot_capacity", capacity)
+        planner = make("expert", **TIGHT)
+        planner.reset(episode.context())
+        plans.append(planner.plan(observation, arena))
+        rows.append(planner._qp.ns)
+    assert rows[0] < rows[1]
+    t = np.linspace(0.0, 1.5, 31)
+    np.testing.assert_allclose(plans[0].trajectory.position(t), plans[1].trajectory.position(t),
+                               atol=1e-3)

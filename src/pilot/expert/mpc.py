@@ -49,6 +49,15 @@ from pilot.world import Arena
 GUIDE_RESEARCH_M = 1.0
 
 
+def slot_capacity(counts: np.ndarray) -> np.ndarray:
+    """Obstacle slots per sample of a rebuilt ``all``-mode QP: int[H], the points that can
+    bind at each sample now (at least one). An unused slot is an inactive row that costs
+    every ADMM iteration as much as a used one, so the QP is sized exactly and rebuilt when
+    a sample needs more: a third less wall time per step than 30 % + 8 slots of headroom,
+    for 3–4 times the rebuilds (``benchmarks/bench_expert.py``)."""
+    return np.maximum(counts, 1)
+
+
 @dataclass(frozen=True)
 class ExpertConstraints:
     """One step's constraints, world frame.
@@ -373,8 +382,7 @@ class MPCExpert(Planner):
             counts = used.sum(axis=1)
             k = int(counts.max(initial=0))
             if self._qp is None or np.any(counts > self._qp.capacity):
-                # one capacity per sample, with room to grow: each rebuild is a new setup
-                self._build_qp(np.ceil(1.3 * counts).astype(int) + 8)
+                self._build_qp(slot_capacity(counts))  # a new OSQP setup
             slots = self._qp.slots
             # per sample, the points whose half-space can bind, in cloud order, first
             order = np.argsort(~used, axis=1, kind="stable")[:, :k]
