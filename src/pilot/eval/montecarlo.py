@@ -10,8 +10,9 @@ results are the same for any number of workers or executor. Output directory::
     trials.jsonl         one line per finished trial (appended as trials finish)
     summary.json         the metrics (pilot.eval.metrics.summarize) and outcome counts
     table.md             the paper's table layout
-    trajectories.png     top view with every trial's path (unless ``figures=False``)
+    trajectories.png     top view with every trial's path
     profiles.png         speed and acceleration over time of one trial, with the limits
+                         (neither PNG with ``figures=False``)
 
 An interrupted run keeps every finished trial; ``resume=True`` runs only the missing ones.
 
