@@ -14,12 +14,11 @@ mesh error of Embree's depth against the exact one.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 import trimesh
 
-from common import machine, write_result
+from common import machine, median_ms, write_result
 from pilot.geometry.frames import look_at
 from pilot.sensors import DepthCamera
 from pilot.world import Box, Cylinder, make_arena
@@ -40,16 +39,6 @@ def arena_mesh(arena) -> trimesh.Trimesh:
             transform[:3, :3], transform[:3, 3] = o.rotation, o.center
             meshes.append(trimesh.creation.box(o.size, transform))
     return trimesh.util.concatenate(meshes)
-
-
-def median_ms(fn, repeats: int) -> float:
-    fn()  # warm (JIT, caches)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times) * 1e3)
 
 
 def free_poses(arena, count: int):

@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-from common import machine, write_result
+from common import machine, median_ms, write_result
 from pilot import threads
 from pilot.geometry.frames import look_at
 from pilot.planners import make
@@ -103,16 +103,6 @@ def setting(name: str):
     finally:
         threads.set_kernel_threads(None)
         kernels.SDF_PARALLEL_MIN, kernels.RAYS_PARALLEL_MIN, kernels.RENDER_PARALLEL_MIN = saved
-
-
-def median_ms(fn, repeats: int) -> float:
-    fn()  # warm (JIT, caches)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times) * 1e3)
 
 
 def forms(serial, parallel_form, args: tuple, repeats: int) -> dict:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import time
 from pathlib import Path
 
 import numba
@@ -17,6 +18,18 @@ def machine() -> dict:
     return {"cpu": cpu_model(), "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
             "python": platform.python_version(), "numpy": np.__version__,
             "numba": numba.__version__}
+
+
+def median_ms(fn, repeats: int) -> float:
+    """Median wall time (ms) of ``repeats`` calls of ``fn``, after one warm-up call (JIT,
+    caches)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times) * 1e3)
 
 
 def stats(seconds) -> dict:

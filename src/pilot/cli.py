@@ -458,7 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "planning. Run 'pilot COMMAND --help' for a command's options.")
     parser.add_argument("--kernel-threads", type=Flag(threads.THREADS), help="numba threads "
                         "an in-process kernel may use (default $PILOT_KERNEL_THREADS, else 1: "
-                        "threads pay only on an idle machine; see pilot.threads)")
+                        "beside other busy processes threads can stall; see pilot.threads)")
     sub = parser.add_subparsers(dest="command", required=True)
     arena = sub.add_parser("arena", help="generate an arena: JSON, top view and depth image")
     arena.add_argument("--platform", default="quadrotor", help=f"one of {', '.join(PLATFORMS)}")

@@ -1,8 +1,9 @@
 """How many threads an in-process kernel may use: one, unless the user says more.
 
-A parallel numba kernel on a machine where anything else runs waits for its slowest thread
-at every join: on this project's 2-core machines a 64×112 depth render takes 0.12 ms on one
-thread and 4–8 ms on two beside one busy process (``benchmarks/bench_load.py`` measures it).
+A parallel numba kernel waits for its slowest thread at every join: on this project's
+2-core machine, beside another process whose OpenMP threads spin, a 64×112 depth render
+took 0.47 ms on one thread and 8.0 ms on two (``benchmarks/bench_load.py``,
+``benchmarks/results/bench_load.json``).
 An onboard computer is never idle, so every kernel runs serially unless the setting below
 allows threads, and even then only above its measured crossover size (the
 ``*_PARALLEL_MIN`` constants in :mod:`pilot.world.kernels`).
