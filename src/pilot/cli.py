@@ -590,7 +590,7 @@ def build_parser() -> argparse.ArgumentParser:
     rl.add_argument("--seed", type=Flag(RLConfig, "seed"), default=RLConfig.seed,
                     help="the run's root seed")
     rl.add_argument("--envs", type=Flag(RLConfig, "envs"), default=RLConfig.envs,
-                    help="parallel envs (processes)")
+                    help="scenes stepped together (one process)")
     rl.add_argument("--eval-every", type=Flag(RLConfig, "eval_every_steps"),
                     default=RLConfig.eval_every_steps,
                     help="env steps between held-out evaluations")

@@ -1,16 +1,18 @@
-"""``pilot train-rl``: the NavRL-style policy trained by PPO (Stable-Baselines3) in
-:class:`pilot.sim.navrl_env.NavRLEnv` (torch and ``stable-baselines3``: ``pilot-uav[train]``).
+"""``pilot train-rl``: the NavRL-style policy trained by PPO (Stable-Baselines3) in NavRL's
+training scenes (:mod:`pilot.sim.navrl_env`; torch and ``stable-baselines3``:
+``pilot-uav[train]``).
 
 The library is Stable-Baselines3's ``PPO`` with NavRL's Beta policy
 (:mod:`pilot.baselines.navrl.ppo`); the settings are docs/baselines.md's 2-core
-scale-down of NavRL's ``ppo.yaml``: 8 envs × 256 steps an iteration, 4 epochs of 16
-minibatches (128), Adam 5 × 10⁻⁴, clip 0.1, γ = 0.94 (NavRL's 0.99 at 62.5 Hz, the same
-1.6 s horizon at 10 Hz), λ = 0.95, grad norm 5, entropy 10⁻³/3 and value 1/3 (NavRL's loss
-divided by its actor weight 3). What SB3 costs in fidelity: an MSE value loss (NavRL: Huber
-δ = 10, the max of clipped and unclipped), rewards normalised by a running return std
-(``VecNormalize``) instead of NavRL's ValueNorm of the targets, one Adam over all weights
-instead of three, and one grad-norm clip over all weights (NavRL clips actor and critic
-apart and not the trunk).
+scale-down of NavRL's ``ppo.yaml``: 64 scenes × 128 steps an iteration
+(:class:`~pilot.sim.navrl_vector.NavRLVectorEnv`, stepped together in this process; upstream
+flies 1024 × 32), 4 epochs of 16 minibatches (512), Adam 5 × 10⁻⁴, clip 0.1, γ = 0.94
+(NavRL's 0.99 at 62.5 Hz, the same 1.6 s horizon at 10 Hz), λ = 0.95, grad norm 5, entropy
+10⁻³/3 and value 1/3 (NavRL's loss divided by its actor weight 3). What SB3 costs in
+fidelity: an MSE value loss (NavRL: Huber δ = 10, the max of clipped and unclipped), rewards
+normalised by a running return std (``VecNormalize``) instead of NavRL's ValueNorm of the
+targets, one Adam over all weights instead of three, and one grad-norm clip over all weights
+(NavRL clips actor and critic apart and not the trunk).
 
 Run directory ``out``:
 
@@ -19,7 +21,9 @@ Run directory ``out``:
 - ``best.safetensors``: the network with the best held-out success rate (ties: the higher
   return), ``model.safetensors`` the last one (both a
   :class:`~pilot.baselines.navrl.network.NavRLNetwork`);
-- ``history.jsonl``: one line per evaluation (steps, wall time, held-out SR and return);
+- ``history.jsonl``: one line per evaluation: steps, wall time, its split (``collect_s``:
+  stepping the scenes and the policy's samples; ``update_s``: PPO's epochs; ``eval_s``:
+  the held-out flights), held-out SR and return;
 - ``tb/``: TensorBoard (SB3's ``rollout/ep_rew_mean``, ``rollout/success_rate``,
   ``train/entropy_loss``, ``train/approx_kl``, … and ``eval/success_rate``, ``eval/return``);
 - ``config.json``.
@@ -40,6 +44,7 @@ import numpy as np
 from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.sim.navrl_env import NavRLEnv
+from pilot.sim.navrl_vector import NavRLVectorEnv
 from pilot.validation import check_out_dir
 
 #: training envs draw trial seeds below 2³¹ − 1; the held-out ones start here
@@ -57,15 +62,17 @@ class RLConfig:
         note="10⁶ took ~1 h on the 2-core VM: 10⁹ is ~40 days (upstream's run: 4.3 × 10⁸)")
     seed: int = bounded(0, ge=0, le=2**32 - 1, kind="computational",
                         note="SB3 seeds numpy's legacy np.random.seed, which takes < 2³²")
-    envs: int = bounded(8, ge=1, le=256, kind="computational",
-                        note="each env is a process of its own")
+    envs: int = bounded(64, ge=1, le=4096, kind="computational",
+                        note="scenes stepped together in this process (NavRLVectorEnv); "
+                             "upstream flies 1024, and the rollout buffer holds envs × "
+                             "n_steps observations")
     arena: str = "varied"
     n_steps: int = bounded(
-        256, ge=1, le=100_000, unit="steps", kind="computational",
-        note="the rollout buffer holds n_steps × envs observations of 152 floats: 10⁵ × 8 is "
-             "0.5 GB")
+        128, ge=1, le=100_000, unit="steps", kind="computational",
+        note="the rollout buffer holds n_steps × envs observations of 152 floats: 10⁵ × 64 "
+             "is 4 GB")
     batch_size: int = bounded(
-        128, ge=2, le=100_000, kind="computational",
+        512, ge=2, le=100_000, kind="computational",
         note="SB3 normalises advantages per minibatch, which needs 2; a minibatch is one "
              "forward and backward pass over that many observations")
     epochs: int = bounded(4, ge=1, le=100, kind="computational",
@@ -122,31 +129,24 @@ def evaluate_policy(network, arena: str, episodes: int, seed: int = HELD_OUT_SEE
     return {"success_rate": successes / episodes, "return": float(np.mean(returns))}
 
 
+#: the phases of ``history.jsonl``'s wall-time split (s, summed over the run)
+PHASES = ("collect_s", "update_s", "eval_s")
 #: what a run's directory holds
 RUN_FILES = ("config.json", "last.zip", "vecnormalize.pkl", "tb", "history.jsonl",
              "best.safetensors", "model.safetensors")
 
 
-def _make_env(arena: str):
-    def build():
-        import numba
-
-        numba.set_num_threads(1)  # each env worker is one process: one thread each
-        return NavRLEnv(arena, training=True)
-    return build
-
-
 def train_rl(config: RLConfig, resume: bool = False, progress: bool = True) -> dict:
     """Train (or, with ``resume``, continue) a NavRL-style policy; returns the last
     evaluation's record. See the module docstring for the run directory."""
-    import torch
     from safetensors.torch import save_file
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor, VecNormalize
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
     from tqdm import tqdm
 
     from pilot.baselines.navrl.ppo import NavRLPolicy, network_from_policy
+    from pilot.rollout.sb3_env import SB3VectorEnv
 
     out = check_out_dir(config.out, RUN_FILES, "a training run", overwrite=False, same=True)
     last = out / "last.zip"
@@ -158,8 +158,7 @@ def train_rl(config: RLConfig, resume: bool = False, progress: bool = True) -> d
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(asdict(config), indent=1) + "\n")
 
-    vec = SubprocVecEnv([_make_env(config.arena) for _ in range(config.envs)])
-    vec = VecMonitor(vec)
+    vec = VecMonitor(SB3VectorEnv(NavRLVectorEnv(config.envs, config.arena)))
     if resume:
         vec = VecNormalize.load(str(out / "vecnormalize.pkl"), vec)
         model = PPO.load(str(last), env=vec, device="cpu")
@@ -186,12 +185,22 @@ def train_rl(config: RLConfig, resume: bool = False, progress: bool = True) -> d
                 * config.eval_every_steps
             self.bar = tqdm(total=config.total_steps, initial=model.num_timesteps,
                             unit="step", desc="train-rl", disable=not progress)
+            #: wall time (s) by phase, summed over the run (its resumes included)
+            self.clock = {k: history[-1].get(k, 0.0) if history else 0.0 for k in PHASES}
+            self.phase, self.mark = None, time.perf_counter()
+
+        def _charge(self, phase: str | None) -> None:
+            """Charge the time since the last mark to the running phase; ``phase`` runs next."""
+            now = time.perf_counter()
+            if self.phase is not None:
+                self.clock[self.phase] += now - self.mark
+            self.phase, self.mark = phase, now
 
         def _on_rollout_start(self) -> None:
-            torch.set_num_threads(1)  # the env workers hold the cores
+            self._charge("collect_s")
 
         def _on_rollout_end(self) -> None:
-            torch.set_num_threads(2)  # the update: the workers wait
+            self._charge("update_s")
 
         def _on_step(self) -> bool:
             self.bar.update(self.training_env.num_envs)
@@ -202,10 +211,14 @@ def train_rl(config: RLConfig, resume: bool = False, progress: bool = True) -> d
 
         def evaluate(self) -> dict:
             nonlocal best
+            running = self.phase
+            self._charge("eval_s")
             network = network_from_policy(model.policy)
+            scores = evaluate_policy(network, config.arena, config.eval_episodes)
+            self._charge(running)
             record = {"steps": int(self.num_timesteps),
                       "wall_s": round(wall0 + time.perf_counter() - started, 1),
-                      **evaluate_policy(network, config.arena, config.eval_episodes)}
+                      **{k: round(v, 1) for k, v in self.clock.items()}, **scores}
             self.logger.record("eval/success_rate", record["success_rate"])
             self.logger.record("eval/return", record["return"])
             score = (record["success_rate"], record["return"])

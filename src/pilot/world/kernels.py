@@ -101,11 +101,18 @@ def _ray_one(kind, prm, ox, oy, oz, dx, dy, dz):
 
 
 @njit(cache=True, inline="always")
-def _sdf_union(points, i, kinds, params):
+def sdf_first(kinds, params, count, px, py, pz):
+    """Signed distance of one point to the union of the first ``count`` primitives (inf if
+    none): the one-point form that kernels flying many scenes at once call per scene."""
     best = math.inf
-    for k in range(kinds.shape[0]):
-        best = min(best, _sdf_one(kinds[k], params[k], points[i, 0], points[i, 1], points[i, 2]))
+    for k in range(count):
+        best = min(best, _sdf_one(kinds[k], params[k], px, py, pz))
     return best
+
+
+@njit(cache=True, inline="always")
+def _sdf_union(points, i, kinds, params):
+    return sdf_first(kinds, params, kinds.shape[0], points[i, 0], points[i, 1], points[i, 2])
 
 
 @njit(cache=True)
@@ -146,7 +153,7 @@ def _misses_sphere(ox, oy, oz, dx, dy, dz, cx, cy, cz, radius, max_range):
 
 
 @njit(cache=True)
-def _bounding_spheres(lo, hi):
+def bounding_spheres(lo, hi):
     """Centre float64[N, 3] and radius float64[N] of each primitive's bounding-box sphere."""
     centre = (lo + hi) * 0.5
     radius = np.empty(lo.shape[0])
@@ -156,11 +163,11 @@ def _bounding_spheres(lo, hi):
 
 
 @njit(cache=True, inline="always")
-def _first_hit(origins, directions, i, max_range, kinds, params, centre, radius):
-    ox, oy, oz = origins[i, 0], origins[i, 1], origins[i, 2]
-    dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
+def hit_first(kinds, params, centre, radius, count, max_range, ox, oy, oz, dx, dy, dz):
+    """First hit distance of one unit ray within ``max_range`` among the first ``count``
+    primitives (``centre``, ``radius``: their bounding spheres); inf: none."""
     best = math.inf
-    for k in range(kinds.shape[0]):
+    for k in range(count):
         if _misses_sphere(ox, oy, oz, dx, dy, dz, centre[k, 0], centre[k, 1], centre[k, 2],
                           radius[k], max_range):
             continue
@@ -168,10 +175,17 @@ def _first_hit(origins, directions, i, max_range, kinds, params, centre, radius)
     return best if best <= max_range else math.inf
 
 
+@njit(cache=True, inline="always")
+def _first_hit(origins, directions, i, max_range, kinds, params, centre, radius):
+    return hit_first(kinds, params, centre, radius, kinds.shape[0], max_range, origins[i, 0],
+                     origins[i, 1], origins[i, 2], directions[i, 0], directions[i, 1],
+                     directions[i, 2])
+
+
 @njit(cache=True)
 def raycast_serial(origins, directions, max_range, kinds, params, lo, hi):
     """First hit distance of each unit ray within ``max_range``: float64[N] (inf: none)."""
-    centre, radius = _bounding_spheres(lo, hi)
+    centre, radius = bounding_spheres(lo, hi)
     out = np.empty(origins.shape[0])
     for i in range(origins.shape[0]):
         out[i] = _first_hit(origins, directions, i, max_range, kinds, params, centre, radius)
@@ -181,7 +195,7 @@ def raycast_serial(origins, directions, max_range, kinds, params, lo, hi):
 @njit(cache=True, parallel=True)
 def raycast_parallel(origins, directions, max_range, kinds, params, lo, hi):
     """``raycast_serial`` over numba's threads."""
-    centre, radius = _bounding_spheres(lo, hi)
+    centre, radius = bounding_spheres(lo, hi)
     out = np.empty(origins.shape[0])
     for i in prange(origins.shape[0]):
         out[i] = _first_hit(origins, directions, i, max_range, kinds, params, centre, radius)
