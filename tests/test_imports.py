@@ -157,6 +157,7 @@ def loaded_by(statement: str) -> dict[str, list[str]]:
     "import pilot.planners; pilot.planners.make('pilot')",  # the shipped model, on onnx
     "import pilot.planners; pilot.planners.make('navrl')",  # the shipped NavRL-style policy
     "import pilot.sim.navrl_env",
+    "import pilot.sim.navrl_vector",
 ])
 def test_the_core_loads_no_torch(statement):
     top = set(loaded_by(statement)["top"])

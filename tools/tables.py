@@ -822,6 +822,22 @@ TABLES: dict[str, Table] = {
          ("parallel beside numba", lambda r, d: sig(r["numba"]["parallel_ms"])),
          ("crossover", lambda r, d: "◀" if d["crossover_size"][r["kernel"]] == r["size"]
           else ""))),
+    "bench_navrl_env": Json(
+        bench("bench_navrl_env"),
+        lambda d: [{"case": "`NavRLEnv`, one scene at a time", "scenes": 1,
+                    "total": d["single"]["steps_per_s"]},
+                   {"case": "`NavRLVectorEnv`, stepped together",
+                    "scenes": d["vector"]["scenes"], "total": d["vector"]["steps_per_s"]},
+                   *({"case": "`pilot train-rl` loop, {epochs} epochs × {n} minibatches of "
+                              "{batch_size}".format(**t["settings"], n=t["settings"]["envs"]
+                                                    * t["settings"]["n_steps"]
+                                                    // t["settings"]["batch_size"]),
+                      "scenes": t["settings"]["envs"], "total": t["steps_per_s"],
+                      "collect": t["collect_steps_per_s"], "update": t["update_steps_per_s"]}
+                     for t in d["train"])],
+        (("case", "{case}"), ("scenes", "{scenes}"), ("env steps/s", "{total:,.0f}"),
+         ("collection only", lambda r, d: f"{r['collect']:,.0f}" if "collect" in r else "-"),
+         ("PPO update only", lambda r, d: f"{r['update']:,.0f}" if "update" in r else "-"))),
     "bench_latency": Computed(_bench_latency, ("benchmarks/results",)),
     "bench_baselines": Computed(_bench_baselines, ("benchmarks/results",)),
     "bench_ros2": Computed(_bench_ros2, ("benchmarks/results",)),

@@ -12,6 +12,8 @@ train_rl:
   total_steps: 1000000
   seed: 0
   envs: 8
+  n_steps: 256
+  batch_size: 128
   arena: varied
   eval_every_steps: 100000
   eval_episodes: 20
