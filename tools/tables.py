@@ -905,11 +905,20 @@ TABLES: dict[str, Table] = {
               "lab/ego-tuning/results/ego-cap200k": ("narrow_gap",),
               "lab/ego-tuning/results/ego-radius25": QUADROTOR_ARENAS[:5]}),
     "navrl_variants": BesidePaper("quadrotor", QUADROTOR_ARENAS, (
-        (f"{R}/navrl", "NavRL-style (ours)"),
+        ("lab/navrl-inflation/results/navrl-1e6", "NavRL-style (ours, 10⁶ steps)"),
         ("lab/navrl-inflation/results/navrl-inflate0", "NavRL-style, map inflation 0"),
         ("lab/navrl-inflation/results/navrl-inflate0-noshield",
          "NavRL-style, map inflation 0, no shield")),
         ("NavRL",), ("sr_ci", "d2no", "tl", "ct", "outcomes", "navrl_events")),
+    "navrl_scale_validation": ByArena("quadrotor", QUADROTOR_ARENAS, (
+        (f"{VAL5}/navrl-1e6", "sr_ci", "shipped before (10⁶ steps)"),
+        (f"{VAL5}/navrl-batch", "sr_ci", "candidate (6.5 × 10⁶)"),
+        (f"{VAL5}/navrl-1e6", "outcomes", "before: collided / timed out / left"),
+        (f"{VAL5}/navrl-batch", "outcomes", "candidate: collided / timed out / left"))),
+    "navrl_scale_inflation": BesidePaper("quadrotor", QUADROTOR_ARENAS, (
+        (f"{R}/navrl", "NavRL-style (shipped)"),
+        ("lab/navrl-scale/results/navrl-batch-inflate0", "NavRL-style, map inflation 0")),
+        ("NavRL",), ("sr_ci", "d2no", "tl", "outcomes", "navrl_events")),
     "varied_level": ByArena("quadrotor", QUADROTOR_ARENAS, (
         (f"{GEN}/pilot-varied", "sr_ci", "varied scenes"),
         ("lab/varied-level/results/pilot-varied-level", "sr_ci", "varied-level scenes"))),
