@@ -916,8 +916,9 @@ TABLES: dict[str, Table] = {
         (f"{VAL5}/navrl-1e6", "outcomes", "before: collided / timed out / left"),
         (f"{VAL5}/navrl-batch", "outcomes", "candidate: collided / timed out / left"))),
     "navrl_scale_inflation": BesidePaper("quadrotor", QUADROTOR_ARENAS, (
-        (f"{R}/navrl", "NavRL-style (shipped)"),
-        ("lab/navrl-scale/results/navrl-batch-inflate0", "NavRL-style, map inflation 0")),
+        ("lab/navrl-inflation/results/navrl-1e6", "NavRL-style, 10⁶ steps (shipped before)"),
+        (f"{R}/navrl", "NavRL-style, 6.5 × 10⁶ (shipped)"),
+        ("lab/navrl-scale/results/navrl-batch-inflate0", "… map inflation 0")),
         ("NavRL",), ("sr_ci", "d2no", "tl", "outcomes", "navrl_events")),
     "varied_level": ByArena("quadrotor", QUADROTOR_ARENAS, (
         (f"{GEN}/pilot-varied", "sr_ci", "varied scenes"),

@@ -14,6 +14,9 @@ normalised by a running return std (``VecNormalize``) instead of NavRL's ValueNo
 targets, one Adam over all weights instead of three, and one grad-norm clip over all weights
 (NavRL clips actor and critic apart and not the trunk).
 
+One process: the scenes step in numba on one thread between the policy's batched samples,
+and torch (the samples and the update) runs on its default threads, the machine's cores.
+
 Run directory ``out``:
 
 - ``last.zip`` + ``vecnormalize.pkl``: SB3's own resume state (pickles; kept in the run, never
