@@ -6,9 +6,11 @@ Three cases, one process, one numba thread:
 - ``vector``: :class:`~pilot.sim.navrl_vector.NavRLVectorEnv`, ``--scenes`` scenes stepped
   together;
 - ``train``: ``pilot train-rl``'s whole loop (the batched scenes, the policy's samples and
-  PPO's epochs) at its defaults, ``--rollouts`` rollouts, and again at each of ``--epochs``;
-  steps per second over the rollouts after the first, from the run's own split of its wall
-  time (``history.jsonl``: ``collect_s``, ``update_s``), the held-out flights left out.
+  PPO's epochs) at its defaults, ``--rollouts`` rollouts, and again at each of ``--epochs``,
+  each in a fresh process (as ``pilot train-rl`` runs: after the env cases in the same
+  process its update ran 30 % slower); steps per second over the rollouts after the first,
+  from the run's own split of its wall time (``history.jsonl``: ``collect_s``,
+  ``update_s``), the held-out flights left out.
 
 The env cases fly random actions (a seeded uniform draw in [0, 1]³, roughly what an
 untrained Beta policy samples) in the varied training scenes, episodes reset as they end
@@ -26,8 +28,10 @@ import os
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
+import multiprocessing
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -102,10 +106,12 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, nargs="*", default=[2])
     parser.add_argument("--out", default="benchmarks/results/bench_navrl_env.json")
     args = parser.parse_args()
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
+                             max_tasks_per_child=1) as pool:
+        runs = [pool.submit(train, args.rollouts, **settings).result()
+                for settings in ({}, *({"epochs": e} for e in args.epochs))]
     result = {"machine": machine(), "single": single(args.steps),
-              "vector": vector(20 * args.steps, args.scenes),
-              "train": [train(args.rollouts)]}
-    result["train"] += [train(args.rollouts, epochs=e) for e in args.epochs]
+              "vector": vector(20 * args.steps, args.scenes), "train": runs}
     result["vector_over_single"] = result["vector"]["steps_per_s"] / \
         result["single"]["steps_per_s"]
     write_result(result, args.out)

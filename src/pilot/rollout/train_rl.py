@@ -62,7 +62,7 @@ class RLConfig:
     out: str
     total_steps: int = bounded(
         2_000_000, ge=1, le=10**9, unit="steps", kind="computational",
-        note="10⁷ take 1.2–1.7 h on the 2-core VM (bench_navrl_env): 10⁹ is about a week "
+        note="10⁷ take 1.2–1.4 h on the 2-core VM (bench_navrl_env): 10⁹ is about a week "
              "(upstream's run: 4.3 × 10⁸)")
     seed: int = bounded(0, ge=0, le=2**32 - 1, kind="computational",
                         note="SB3 seeds numpy's legacy np.random.seed, which takes < 2³²")
