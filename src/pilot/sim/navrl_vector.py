@@ -206,8 +206,8 @@ def observe(rows, p, v, previous_v, goal, rot_wg, directions_w, kinds, params, c
                                                       else math.inf)
             d = min(min(d, max(min(tx, ty), 0.0)), nav.RAY_RANGE_M)
             distances[b, n] = d
-            observation[b, nav.STATE_SIZE + n] = nav.RAY_RANGE_M - min(d, nav.RAY_RANGE_M)
-            log_sum += math.log(min(max(d, 1e-6), nav.RAY_RANGE_M))
+            observation[b, nav.STATE_SIZE + n] = nav.RAY_RANGE_M - d
+            log_sum += math.log(max(d, 1e-6))
         tx, ty, tz = goal[b, 0] - ox, goal[b, 1] - oy, goal[b, 2] - oz
         norm = max(math.sqrt(tx * tx + ty * ty + tz * tz), 1e-6)
         ux, uy, uz = tx / norm, ty / norm, tz / norm
@@ -269,7 +269,6 @@ class NavRLVectorEnv(VectorEnv):
         self.goal_w, self.lo_w, self.hi_w = (np.zeros((b, 3)) for _ in range(3))
         self.z_band = np.zeros((b, 2))
         self.time_limit_s = np.zeros(b)
-        self.trial_seeds = np.zeros(b, dtype=np.int64)
         self._slots(1)
         self._rngs: list[np.random.Generator | None] = [None] * b
         self._observation = np.zeros((b, nav.OBSERVATION_SIZE), dtype=np.float32)
@@ -292,8 +291,9 @@ class NavRLVectorEnv(VectorEnv):
             self._counts = np.zeros(b, dtype=np.int64)
         self._kinds, self._params, self._centre, self._radius = kinds, params, centre, radius
 
-    def _reset_scene(self, b: int, seed: int | None) -> dict[str, Any]:
-        """Start scene b's next episode (the single env's ``reset``); returns its info."""
+    def _reset_scene(self, b: int, seed: int | None) -> int:
+        """Start scene b's next episode (the single env's ``reset``); returns its trial
+        seed."""
         if seed is not None:
             self._rngs[b], _ = seeding.np_random(seed)
         elif self._rngs[b] is None:
@@ -306,8 +306,7 @@ class NavRLVectorEnv(VectorEnv):
             self._slots(n)
         self._counts[b] = n
         self._kinds[b, :n], self._params[b, :n] = kinds, params
-        self._centre[b, :n], self._radius[b, :n] = bounding_spheres(lo, hi) if n else \
-            (np.zeros((0, 3)), np.zeros(0))
+        self._centre[b, :n], self._radius[b, :n] = bounding_spheres(lo, hi)
         yaw = arena.start_heading
         self.position_w[b] = arena.start
         self.velocity_w[b] = arena.start_speed * np.array([math.cos(yaw), math.sin(yaw), 0.0])
@@ -324,9 +323,8 @@ class NavRLVectorEnv(VectorEnv):
         self.z_band[b] = sorted((arena.start[2], arena.goal[2]))
         distance = float(np.linalg.norm(arena.goal - arena.start))
         self.time_limit_s[b] = self.time_limit_factor * distance / self.vehicle.max_speed
-        self.trial_seeds[b] = trial
         self._observe(np.array([b]))
-        return {"seed": trial}
+        return trial
 
     def _observe(self, rows: np.ndarray) -> None:
         observe(rows, self.position_w, self.velocity_w, self.previous_velocity_w, self.goal_w,
@@ -345,7 +343,7 @@ class NavRLVectorEnv(VectorEnv):
             if len(seeds) != self.num_envs:
                 raise ConfigError(f"NavRLVectorEnv.reset: {len(seeds)} seeds for "
                                   f"{self.num_envs} scenes")
-        trials = [self._reset_scene(b, s)["seed"] for b, s in enumerate(seeds)]
+        trials = [self._reset_scene(b, s) for b, s in enumerate(seeds)]
         self._started = True
         return self._observation.copy(), {"seed": np.array(trials, dtype=np.int64),
                                           "_seed": np.ones(self.num_envs, dtype=bool)}
@@ -387,16 +385,14 @@ class NavRLVectorEnv(VectorEnv):
             infos.update(outcome=np.where(ended, None, codes), _outcome=~ended)
         if ended.any():
             final_obs = np.full(self.num_envs, None, dtype=object)
-            final_codes = np.full(self.num_envs, None, dtype=object)
+            success = self.reached & ended  # before the resets clear it
             seeds = np.zeros(self.num_envs, dtype=np.int64)
             for b in np.flatnonzero(ended):
                 final_obs[b] = self._observation[b].copy()
-                final_codes[b] = codes[b]
-            success = self.reached & ended
-            for b in np.flatnonzero(ended):
-                seeds[b] = self._reset_scene(int(b), None)["seed"]
+                seeds[b] = self._reset_scene(int(b), None)
             infos.update(final_obs=final_obs, _final_obs=ended.copy(),
-                         final_info={"outcome": final_codes, "_outcome": ended.copy(),
+                         final_info={"outcome": np.where(ended, codes, None),
+                                     "_outcome": ended.copy(),
                                      "is_success": success, "_is_success": ended.copy()},
                          _final_info=ended.copy(), seed=seeds, _seed=ended.copy())
         return self._observation.copy(), rewards, terminated, truncated, infos
