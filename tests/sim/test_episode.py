@@ -159,3 +159,22 @@ def test_a_fixed_wing_plan_below_the_stall_speed_is_counted_and_clipped():
     assert summarize([slow, fast])["under_speed_cmd_pct"] == 50.0
     quad = run_episode(make("straight"), make_arena("quadrotor", "sparse", 1000), 1000)
     assert quad.under_speed_share is None and summarize([quad])["under_speed_pct"] is None
+
+
+def test_the_rigid_kernel_flies_what_the_step_by_step_loop_flies(monkeypatch):
+    """A whole trial through pilot.sim.flight equals the Python loop over Quadrotor.step,
+    array for array: both run the same step, yaw rule, SDF and judge."""
+    arena = make_arena("quadrotor", "dense", 3)
+    fast = run_episode(make("expert"), arena, 3)
+    setup = Episode.__init__
+
+    def step_by_step(self, *args, **kwargs):
+        setup(self, *args, **kwargs)
+        self._rigid = False
+
+    monkeypatch.setattr(Episode, "__init__", step_by_step)
+    slow = run_episode(make("expert"), arena, 3)
+    assert fast.outcome == slow.outcome and len(fast.t) == len(slow.t) > 100
+    for name in ("t", "position", "velocity", "acceleration", "acceleration_cmd", "yaw",
+                 "clearance"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)

@@ -1,6 +1,7 @@
 """The episode loop: the one place that steps time (docs/design.md §2, §4, §5).
 
-Physics runs at the vehicle's rate (quadrotor 200 Hz, fixed-wing 100 Hz); every
+Physics runs at the vehicle's rate (quadrotor 200 Hz, fixed-wing 100 Hz; the rigid
+quadrotor's whole interval in one numba call, :mod:`pilot.sim.flight`); every
 ``1 / planning_hz`` s the depth camera renders, the k-frame history advances and the planner
 is asked for a new plan. Between plans the vehicle tracks the latest plan, sampled at every
 physics step; the quadrotor's yaw follows the shared rule (aim at the planned position 1 s
@@ -30,9 +31,10 @@ from pilot.geometry.plan import DEFAULT_PLAN, PLAN_DOMAINS, PlanSpec
 from pilot.planners import planner_class
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 from pilot.sensors import DepthCamera
+from pilot.sim import flight
 from pilot.sim.log import EpisodeLog
 from pilot.validation import coerce_options
-from pilot.vehicles import Reference, Vehicle, make_vehicle, vehicle_options
+from pilot.vehicles import Quadrotor, Reference, Vehicle, make_vehicle, vehicle_options
 from pilot.world import Arena
 
 GOAL_TOLERANCE_M = {"quadrotor": 0.5, "fixedwing": 3.0}
@@ -148,6 +150,8 @@ class Episode:
         if altitude is not None and not self._lo[2] < altitude < self._hi[2]:
             raise ConfigError(f"the fixed-wing's altitude_m={altitude} lies outside the "
                               f"arena's height [{self._lo[2]:g}, {self._hi[2]:g}] m")
+        #: the rigid quadrotor flies each interval in :func:`pilot.sim.flight.fly_rigid`
+        self._rigid = isinstance(self.vehicle, Quadrotor) and self.vehicle.config.mode == "rigid"
         self.log: EpisodeLog | None = None
         #: wall time (s) spent rendering depth and stepping the vehicle since ``reset``
         self.render_s = self.physics_s = 0.0
@@ -206,21 +210,26 @@ class Episode:
             p_ref, p_ahead = (np.column_stack([p, np.full(len(p), z)]) for p in (p_ref, p_ahead))
             v_ref, a_ref = (np.column_stack([x, np.zeros(len(x))]) for x in (v_ref, a_ref))
         started = time.perf_counter()
-        for k in range(self.steps_per_plan):
-            state = self.vehicle.state
-            yaw = self._yaw_rule(state.position_w, p_ahead[k], dt)
-            state = self.vehicle.step(Reference(p_ref[k], v_ref[k], a_ref[k], p_ahead[k], yaw))
-            self._step += 1
-            clearance = self._clearance(state.position_w)
-            self.log.record(self.time_s, state, a_ref[k], clearance,
-                            float(np.linalg.norm(v_ref[k])))
-            self.outcome = self._judge(state.position_w, clearance)
-            if self.outcome:
-                self.log.finish(self.outcome)
-                self.physics_s += time.perf_counter() - started
-                return None
+        if self._rigid:
+            self.outcome = self._fly_rigid(p_ref, v_ref, a_ref, p_ahead)
+        else:
+            for k in range(self.steps_per_plan):
+                state = self.vehicle.state
+                yaw = self._yaw_rule(state.position_w, p_ahead[k], dt)
+                state = self.vehicle.step(Reference(p_ref[k], v_ref[k], a_ref[k], p_ahead[k],
+                                                    yaw))
+                self._step += 1
+                clearance = self._clearance(state.position_w)
+                self.log.record(self.time_s, state, a_ref[k], clearance,
+                                float(np.linalg.norm(v_ref[k])))
+                self.outcome = self._judge(state.position_w, clearance)
+                if self.outcome:
+                    break
         self.physics_s += time.perf_counter() - started
-        self._history.append(self._render(state))
+        if self.outcome:
+            self.log.finish(self.outcome)
+            return None
+        self._history.append(self._render(self.vehicle.state))
         return self.observation()
 
     def _world_trajectory(self, plan: Plan) -> PiecewiseBezier:
@@ -238,13 +247,32 @@ class Episode:
 
     def _yaw_rule(self, position_w: np.ndarray, ahead_w: np.ndarray, dt: float) -> float:
         """Aim at the planned position ``lookahead_s`` ahead, at most ``yaw_rate_max``."""
-        dx, dy = ahead_w[0] - position_w[0], ahead_w[1] - position_w[1]
-        if math.hypot(dx, dy) > 0.3:  # hold the heading when the plan is (nearly) stopped
-            error = math.remainder(math.atan2(dy, dx) - self._yaw_ref, 2 * math.pi)
-            limit = self.config.yaw_rate_max * dt
-            self._yaw_ref = math.remainder(self._yaw_ref + min(max(error, -limit), limit),
-                                           2 * math.pi)
+        self._yaw_ref = flight.yaw_rule(self._yaw_ref, ahead_w[0] - position_w[0],
+                                        ahead_w[1] - position_w[1],
+                                        self.config.yaw_rate_max * dt)
         return self._yaw_ref
+
+    def _fly_rigid(self, p_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray,
+                   p_ahead: np.ndarray) -> str | None:
+        """One interval of the rigid quadrotor in one kernel call (the Python loop's steps,
+        logged and judged alike); returns the outcome or None."""
+        log = self.log
+        room = len(log.t) - log.recorded  # the time limit ends the trial within it
+        if room <= 0:
+            raise RuntimeError("the episode log is full before the time limit")
+        p_ref, v_ref, a_ref, p_ahead = (x[:room] for x in (p_ref, v_ref, a_ref, p_ahead))
+        yaw = np.array([self._yaw_ref])
+        kinds, params, _, _ = self.arena.packed
+        steps, code = flight.fly_rigid(
+            *self.vehicle.rigid_arrays, yaw, self.vehicle.constants, p_ref, v_ref, a_ref,
+            p_ahead, self.config.yaw_rate_max * self.vehicle.dt, kinds, params, self._lo,
+            self._hi, self.arena.goal, self.goal_tolerance_m, self.vehicle.radius_m,
+            self.time_limit_s, self._step, log.t, log.position, log.velocity,
+            log.acceleration, log.acceleration_cmd, log.yaw, log.clearance, log.recorded)
+        self._yaw_ref = float(yaw[0])
+        self._step += steps
+        log.count_recorded(steps, np.linalg.norm(v_ref[:steps], axis=1))
+        return flight.OUTCOMES[code]
 
     def _clearance(self, position_w: np.ndarray) -> float:
         return float(self.arena.sdf(position_w)[0])

@@ -77,6 +77,18 @@ class EpisodeLog:
         self.yaw[i], self.clearance[i] = state.yaw, clearance
         self._n += 1
 
+    @property
+    def recorded(self) -> int:
+        """Physics samples recorded so far (the next free row of the arrays)."""
+        return self._n
+
+    def count_recorded(self, count: int, speed_cmd: np.ndarray) -> None:
+        """Count ``count`` samples that a kernel wrote at the next free rows, as ``record``
+        counts each (``speed_cmd``: float[count], the plan's speeds there, m/s)."""
+        if self.min_speed is not None:
+            self.under_speed_commands += int(np.count_nonzero(speed_cmd < self.min_speed))
+        self._n += count
+
     def record_plan(self, step: int, plan: Any) -> None:
         self._plans.append((step, plan.compute_s))
         self.fallbacks += int(bool(plan.info.get("fallback", False)))

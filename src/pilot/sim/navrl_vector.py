@@ -42,6 +42,7 @@ from numba import njit
 from pilot.baselines.navrl import observation as nav
 from pilot.errors import ConfigError
 from pilot.geometry.frames import rotation_z
+from pilot.sim.flight import yaw_rule
 from pilot.sim.navrl_env import (
     MAX_STEPS,
     SMOOTHNESS_WEIGHT_10HZ,
@@ -49,99 +50,17 @@ from pilot.sim.navrl_env import (
     TRAINING_EPISODE,
 )
 from pilot.vehicles.quadrotor import Quadrotor
+from pilot.vehicles.rigid import DT, rigid_step
 from pilot.world import make_arena
 from pilot.world.kernels import PARAM_WIDTH, bounding_spheres, hit_first, sdf_first
 
 #: outcome codes of the kernels, indexing :data:`OUTCOMES`
 NONE, COLLISION, OUT_OF_BOUNDS, SUCCESS, TIMEOUT, RAY_COLLISION = range(6)
 OUTCOMES = (None, "collision", "out_of_bounds", "success", "timeout", "ray_collision")
-TWO_PI = 2.0 * math.pi
-#: the yaw rule holds the heading when the aim point is this close in xy (m), as the
-#: episode loop's ``_yaw_rule``
-YAW_HOLD_M = 0.3
-# indices into the packed vehicle constants (``_vehicle_constants``)
-MASS, GRAVITY, KX, KV, MAX_THRUST, MAX_RATE, DT, YAW_STEP, LOOKAHEAD, RADIUS = range(10)
-K_ROT, K_RATE, INERTIA = 10, 13, 16  # three each
-
-
-def _vehicle_constants(vehicle: Quadrotor, yaw_rate_max: float, lookahead_s: float
-                       ) -> np.ndarray:
-    """float64[19] the tracker's gains and limits, packed for the kernel."""
-    c = vehicle.config
-    return np.array([c.mass_kg, c.gravity, vehicle._kx, vehicle._kv, vehicle._max_thrust,
-                     c.max_body_rate, vehicle.dt, yaw_rate_max * vehicle.dt, lookahead_s,
-                     vehicle.radius_m, *vehicle._k_rot, *vehicle._k_rate, *vehicle._inertia])
-
-
-@njit(cache=True, inline="always")
-def _remainder(x, y):
-    """IEEE remainder of x by y (``math.remainder``, which numba lacks), to rounding."""
-    return x - y * round(x / y)
-
-
-@njit(cache=True, inline="always")
-def _rigid_step(p, v, acc, rot, rate, rx, ry, rz, vx, vy, vz, yaw, q):
-    """One physics step of ``Quadrotor.step`` (rigid mode, zero reference acceleration) on
-    one scene's state rows, in place."""
-    m, g, dt = q[MASS], q[GRAVITY], q[DT]
-    f0 = m * 0.0 - q[KX] * (p[0] - rx) - q[KV] * (v[0] - vx)
-    f1 = m * 0.0 - q[KX] * (p[1] - ry) - q[KV] * (v[1] - vy)
-    f2 = m * g - q[KX] * (p[2] - rz) - q[KV] * (v[2] - vz)
-    if f2 < 1e-3 * m * g:
-        f2 = 1e-3 * m * g
-    n = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)  # desired_attitude
-    b30, b31, b32 = f0 / n, f1 / n, f2 / n
-    c0, c1 = math.cos(yaw), math.sin(yaw)
-    b20, b21, b22 = b31 * 0.0 - b32 * c1, b32 * c0 - b30 * 0.0, b30 * c1 - b31 * c0
-    n2 = math.sqrt(b20 * b20 + b21 * b21 + b22 * b22)
-    b20, b21, b22 = b20 / n2, b21 / n2, b22 / n2
-    rd = np.empty((3, 3))
-    rd[0, 0], rd[1, 0], rd[2, 0] = b21 * b32 - b22 * b31, b22 * b30 - b20 * b32, \
-        b20 * b31 - b21 * b30
-    rd[0, 1], rd[1, 1], rd[2, 1] = b20, b21, b22
-    rd[0, 2], rd[1, 2], rd[2, 2] = b30, b31, b32
-    thrust = min(max(f0 * rot[0, 2] + f1 * rot[1, 2] + f2 * rot[2, 2], 0.0), q[MAX_THRUST])
-    # e_R = ½ vee(R_dᵀR − RᵀR_d), vee(M) = (M₂₁, M₀₂, M₁₀)
-    e0 = 0.5 * (_at_b(rd, rot, 2, 1) - _at_b(rot, rd, 2, 1))
-    e1 = 0.5 * (_at_b(rd, rot, 0, 2) - _at_b(rot, rd, 0, 2))
-    e2 = 0.5 * (_at_b(rd, rot, 1, 0) - _at_b(rot, rd, 1, 0))
-    for i, e in ((0, e0), (1, e1), (2, e2)):
-        rate_dot = (-q[K_ROT + i] * e - q[K_RATE + i] * rate[i]) / q[INERTIA + i]
-        rate[i] = min(max(rate[i] + rate_dot * dt, -q[MAX_RATE]), q[MAX_RATE])
-    w0, w1, w2 = rate[0] * dt, rate[1] * dt, rate[2] * dt
-    k = np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])  # so3_exp(rate·dt)
-    angle = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-    ex = np.eye(3) + k
-    if angle >= 1e-12:
-        ex = np.eye(3) + math.sin(angle) / angle * k + _matmul((1 - math.cos(angle))
-                                                               / angle ** 2 * k, k)
-    rot[:, :] = _matmul(rot, ex)
-    for i in range(3):
-        acc[i] = thrust / m * rot[i, 2] - (g if i == 2 else 0.0)
-        v[i] = v[i] + acc[i] * dt
-        p[i] = p[i] + v[i] * dt
-
-
-@njit(cache=True, inline="always")
-def _at_b(a, b, r, c):
-    """(aᵀ b)[r, c] of 3 × 3 matrices."""
-    return a[0, r] * b[0, c] + a[1, r] * b[1, c] + a[2, r] * b[2, c]
-
-
-@njit(cache=True, inline="always")
-def _matmul(a, b):
-    """a b of 3 × 3 matrices (numba's ``@`` needs SciPy's BLAS)."""
-    out = np.empty((3, 3))
-    for r in range(3):
-        for c in range(3):
-            out[r, c] = a[r, 0] * b[0, c] + a[r, 1] * b[1, c] + a[r, 2] * b[2, c]
-    return out
-
-
 @njit(cache=True)
 def fly_decision(p, v, acc, rot, rate, yaw_ref, physics_steps, actions, rot_wg, kinds,
-                 params, counts, lo, hi, goal, tolerance, time_limit, q, steps_per_plan,
-                 action_limit, max_speed, outcome):
+                 params, counts, lo, hi, goal, tolerance, time_limit, q, yaw_step, lookahead,
+                 radius, steps_per_plan, action_limit, max_speed, outcome):
     """One 0.1 s decision for every scene b, in place: the action becomes the velocity
     command (``navrl.observation.velocity_command``), held over ``steps_per_plan`` physics
     steps as the episode loop flies a constant-velocity plan, each step judged in its order;
@@ -162,17 +81,14 @@ def fly_decision(p, v, acc, rot, rate, yaw_ref, physics_steps, actions, rot_wg, 
         p0x, p0y, p0z = p[b, 0], p[b, 1], p[b, 2]
         for k in range(steps_per_plan):
             tau = k * q[DT]
-            ahead = tau + q[LOOKAHEAD]
-            dx, dy = p0x + cx * ahead - p[b, 0], p0y + cy * ahead - p[b, 1]
-            if math.hypot(dx, dy) > YAW_HOLD_M:
-                error = _remainder(math.atan2(dy, dx) - yaw_ref[b], TWO_PI)
-                yaw_ref[b] = _remainder(yaw_ref[b] + min(max(error, -q[YAW_STEP]),
-                                                         q[YAW_STEP]), TWO_PI)
-            _rigid_step(p[b], v[b], acc[b], rot[b], rate[b], p0x + cx * tau, p0y + cy * tau,
-                        p0z + cz * tau, cx, cy, cz, yaw_ref[b], q)
+            ahead = tau + lookahead
+            yaw_ref[b] = yaw_rule(yaw_ref[b], p0x + cx * ahead - p[b, 0],
+                                  p0y + cy * ahead - p[b, 1], yaw_step)
+            rigid_step(p[b], v[b], acc[b], rot[b], rate[b], p0x + cx * tau, p0y + cy * tau,
+                       p0z + cz * tau, cx, cy, cz, 0.0, 0.0, 0.0, yaw_ref[b], q)
             physics_steps[b] += 1
             clearance = sdf_first(kinds[b], params[b], counts[b], p[b, 0], p[b, 1], p[b, 2])
-            if clearance < q[RADIUS]:
+            if clearance < radius:
                 outcome[b] = COLLISION
             elif (p[b, 0] < lo[b, 0] or p[b, 1] < lo[b, 1] or p[b, 2] < lo[b, 2]
                   or p[b, 0] > hi[b, 0] or p[b, 1] > hi[b, 1] or p[b, 2] > hi[b, 2]):
@@ -252,7 +168,8 @@ class NavRLVectorEnv(VectorEnv):
         self.steps_per_plan = self.vehicle.rate_hz // config.planning_hz
         self.tolerance_m = float(config.goal_tolerance_m)
         self.time_limit_factor = config.time_limit_factor
-        self._q = _vehicle_constants(self.vehicle, config.yaw_rate_max, config.lookahead_s)
+        self._yaw_step = config.yaw_rate_max * self.vehicle.dt
+        self._lookahead_s = config.lookahead_s
         self._dirs_g = nav.ray_directions_g()
         b = num_envs
         self.position_w, self.velocity_w, self.acceleration_w = (np.zeros((b, 3)) for _ in
@@ -364,7 +281,8 @@ class NavRLVectorEnv(VectorEnv):
         fly_decision(self.position_w, self.velocity_w, self.acceleration_w, self.rotation_wb,
                      self.body_rate, self.yaw_ref, self.physics_steps, a, self.rotation_wg,
                      self._kinds, self._params, self._counts, self.lo_w, self.hi_w,
-                     self.goal_w, self.tolerance_m, self.time_limit_s, self._q,
+                     self.goal_w, self.tolerance_m, self.time_limit_s, self.vehicle.constants,
+                     self._yaw_step, self._lookahead_s, self.vehicle.radius_m,
                      self.steps_per_plan, self.action_limit, self.vehicle.max_speed,
                      self._outcome)
         self._observe(np.arange(self.num_envs))

@@ -9,7 +9,9 @@ The controller (Lee et al., CDC 2010) tracks (p, v, a, ψ) from the plan:
     R_d from b3 = F/|F| and the heading ψ_d,  M = −K_R e_R − K_Ω Ω + Ω × J Ω
 
 with k_x = m ω_p², k_v = 2 ζ m ω_p and per-axis K_R = J ω_a², K_Ω = 2 ζ J ω_a. Integration:
-semi-implicit Euler, attitude by the exponential map (stays on SO(3)).
+semi-implicit Euler, attitude by the exponential map (stays on SO(3)). The rigid step runs in
+numba (:mod:`pilot.vehicles.rigid`), the same kernel the episode loop flies whole planning
+intervals with.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.geometry.frames import rotation_z
 from pilot.validation import check_choice
+from pilot.vehicles import rigid
 from pilot.vehicles.base import Reference, Vehicle, VehicleState
 
 E3 = np.array([0.0, 0.0, 1.0])
@@ -107,20 +110,6 @@ def desired_attitude(force_w: np.ndarray, yaw: float) -> np.ndarray:
     return np.column_stack([cross(b2, b3), b2, b3])
 
 
-def so3_exp(omega: np.ndarray) -> np.ndarray:
-    """exp of the skew matrix of a rotation vector (rad): float[3, 3] (Rodrigues)."""
-    angle = math.sqrt(omega @ omega)
-    k = np.array([[0.0, -omega[2], omega[1]], [omega[2], 0.0, -omega[0]],
-                  [-omega[1], omega[0], 0.0]])
-    if angle < 1e-12:
-        return np.eye(3) + k
-    return np.eye(3) + math.sin(angle) / angle * k + (1 - math.cos(angle)) / angle**2 * k @ k
-
-
-def vee(m: np.ndarray) -> np.ndarray:
-    return np.array([m[2, 1], m[0, 2], m[1, 0]])
-
-
 class Quadrotor(Vehicle):
     plan_dim = 3
 
@@ -133,6 +122,10 @@ class Quadrotor(Vehicle):
         self._kx, self._kv = c.mass_kg * wp**2, 2 * z * c.mass_kg * wp
         self._k_rot, self._k_rate = self._inertia * wa**2, 2 * z * self._inertia * wa
         self._max_thrust = c.thrust_to_weight * c.mass_kg * c.gravity
+        #: float64[16] the gains and limits packed for :mod:`pilot.vehicles.rigid`
+        self.constants = rigid.constants(c.mass_kg, c.gravity, self._kx, self._kv,
+                                         self._max_thrust, c.max_body_rate, self.dt,
+                                         self._k_rot, self._k_rate, self._inertia)
         self.reset(np.zeros(3), 0.0)
 
     def reset(self, position_w: np.ndarray, yaw: float, speed: float = 0.0) -> VehicleState:
@@ -144,6 +137,13 @@ class Quadrotor(Vehicle):
         return self.state
 
     @property
+    def rigid_arrays(self) -> tuple[np.ndarray, ...]:
+        """The state arrays the rigid kernels update in place: position, velocity,
+        acceleration (float64[3], world), rotation_wb float64[3, 3], body rate float64[3]
+        (valid until the next ``reset``)."""
+        return self._p, self._v, self._a, self._rot, self._rate
+
+    @property
     def state(self) -> VehicleState:
         yaw = math.atan2(self._rot[1, 0], self._rot[0, 0])
         return VehicleState(self._p.copy(), self._v.copy(), self._a.copy(), self._rot.copy(),
@@ -151,27 +151,24 @@ class Quadrotor(Vehicle):
 
     def step(self, reference: Reference) -> VehicleState:
         c, dt = self.config, self.dt
-        g = c.gravity * E3
+        if c.mode == "rigid":
+            rigid.step(self._p, self._v, self._a, self._rot, self._rate,
+                       np.asarray(reference.position_w, float),
+                       np.asarray(reference.velocity_w, float),
+                       np.asarray(reference.acceleration_w, float), float(reference.yaw),
+                       self.constants)
+            return self.state
+        g = c.gravity * E3  # the point mass
         e_x, e_v = self._p - reference.position_w, self._v - reference.velocity_w
         force = c.mass_kg * (reference.acceleration_w + g) - self._kx * e_x - self._kv * e_v
         if force[2] < 1e-3 * c.mass_kg * c.gravity:  # never command thrust downward
             force[2] = 1e-3 * c.mass_kg * c.gravity
-        r_d = desired_attitude(force, reference.yaw)
-        if c.mode == "point_mass":
-            a_cmd = force / c.mass_kg - g
-            thrust_acc = np.linalg.norm(a_cmd + g)
-            if thrust_acc > self._max_thrust / c.mass_kg:
-                a_cmd = (a_cmd + g) * (self._max_thrust / c.mass_kg / thrust_acc) - g
-            self._a = self._a + (a_cmd - self._a) * (dt / c.point_mass_lag_s)
-            self._rot = desired_attitude(self._a + g, reference.yaw)
-        else:
-            thrust = float(np.clip(force @ self._rot[:, 2], 0.0, self._max_thrust))
-            e_r = 0.5 * vee(r_d.T @ self._rot - self._rot.T @ r_d)
-            # J Ω̇ = M − Ω × JΩ with M = −K_R e_R − K_Ω Ω + Ω × JΩ: the gyroscopic terms cancel
-            rate_dot = (-self._k_rot * e_r - self._k_rate * self._rate) / self._inertia
-            self._rate = np.clip(self._rate + rate_dot * dt, -c.max_body_rate, c.max_body_rate)
-            self._rot = self._rot @ so3_exp(self._rate * dt)
-            self._a = thrust / c.mass_kg * self._rot[:, 2] - g
+        a_cmd = force / c.mass_kg - g
+        thrust_acc = np.linalg.norm(a_cmd + g)
+        if thrust_acc > self._max_thrust / c.mass_kg:
+            a_cmd = (a_cmd + g) * (self._max_thrust / c.mass_kg / thrust_acc) - g
+        self._a = self._a + (a_cmd - self._a) * (dt / c.point_mass_lag_s)
+        self._rot = desired_attitude(self._a + g, reference.yaw)
         self._v = self._v + self._a * dt
         self._p = self._p + self._v * dt
         return self.state
