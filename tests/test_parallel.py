@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pilot.parallel import EXECUTORS, map_unordered, shared_pool
+from pilot.parallel import EXECUTORS, map_unordered
 
 
 # --- jobs (module level: the spawn pool pickles them by reference) ---------------------
@@ -103,21 +103,6 @@ def test_a_pool_runs_in_other_processes_with_one_thread_each():
     parent_omp = os.environ.get("OMP_NUM_THREADS")  # inherited if set, else set to 1
     assert all(r[2] == (parent_omp or "1") for r in results)
     assert all(r[3] == 1 for r in results)  # numba: one thread per worker process
-
-
-def test_a_shared_pool_serves_every_call_inside_and_survives_none_of_a_failure():
-    jobs = [(i,) for i in range(6)]
-    with shared_pool(2):
-        first = {r[1] for r in map_unordered(whereabouts, jobs, workers=2)}
-        again = {r[1] for r in map_unordered(whereabouts, jobs, workers=2)}
-        assert again <= first and os.getpid() not in first  # the same two processes
-        assert serial(draw, JOBS) == sorted(map_unordered(draw, JOBS, workers=2))
-        with pytest.raises(ValueError, match="job 3 is bad"):
-            list(map_unordered(fails_on, [(i, 3) for i in range(6)], workers=2))
-        after = {r[1] for r in map_unordered(whereabouts, jobs, workers=2)}
-        assert not after & first  # the failed call stopped the shared workers: new ones
-    outside = {r[1] for r in map_unordered(whereabouts, jobs, workers=2)}
-    assert not outside & (first | after)
 
 
 def either(path: str, result: str) -> str:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import socket
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from contextlib import contextmanager
 from multiprocessing import get_context
 from typing import Any
 
@@ -96,34 +95,9 @@ def _init_worker() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # read by torch when a planner imports it
 
 
-#: the pool ``shared_pool`` keeps open for the ``map_unordered`` calls inside it, and its
-#: number of workers
-_SHARED: tuple[ProcessPoolExecutor, int] | None = None
-
-
 def _new_pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(workers, mp_context=get_context("spawn"),
                                initializer=_init_worker)
-
-
-@contextmanager
-def shared_pool(workers: int, executor: str = "process") -> Iterator[None]:
-    """Inside, the ``map_unordered`` calls with this many workers on the process executor
-    share one pool, started once (``pilot paper``'s cells: a spawn pool's start, imports and
-    JIT loading cost seconds a cell). A trial's result does not depend on what its worker
-    flew before, as within one call. An interrupted or failed call stops the pool's
-    workers; the calls after it start pools of their own. Otherwise a no-op."""
-    global _SHARED
-    if executor != "process" or workers <= 1 or _SHARED is not None:
-        yield
-        return
-    pool = _new_pool(workers)
-    _SHARED = pool, workers
-    try:
-        yield
-    finally:
-        _SHARED = None
-        pool.shutdown(cancel_futures=True)
 
 
 def _terminate_workers(pool: ProcessPoolExecutor) -> None:
@@ -140,13 +114,12 @@ def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 
     """Yield ``fn(*job)`` for every job, in the order they finish.
 
     ``executor="process"`` with ``workers == 1`` runs in this process; with more, a spawn
-    pool of ``workers`` processes (inside :func:`shared_pool`, its pool). ``"ray"`` submits
+    pool of ``workers`` processes, submitted every job in order. ``"ray"`` submits
     every job to Ray (a local instance, or the cluster at ``ray_address``), which schedules
     them on its own cores. Close the iterator (``contextlib.closing``) to cancel what has
     not started; a pool's running jobs are then stopped too (its workers terminated), as on
     an interrupt or an error.
     """
-    global _SHARED
     check_choice(executor, EXECUTORS, "executor")
     if executor == "ray":
         import ray
@@ -168,8 +141,7 @@ def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 
         for job in jobs:
             yield fn(*job)
         return
-    shared = _SHARED is not None and _SHARED[1] == workers
-    pool = _SHARED[0] if shared else _new_pool(workers)
+    pool = _new_pool(workers)
     try:
         pending = {pool.submit(fn, *job) for job in jobs}
         while pending:
@@ -179,9 +151,6 @@ def map_unordered(fn: Callable[..., Any], jobs: Sequence[tuple], workers: int = 
     except BaseException:  # an interrupt, an error, or the caller closing early
         # the pool marks what has not run as failed (cancelling first would race that)
         _terminate_workers(pool)  # running jobs are not waited for
-        if shared:
-            _SHARED = None
         raise
     finally:
-        if not shared:
-            pool.shutdown()
+        pool.shutdown()

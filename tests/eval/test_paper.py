@@ -9,7 +9,7 @@ import pytest
 from pilot.cli import main
 from pilot.errors import ConfigError
 from pilot.eval import paper_report
-from pilot.eval.paper import PARTS, ROWS, PaperConfig, cell_dir, run
+from pilot.eval.paper import PARTS, ROWS, PaperConfig, cell_cost, cell_dir, run
 from pilot.eval.paper_report import CLAIMS, Claim, load_run, paper_vs_interval, render, verdict
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,11 +37,13 @@ def test_every_part_names_known_rows_and_the_paper_has_each_rows_numbers():
             set(PARTS[claim.part].cells), claim.text
 
 
-def test_the_cells_are_each_needed_once_and_the_slow_rows_come_last():
+def test_the_cells_are_each_needed_once_and_the_costliest_come_first():
     cells = PaperConfig(out="x").cells()
     assert len(cells) == len(set(cells)) == 6 * 6 + 2 * 3 + 3 + 3 * 3
-    slow = [i for i, c in enumerate(cells) if ROWS[c[0]].slow]
-    assert slow == list(range(len(cells) - len(slow), len(cells)))
+    costs = [cell_cost(ROWS[c[0]], c) for c in cells]
+    assert costs == sorted(costs, reverse=True)
+    assert cells[0] == ("ego", "quadrotor", "narrow_gap") and cells[1][0] == "mpc-all"
+    assert cells[-1][0].startswith("pilot")
     assert PaperConfig(out="x", only=("traj_vx_vy",)).cells() == [
         ("pilot-paper", "quadrotor", "dense"), ("pilot-a", "quadrotor", "dense")]
 
@@ -63,9 +65,9 @@ def test_a_toy_run_writes_the_parts_it_was_asked_for(toy):
 
 
 @pytest.mark.slow
-def test_two_workers_in_one_shared_pool_fly_the_same_cells(toy, tmp_path):
-    """The cells share one pool of two workers (``shared_pool``); each cell's trials equal
-    the one-worker run's, timing aside."""
+def test_two_workers_in_one_queue_fly_the_same_cells(toy, tmp_path):
+    """The cells' trials share one queue of two workers; each cell's trials equal the
+    one-worker run's, timing aside."""
     run(PaperConfig(out=str(tmp_path / "two"), **{**TOY, "workers": 2}))
     for cell in (("pilot-paper", "quadrotor", "dense"), ("pilot-a", "quadrotor", "dense")):
         lines = [[{k: v for k, v in json.loads(line).items() if k != "mean_compute_ms"}

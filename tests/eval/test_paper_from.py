@@ -92,7 +92,7 @@ def test_a_cell_of_no_arena_or_a_wall_time_of_no_row_is_refused(run, capsys):
     _refused(["paper", "--from", str(run)], capsys, "no quadrotor arena 'forest'")
     (run / "cells" / "mpc" / "quadrotor_forest").rename(run / CELL)
     _edit(run / "cells.json", **{"nope/quadrotor_dense": {
-        "wall_s": 1.0, "started_utc": "x", "load_average_at_start": [0.0]}})
+        "trial_s": 1.0, "finished_utc": "x", "load_average_at_finish": [0.0]}})
     _refused(["paper", "--from", str(run)], capsys, "rows ['nope'] are not the run's")
 
 
@@ -104,8 +104,8 @@ def test_a_renamed_cell_folder_or_row_is_one_line(run, capsys):
 
 
 def test_a_malformed_record_or_wall_file_is_one_line(run, capsys):
-    _edit(run / "cells.json", **{"mpc/quadrotor_dense": {"wall_s": -1}})
-    _refused(["paper", "--from", str(run)], capsys, "cells.json", "wall_s")
+    _edit(run / "cells.json", **{"mpc/quadrotor_dense": {"trial_s": -1}})
+    _refused(["paper", "--from", str(run)], capsys, "cells.json", "trial_s")
     shutil.copy(COMMITTED / "cells.json", run / "cells.json")
     _edit(run / "paper.json", trials=True)
     _refused(["paper", "--from", str(run)], capsys, "paper.json", "'trials'")

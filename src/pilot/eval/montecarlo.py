@@ -277,7 +277,7 @@ def _prepare_out(config: EvaluateConfig, arena_sha256: str | None = None
     return out, done
 
 
-def _record(out: Path, log: EpisodeLog) -> None:
+def record_trial(out: Path, log: EpisodeLog) -> None:
     """Persist one finished trial: the arrays first, then its line."""
     log.save_npz(out / "trials" / f"{log.seed}.npz")
     with open(out / "trials.jsonl", "a") as f:
@@ -295,14 +295,26 @@ def _execute(config: EvaluateConfig, seeds: list[int], saved: Arena | None, out:
     with closing(results), tqdm(total=len(seeds), desc=f"{config.planner} @ {config.arena}",
                                 unit="trial", disable=not config.progress) as bar:
         for log in results:
-            _record(out, log)
+            record_trial(out, log)
             bar.update()
 
 
-def evaluate(config: EvaluateConfig) -> EvaluationResult:
-    """Run (or complete, with ``resume``) a Monte Carlo evaluation and write its outputs."""
-    from pilot.eval.report import plot_profiles, plot_trajectories, write_table
+@dataclass(frozen=True)
+class Prepared:
+    """An evaluation checked and its directory ready: ``seeds`` all its trials', ``missing``
+    those still to fly (``record_trial`` each, then :func:`conclude`)."""
 
+    config: EvaluateConfig
+    out: Path
+    saved: Arena | None
+    seeds: list[int]
+    missing: list[int]
+
+
+def prepare(config: EvaluateConfig) -> Prepared:
+    """Check everything (the planner, its options and checkpoint, the arena, the vehicle,
+    the episode settings: a first trial's start) before a file is touched, then create or
+    check the output directory."""
     out = Path(config.out)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"{out}: the output directory is a file")
@@ -318,15 +330,20 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
     if saved is not None and saved.platform != config.platform:
         raise ConfigError(f"{config.arena}: a {saved.platform} arena, not {config.platform} "
                           f"(pass --platform {saved.platform})")
-    # everything is checked before a file is touched: the planner, its options and its
-    # checkpoint, the arena, the vehicle and the episode settings (a first trial's start)
     start = Episode(config.arena_for(config.seed, saved), config.seed, config.platform,
                     config.episode)
     planner_for(config).reset(start.context())
     out, done = _prepare_out(config, arena_sha256)
     seeds = [config.seed + i for i in range(config.trials)]
-    _execute(config, [s for s in seeds if s not in done], saved, out)
+    return Prepared(config, out, saved, seeds, [s for s in seeds if s not in done])
 
+
+def conclude(prepared: Prepared) -> EvaluationResult:
+    """Once every trial is recorded: the trial lines in seed order, the summary, the table
+    and (``figures``) the figures."""
+    from pilot.eval.report import plot_profiles, plot_trajectories, write_table
+
+    config, out, seeds = prepared.config, prepared.out, prepared.seeds
     logs = [EpisodeLog.load_npz(out / "trials" / f"{s}.npz") for s in seeds]
     lines = "".join(json.dumps(log.summary()) + "\n" for log in logs)
     tmp = out / "trials.jsonl.tmp"
@@ -338,8 +355,16 @@ def evaluate(config: EvaluateConfig) -> EvaluationResult:
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     write_table([summary], out / "table.md")
     if config.figures:
-        plot_trajectories(config.arena_for(seeds[0], saved), logs, out / "trajectories.png")
+        plot_trajectories(config.arena_for(seeds[0], prepared.saved), logs,
+                          out / "trajectories.png")
         vehicle = make_vehicle(config.platform, **config.episode.vehicle)
         plot_profiles(next((log for log in logs if log.success), logs[0]), vehicle,
                       out / "profiles.png")
     return EvaluationResult(summary, logs, out)
+
+
+def evaluate(config: EvaluateConfig) -> EvaluationResult:
+    """Run (or complete, with ``resume``) a Monte Carlo evaluation and write its outputs."""
+    prepared = prepare(config)
+    _execute(config, prepared.missing, prepared.saved, prepared.out)
+    return conclude(prepared)

@@ -13,7 +13,8 @@ Output directory (``out``)::
                                 profiles at the planning rate, each success's THS and TCS
         trials/                 the per-step arrays (not kept in results/paper); a cell
                                 draws no figures of its own (``figures=False``)
-    cells.json                  each cell's wall time, start time and load average
+    cells.json                  each cell's trial time (its trials' seconds in the workers,
+                                summed), when it finished and the load average then
     tables/<table>.md, .csv     Tables I–VI, ours beside the paper's
     figures/<label>.png         the paper's figures from our runs
     report.md                   all of it, with the claims checked cell by cell
@@ -23,10 +24,13 @@ figures and report from the kept files only (``paper.json``, ``cells.json``, eac
 ``summary.json`` and ``figure.json``), so a committed run redraws without flying, to the
 same table bytes.
 
-Cell order: every part's cells, the slow rows (``mpc-all``, the paper's expert with every
-obstacle point, ~20× our default's step) last, so a partial run has the cheap tables first.
-A cell that holds a ``summary.json`` of the run's trials and seed is done and never re-flown
-on ``--resume``; an interrupted cell resumes inside ``pilot evaluate``.
+Scheduling: the trials of every cell to fly go to one queue of the worker pool, the
+costliest cells' first (:func:`cell_cost`: ``mpc-all``, the paper's expert with every
+obstacle point, ~8× our default's step, and the EGO-style planner in the Narrow Gap lead), so
+that no worker waits at a cell's end and the run ends on short trials. A cell is concluded
+(``summary.json``, ``figure.json``) as its last trial is recorded. A cell that holds a
+``summary.json`` of the run's trials and seed is done and never re-flown on ``--resume``; an
+interrupted cell keeps its recorded trials and flies only the rest.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ import platform as _platform
 import shutil
 import subprocess
 import time
+from contextlib import closing
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -47,8 +52,17 @@ import numpy as np
 from pilot.domain import MAX_SEED, bounded, check_domains
 from pilot.errors import ConfigError
 from pilot.eval.metrics import control_changes, heading_ratios
-from pilot.eval.montecarlo import MAX_TRIALS, MAX_WORKERS, EvaluateConfig, evaluate
-from pilot.parallel import shared_pool
+from pilot.eval.montecarlo import (
+    MAX_TRIALS,
+    MAX_WORKERS,
+    EvaluateConfig,
+    Prepared,
+    conclude,
+    prepare,
+    record_trial,
+    run_trial,
+)
+from pilot.parallel import map_unordered
 from pilot.sim.log import EpisodeLog
 from pilot.validation import check_counts
 
@@ -66,20 +80,21 @@ class Row:
     planners: dict[str, str]  # platform → registered planner name
     options: dict[str, Any] = field(default_factory=dict)
     paper: str | None = None
-    slow: bool = False
+    cost_s: float = 0.5  # a typical trial's seconds on one core here: the run's order
 
 
 ROWS: dict[str, Row] = {
     "mpc-all": Row("MPC, all points (paper)", {"quadrotor": "expert"},
-                   {"obstacle_points": "all"}, "MPC", slow=True),
+                   {"obstacle_points": "all"}, "MPC", cost_s=3.0),
     "mpc": Row("MPC, nearest (ours)", {"quadrotor": "expert", "fixedwing": "expert"},
-               paper="MPC"),
+               paper="MPC", cost_s=0.8),
     "pilot-paper": Row("PILOT", {"quadrotor": "pilot-paper", "fixedwing": "pilot"},
                        paper="PILOT"),
     "pilot-s": Row("PILOT-S", {"quadrotor": "pilot-s", "fixedwing": "pilot-s"},
                    paper="PILOT-S"),
-    "ego": Row("EGO-style (ours, Python)", {"quadrotor": "ego"}, paper="EGO-Planner"),
-    "navrl": Row("NavRL-style (ours)", {"quadrotor": "navrl"}, paper="NavRL"),
+    "ego": Row("EGO-style (ours, Python)", {"quadrotor": "ego"}, paper="EGO-Planner",
+               cost_s=0.7),
+    "navrl": Row("NavRL-style (ours)", {"quadrotor": "navrl"}, paper="NavRL", cost_s=1.2),
     "pilot-h5": Row("PILOT-H5", {"quadrotor": "pilot-h5"}, paper="PILOT-H5"),
     "pilot-h15": Row("PILOT-H15", {"quadrotor": "pilot-h15"}, paper="PILOT-H15"),
     "pilot-a": Row("PILOT-A", {"quadrotor": "pilot-a"}, paper="PILOT-A"),
@@ -128,6 +143,11 @@ PARTS: dict[str, Part] = {
                        _grid(("pilot-paper", "pilot-a"), "quadrotor", ("dense",)), "figure"),
 }
 RUN_FILES = ("paper.json", "cells.json", "cells", "tables", "figures", "report.md")
+#: how much longer a trial of an arena takes than the row's ``cost_s`` (the run's order):
+#: in the Narrow Gap the planners wait, turn back and search (the EGO-style planner's
+#: failing A* searches most of all)
+ARENA_COST = {"narrow_gap": 2.0}
+ROW_ARENA_COST = {("ego", "narrow_gap"): 10.0}
 
 
 @dataclass(frozen=True)
@@ -182,12 +202,19 @@ class PaperConfig:
         return chosen
 
     def cells(self) -> list[tuple[str, str, str]]:
-        """Every cell the parts need, once, the slow rows last."""
+        """Every cell the parts need, once, the costliest first (:func:`cell_cost`)."""
         rows = self.rows()
         seen: dict[tuple[str, str, str], None] = {}
         for part in self.parts().values():
             seen.update(dict.fromkeys(part.cells))
-        return sorted(seen, key=lambda c: rows[c[0]].slow)  # stable: part order kept
+        return sorted(seen, key=lambda c: -cell_cost(rows[c[0]], c))  # stable: part order
+
+
+def cell_cost(row: Row, cell: tuple[str, str, str]) -> float:
+    """A trial's expected seconds in ``cell`` (row, platform, arena): only the run's order
+    (the longest first, so the last trials to finish are short) depends on it."""
+    name, _, arena = cell
+    return row.cost_s * ROW_ARENA_COST.get((name, arena), ARENA_COST.get(arena, 1.0))
 
 
 def cell_dir(out: str | Path, cell: tuple[str, str, str]) -> Path:
@@ -357,6 +384,7 @@ def _prepare(config: PaperConfig) -> dict[str, Any]:
                 raise ConfigError(f"{out} was run with {key} {previous.get(key)}, not "
                                   f"{value}; use another --out or --overwrite")
         added = sorted(set(previous.get("planners", [])) | set(config.planners))
+        record["runs"] = previous.get("runs", [])
     else:
         added = list(config.planners)
     out.mkdir(parents=True, exist_ok=True)
@@ -368,37 +396,66 @@ def _prepare(config: PaperConfig) -> dict[str, Any]:
     return record
 
 
+def _fly(key: str, config: EvaluateConfig, seed: int) -> tuple[str, EpisodeLog, float]:
+    """One trial of the cell ``key`` (in a worker): the key, its log, its seconds."""
+    started = time.perf_counter()
+    log = run_trial(config, seed, None)
+    return key, log, time.perf_counter() - started
+
+
 def run(config: PaperConfig) -> Path:
     """Fly every missing cell of the parts asked for; returns ``out``, which
     :func:`pilot.eval.paper_report.render` then draws (``pilot paper`` does both). Each
-    cell is ``pilot.eval.montecarlo.evaluate`` (same seeds, same files); its wall time is
-    recorded in ``cells.json`` as it finishes."""
+    cell is a ``pilot.eval.montecarlo`` evaluation (same seeds, same files) whose trials
+    share the run's one queue; each cell's trial time is recorded in ``cells.json`` and the
+    run's wall time in ``paper.json``'s ``runs`` as they finish."""
     from tqdm import tqdm
 
     out = Path(config.out)
-    _prepare(config)
+    started, started_utc = time.perf_counter(), _utc(time.time())
+    record = _prepare(config)
     rows = config.rows()
     walls_path = out / "cells.json"
-    walls = _read_json(walls_path, "cell wall times") if walls_path.exists() else {}
-    cells = config.cells()
-    with tqdm(total=len(cells), desc="pilot paper", unit="cell",
-              disable=not config.progress) as bar, shared_pool(config.workers, config.executor):
-        for cell in cells:
-            row, platform, arena = cell
-            directory = cell_dir(out, cell)
-            if not _cell_done(directory, config.trials, config.seed):
-                started, load = time.time(), os.getloadavg()
-                result = evaluate(EvaluateConfig(
-                    planner=rows[row].planners[platform], platform=platform, arena=arena,
-                    trials=config.trials, seed=config.seed, workers=config.workers,
-                    out=str(directory), planner_options=dict(rows[row].options),
-                    executor=config.executor, ray_address=config.ray_address,
-                    resume=directory.exists(), progress=config.progress, figures=False))
-                _write_json(directory / "figure.json", figure_data(result.logs))
-                walls[f"{row}/{platform}_{arena}"] = {
-                    "wall_s": round(time.time() - started, 1),
-                    "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
-                    "load_average_at_start": [round(x, 2) for x in load]}
-                _write_json(walls_path, dict(sorted(walls.items())))
+    walls = _read_json(walls_path, "cell trial times") if walls_path.exists() else {}
+    prepared: dict[str, Prepared] = {}
+    for cell in config.cells():
+        row, platform, arena = cell
+        directory = cell_dir(out, cell)
+        if not _cell_done(directory, config.trials, config.seed):
+            prepared[f"{row}/{platform}_{arena}"] = prepare(EvaluateConfig(
+                planner=rows[row].planners[platform], platform=platform, arena=arena,
+                trials=config.trials, seed=config.seed, workers=config.workers,
+                out=str(directory), planner_options=dict(rows[row].options),
+                executor=config.executor, ray_address=config.ray_address,
+                resume=directory.exists(), progress=False, figures=False))
+    jobs = [(key, p.config, seed) for key, p in prepared.items() for seed in p.missing]
+    left = {key: len(p.missing) for key, p in prepared.items()}
+    seconds = dict.fromkeys(prepared, 0.0)
+
+    def conclude_cell(key: str) -> None:
+        result = conclude(prepared[key])
+        _write_json(prepared[key].out / "figure.json", figure_data(result.logs))
+        walls[key] = {"trial_s": round(seconds[key], 1), "finished_utc": _utc(time.time()),
+                      "load_average_at_finish": [round(x, 2) for x in os.getloadavg()]}
+        _write_json(walls_path, dict(sorted(walls.items())))
+
+    for key in [k for k, n in left.items() if n == 0]:  # resumed with every trial recorded
+        conclude_cell(key)
+    results = map_unordered(_fly, jobs, config.workers, config.executor, config.ray_address)
+    with closing(results), tqdm(total=len(jobs), desc="pilot paper", unit="trial",
+                                disable=not config.progress) as bar:
+        for key, log, trial_s in results:
+            record_trial(prepared[key].out, log)
+            seconds[key] += trial_s
+            left[key] -= 1
+            if left[key] == 0:
+                conclude_cell(key)
             bar.update()
+    runs = [*record.get("runs", []), {"started_utc": started_utc, "trials": len(jobs),
+                                      "wall_s": round(time.perf_counter() - started, 1)}]
+    _write_json(out / "paper.json", {**record, "runs": runs})
     return out
+
+
+def _utc(seconds: float) -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(seconds))

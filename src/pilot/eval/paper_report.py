@@ -489,12 +489,19 @@ def tables(run: Run, parts: Sequence[str]) -> dict[str, tuple[str, str]]:
 
 
 def _walls(run: Run) -> str:
-    rows = [[f"`{k}`", f"{v['wall_s']:.0f}", v["started_utc"],
-             f"{v['load_average_at_start'][0]:.2f}"] for k, v in sorted(run.walls.items())]
-    total = sum(v["wall_s"] for v in run.walls.values())
+    """The run's wall time (each of its runs, a resumed one adding one) and each cell's
+    trial time: its trials' seconds in the workers, summed."""
+    runs = run.record.get("runs", [])
+    wall = sum(r["wall_s"] for r in runs)
+    lines = [f"Wall time {wall:.0f} s ({wall / 60:.1f} min) in {len(runs)} run(s): "
+             + "; ".join(f"{r['trials']} trials from {r['started_utc']} in {r['wall_s']:.0f} s"
+                         for r in runs) + ".", ""] if runs else []
+    rows = [[f"`{k}`", f"{v['trial_s']:.0f}", v["finished_utc"],
+             f"{v['load_average_at_finish'][0]:.2f}"] for k, v in sorted(run.walls.items())]
+    total = sum(v["trial_s"] for v in run.walls.values())
     rows.append(["total", f"{total:.0f} ({total / 60:.1f} min)", "", ""])
-    return _markdown(("cell", "wall (s)", "started (UTC)", "load average (1 min) at start"),
-                     rows)
+    return "\n".join(lines) + _markdown(("cell", "trial time (s)", "finished (UTC)",
+                                         "load average (1 min) at finish"), rows)
 
 
 def report_markdown(run: Run, parts: Sequence[str], rendered: dict[str, tuple[str, str]],
@@ -519,7 +526,7 @@ def report_markdown(run: Run, parts: Sequence[str], rendered: dict[str, tuple[st
                 lines += ["The paper's claims, arena by arena:", "", claims]
         elif name in figures:
             lines += [f"## {part.title}", "", f"![{name}](figures/{figures[name].name})", ""]
-    lines += ["## Each cell's wall time", "", _walls(run)]
+    lines += ["## Wall time and each cell's trial time", "", _walls(run)]
     return "\n".join(lines)
 
 

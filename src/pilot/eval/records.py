@@ -63,9 +63,13 @@ PAPER_RECORD = {
                         "versions": mapping(items=text(nullable=True))}),
     "configs": mapping({"students": mapping({p: STUDENT for p in PLATFORMS}),
                         "experts": mapping({p: EXPERT for p in PLATFORMS})}),
+    # each (resumed) run's start, trials flown and wall time, written as it ends
+    "runs": listing(mapping({"started_utc": text(), "trials": integer(ge=0),
+                             "wall_s": number(ge=0)}), required=False),
 }
-CELL_WALL = mapping({"wall_s": number(ge=0), "started_utc": text(),
-                     "load_average_at_start": listing(number(ge=0), min_items=1)})
+#: a cell's trial time: its trials' seconds in the workers, summed
+CELL_WALL = mapping({"trial_s": number(ge=0), "finished_utc": text(),
+                     "load_average_at_finish": listing(number(ge=0), min_items=1)})
 _SERIES = listing(listing(number(), min_items=2))
 #: a cell's first trial, as the figures draw it
 FIGURE = {
@@ -111,7 +115,7 @@ def check_paper_record(record: Any, where: str | Path) -> dict[str, Any]:
 
 
 def check_cell_walls(walls: Any, where: str | Path) -> dict[str, Any]:
-    """``cells.json`` (``row/platform_arena`` → wall time and start) checked against
+    """``cells.json`` (``row/platform_arena`` → trial time and finish) checked against
     :data:`CELL_WALL`; every key names a row and a cell folder."""
     walls = check_document(walls, {}, str(where))
     for key, value in walls.items():

@@ -65,6 +65,80 @@ def _block_rows(matrix: np.ndarray, groups: list[np.ndarray], weights: np.ndarra
     return np.concatenate(rows), np.concatenate(cols), np.concatenate(values)
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """What of the QP does not depend on the slot capacity: the sampling rows, the input
+    cost's block of P, and the rows before the obstacle rows (read-only, shared)."""
+
+    S: np.ndarray  # [H n, nu] position sampling
+    p_u: np.ndarray  # [nu, nu]
+    blocks: dict[str, _Block]  # eq, vel, acc, (speed), pos
+    row: int  # the first row after them
+    vel_count: int  # free velocity control points (each a group of polytope rows)
+    acc_count: int
+    pos_cols: np.ndarray
+    pos_count: int
+    speed: tuple | None  # (groups, supports, d1) with a minimum speed
+    obs_support: list[np.ndarray]  # S_i's support, per sample
+
+
+#: layouts by their inputs (an ``all``-mode expert rebuilds its QP most steps, each with the
+#: same layout); a handful of entries in any run
+_LAYOUTS: dict[tuple, _Layout] = {}
+
+
+def _layout(basis: BezierBasis, sample_times: np.ndarray, lam_g: float, lam_u: float,
+            velocity_normals: np.ndarray, acceleration_normals: np.ndarray,
+            min_speed: float) -> _Layout:
+    key = (basis.degree, basis.num_segments, basis.segment_duration, basis.dim,
+           sample_times.tobytes(), lam_g, lam_u, velocity_normals.tobytes(),
+           acceleration_normals.tobytes(), min_speed > 0)
+    if key in _LAYOUTS:
+        return _LAYOUTS[key]
+    n, m = basis.dim, basis.degree
+    S = basis.sampling_matrix(sample_times, 0)  # [H n, nu]
+    accel = basis.sampling_matrix(sample_times, 2)
+    p_u = 2.0 * (lam_g * S.T @ S + lam_u * accel.T @ accel)
+    a_c, _ = basis.continuity_map(np.zeros(n), np.zeros(n), np.zeros(n))
+    d1, d2 = basis.derivative_map(1), basis.derivative_map(2)
+
+    def groups(count: int, skip: set[int]) -> list[np.ndarray]:
+        return [np.arange(j * n, (j + 1) * n) for j in range(count) if j not in skip]
+
+    # control points fixed by the initial state: v_0, v_1 and a_0 of segment 0, P_0..P_2
+    vel_groups = groups(basis.num_segments * m, {0, 1})
+    acc_groups = groups(basis.num_segments * (m - 1), {0})
+    pos_cps = [j for j in range(basis.num_points) if j not in (0, 1, 2)]
+    blocks: dict[str, _Block] = {}
+    row = 0
+
+    def add(name: str, rows, cols, values) -> None:
+        nonlocal row
+        blocks[name] = _Block(row, rows, cols, values)
+        row = int(rows.max()) + 1
+
+    eq_r, eq_c = np.nonzero(a_c)
+    add("eq", eq_r, eq_c, a_c[eq_r, eq_c])
+    add("vel", *_block_rows(d1, vel_groups, velocity_normals, row))
+    add("acc", *_block_rows(d2, acc_groups, acceleration_normals, row))
+    speed = None
+    if min_speed > 0:
+        typical = np.full((1, n), 1.0 / np.sqrt(n))  # a placeholder heading at setup
+        add("speed", *_block_rows(d1, vel_groups, typical, row, keep_zeros=True))
+        speed = (vel_groups, [np.flatnonzero(np.abs(d1[g]).sum(axis=0)) for g in vel_groups],
+                 d1)
+    pos_cols = np.array([j * n + c for j in pos_cps for c in range(n)])
+    add("pos", row + np.arange(len(pos_cols)), pos_cols, np.ones(len(pos_cols)))
+    supports = [np.flatnonzero(np.abs(S[i * n:(i + 1) * n]).sum(axis=0))
+                for i in range(len(sample_times))]
+    layout = _Layout(S, p_u, blocks, row, len(vel_groups), len(acc_groups), pos_cols,
+                     len(pos_cps), speed, supports)
+    if len(_LAYOUTS) >= 16:
+        _LAYOUTS.clear()
+    _LAYOUTS[key] = layout
+    return layout
+
+
 class ExpertQP:
     """Builds and solves the expert's QP; one instance per (basis, slot capacity)."""
 
@@ -78,59 +152,37 @@ class ExpertQP:
         self.capacity = np.broadcast_to(np.asarray(slots, dtype=np.int64), (H,)).copy()
         self.basis, self.slots = basis, int(self.capacity.max())
         self.n, self.H = n, H
-        m = basis.degree
         nu = basis.num_variables
         self.nu, self.ns = nu, int(self.capacity.sum())
         #: where each sample's slots (and slacks) start among the ns
         self.slot_start = np.concatenate([[0], np.cumsum(self.capacity)[:-1]])
         lam_g, lam_u, lam_s1, lam_s2 = weights
         self.lam_g, self.lam_s1 = lam_g, lam_s1
-        self.S = basis.sampling_matrix(sample_times, 0)  # [H n, nu]
-        accel = basis.sampling_matrix(sample_times, 2)
-        p_u = 2.0 * (lam_g * self.S.T @ self.S + lam_u * accel.T @ accel)
-        self.P = sparse.block_diag([sparse.csc_matrix(p_u),
+        self.min_speed = float(min_speed)
+        layout = _layout(basis, np.asarray(sample_times, float), lam_g, lam_u,
+                         velocity_normals, acceleration_normals, self.min_speed)
+        self.S = layout.S
+        self.P = sparse.block_diag([sparse.csc_matrix(layout.p_u),
                                     2.0 * lam_s2 * sparse.identity(self.ns)],
                                    format="csc")
         self.P = sparse.triu(self.P, format="csc")
-        a_c, _ = basis.continuity_map(np.zeros(n), np.zeros(n), np.zeros(n))
-        d1, d2 = basis.derivative_map(1), basis.derivative_map(2)
-
-        def groups(count: int, skip: set[int]) -> list[np.ndarray]:
-            return [np.arange(j * n, (j + 1) * n) for j in range(count) if j not in skip]
-
-        # control points fixed by the initial state: v_0, v_1 and a_0 of segment 0, P_0..P_2
-        vel_groups = groups(basis.num_segments * m, {0, 1})
-        acc_groups = groups(basis.num_segments * (m - 1), {0})
-        pos_cps = [j for j in range(basis.num_points) if j not in (0, 1, 2)]
-        blocks: dict[str, _Block] = {}
-        row = 0
+        blocks = dict(layout.blocks)
+        row = layout.row
+        if layout.speed is not None:
+            self._speed_groups, self._speed_support, self._d1 = layout.speed
 
         def add(name: str, rows, cols, values) -> None:
             nonlocal row
             blocks[name] = _Block(row, rows, cols, values)
             row = int(rows.max()) + 1
 
-        eq_r, eq_c = np.nonzero(a_c)
-        add("eq", eq_r, eq_c, a_c[eq_r, eq_c])
-        add("vel", *_block_rows(d1, vel_groups, velocity_normals, row))
-        add("acc", *_block_rows(d2, acc_groups, acceleration_normals, row))
-        self.min_speed = float(min_speed)
-        if self.min_speed > 0:
-            typical = np.full((1, n), 1.0 / np.sqrt(n))  # a placeholder heading at setup
-            add("speed", *_block_rows(d1, vel_groups, typical, row, keep_zeros=True))
-            self._speed_groups = vel_groups
-            self._speed_support = [np.flatnonzero(np.abs(d1[g]).sum(axis=0)) for g in vel_groups]
-            self._d1 = d1
-        pos_cols = np.array([j * n + c for j in pos_cps for c in range(n)])
-        add("pos", row + np.arange(len(pos_cols)), pos_cols, np.ones(len(pos_cols)))
         # obstacle rows: one per (i, slot): S_i's support, then the slot's slack
         obs_rows, obs_cols, obs_values = [], [], []
-        self._obs_support = []
+        self._obs_support = layout.obs_support
         typical = np.full(n, 1.0 / np.sqrt(n))  # a placeholder normal at setup
         for i in range(H):
             s_i = self.S[i * n:(i + 1) * n]
-            support = np.flatnonzero(np.abs(s_i).sum(axis=0))
-            self._obs_support.append(support)
+            support = self._obs_support[i]
             slot = self.slot_start[i] + np.arange(self.capacity[i])  # [K_i]
             obs_rows.append(np.repeat(row + slot, len(support) + 1))
             obs_cols.append(np.column_stack([np.broadcast_to(support, (len(slot), len(support))),
@@ -158,15 +210,15 @@ class ExpertQP:
         self.l = np.full(row, -np.inf)
         self.u = np.full(row, np.inf)
         vel, acc = blocks["vel"], blocks["acc"]
-        self.u[vel.start:vel.start + len(vel_groups) * len(velocity_normals)] = np.tile(
-            velocity_bound, len(vel_groups))
-        self.u[acc.start:acc.start + len(acc_groups) * len(acceleration_normals)] = np.tile(
-            acceleration_bound, len(acc_groups))
+        self.u[vel.start:vel.start + layout.vel_count * len(velocity_normals)] = np.tile(
+            velocity_bound, layout.vel_count)
+        self.u[acc.start:acc.start + layout.acc_count * len(acceleration_normals)] = np.tile(
+            acceleration_bound, layout.acc_count)
         if self.min_speed > 0:
             s = blocks["speed"].start
-            self.l[s:s + len(vel_groups)] = self.min_speed
-        self._pos_rows = slice(blocks["pos"].start, blocks["pos"].start + len(pos_cols))
-        self._pos_count = len(pos_cps)
+            self.l[s:s + layout.vel_count] = self.min_speed
+        self._pos_rows = slice(blocks["pos"].start, blocks["pos"].start + len(layout.pos_cols))
+        self._pos_count = layout.pos_count
         sl = blocks["slack"].start
         self.l[sl:sl + self.ns] = 0.0
         self.q = np.concatenate([np.zeros(nu), np.full(self.ns, lam_s1)])
