@@ -39,8 +39,9 @@ class QuadrotorConfig:
     mode: str = "rigid"
     rate_hz: int = bounded(200, ge=50, le=2000, unit="Hz", kind="computational",
                            note="below ~30 Hz the default loops (ω_a = 25 rad/s) no longer "
-                                "settle under semi-implicit Euler; a step costs ~0.1 ms of "
-                                "Python, so 2 kHz makes a trial 10× slower")
+                                "settle under semi-implicit Euler; a rigid step costs ~30 µs "
+                                "(numba, with its log row and judge), a point-mass one ~0.1 ms "
+                                "of Python: 2 kHz makes their share 10× larger")
     mass_kg: float = bounded(0.75, ge=0.02, le=50.0, unit="kg", kind="physical",
                              note="a 20 g micro-quadrotor to a 50 kg heavy-lift multirotor")
     inertia_kgm2: tuple[float, float, float] = bounded(
