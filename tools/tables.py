@@ -409,6 +409,10 @@ def _arenas(root: Path) -> str:
         lay = A.LAYOUTS[platform]
         for name, spec in specs.items():
             drawn = isinstance(spec.draw, str)
+            if spec.scene is not None:  # a scene family: its function says what it draws
+                rows.append([platform, f"`{name}`", " ".join(spec.scene.__doc__.split()),
+                             "-", "-"])
+                continue
             if spec.draw == "varied":
                 lo, hi = A.VARIED["density"]
                 rows.append([platform, f"`{name}`", what(spec, lay), density(lo, hi) +
@@ -419,6 +423,22 @@ def _arenas(root: Path) -> str:
             rows.append([platform, f"`{name}`", what(spec, lay),
                          "-" if drawn else density(*spec.density), count])
     return markdown(("platform", "name", "obstacles", "density (per m²)", "count"), rows)
+
+
+def _grammar(root: Path) -> str:
+    """The training grammar's one table of probabilities and ranges."""
+    from pilot.world.grammar import GRAMMAR
+
+    def shown(value: Any) -> str:
+        if isinstance(value, dict):
+            return ", ".join(f"{k} {v:g}" for k, v in value.items())
+        if isinstance(value, tuple) and all(isinstance(v, str) for v in value):
+            return ", ".join(value)
+        if isinstance(value, tuple):
+            return " / ".join(f"{v:.4g}" for v in value)
+        return f"{value:.4g}"
+
+    return markdown(("key", "value"), [[f"`{k}`", shown(v)] for k, v in GRAMMAR.items()])
 
 
 def _zarr_arrays(root: Path) -> str:
@@ -717,6 +737,7 @@ TABLES: dict[str, Table] = {
     "runs": Computed(_runs(R), (R,)),
     "model_times": Computed(_model_times, ("src/pilot/models",)),
     "arenas": Computed(_arenas),
+    "grammar": Computed(_grammar),
     "zarr_arrays": Computed(_zarr_arrays),
     "ros2_topics": Computed(_ros2_topics),
     **{name: Computed(_domains(packages)) for name, packages in DOMAIN_PAGES.items()},

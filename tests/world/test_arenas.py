@@ -8,7 +8,7 @@ from pilot.world import Arena, Box, Cylinder, arena_names, kernels, make_arena
 from pilot.world.arenas import ARENAS, GAP_SIDE_M, LAYOUTS, WALL_THICKNESS_M
 
 ALL = [(p, n) for p in ARENAS for n in ARENAS[p]]
-FIXED_ENDS = [(p, n) for p, n in ALL if ARENAS[p][n].draw != "varied"]
+FIXED_ENDS = [(p, n) for p, n in ALL if ARENAS[p][n].draw != "varied" and n != "grammar"]
 
 
 @pytest.mark.parametrize(("platform", "name"), ALL)
@@ -179,7 +179,8 @@ def test_unknown_names_list_the_choices():
         make_arena("quadrotor", "dense", -1)
     assert arena_names("quadrotor") == ("sparse", "moderate", "dense", "tilted", "cube",
                                         "narrow_gap", "train", "varied", "varied-level",
-                                        "varied-walls")
+                                        "varied-walls", "grammar", "colonnade", "stairwell",
+                                        "room", "undergrowth")
 
 
 def test_varied_level_is_the_varied_family_at_the_evaluation_height():

@@ -5,12 +5,15 @@ import pytest
 from scipy.spatial import cKDTree
 
 from pilot.world import Box, Cylinder
+from pilot.world.primitives import primitive_from_dict
 
 SHAPES = {
     "vertical_cylinder": Cylinder((1.0, -2.0, 2.0), (0, 0, 1), 0.3, 4.0),
     "tilted_cylinder": Cylinder((0.5, 0.2, 1.0), (0.4, -0.3, 0.8), 0.5, 2.5),
     "cube": Box((0.0, 1.0, 1.5), (0.9, 0.9, 0.9), 0.6),
     "wall": Box((5.0, 0.0, 2.0), (0.2, 6.0, 4.0), 0.0),
+    "tilted_plate": Box((0.5, -1.0, 1.5), (2.0, 0.15, 1.2), 0.3, pitch=0.4, roll=-0.7),
+    "overhang": Box((-1.0, 0.5, 2.5), (0.4, 3.0, 0.3), -1.1, pitch=0.25, roll=0.1),
 }
 
 
@@ -35,6 +38,23 @@ def test_box_sdf_known_values_and_yaw():
     points = [[0, 0, 0], [3, 0, 0], [0, 2, 0], [0, 0, 4], [3, 2, 3]]
     np.testing.assert_allclose(b.sdf(np.array(points, float)),
                                [-1.0, 1.0, 1.0, 1.0, math.sqrt(1 + 1 + 0)], atol=1e-12)
+
+
+def test_a_tilted_box_is_its_rotation_applied_and_round_trips():
+    b = SHAPES["tilted_plate"]
+    r = b.rotation
+    np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-15)
+    assert np.linalg.det(r) == pytest.approx(1.0)
+    # a point on its own +x face, 0.5 m out along that face's normal: sdf 0.5
+    point = b.center + r @ np.array([b.size[0] / 2 + 0.5, 0.05, -0.2])
+    assert b.sdf(point[None])[0] == pytest.approx(0.5, abs=1e-12)
+    again = primitive_from_dict(b.to_dict())
+    assert (again.pitch, again.roll) == (b.pitch, b.roll)
+    np.testing.assert_array_equal(again.packed(), b.packed())
+    # a yawed box keeps its JSON form, and equals the tilted form at zero tilt
+    assert set(SHAPES["cube"].to_dict()) == {"type", "center", "size", "yaw"}
+    np.testing.assert_array_equal(Box((1, 2, 3), (1, 2, 3), 0.6, pitch=0.0).rotation,
+                                  Box((1, 2, 3), (1, 2, 3), 0.6).rotation)
 
 
 def test_aabb_contains_the_surface():

@@ -140,7 +140,8 @@ class Arena:
         self.obstacles = tuple(obstacles)
         n = len(self.obstacles)
         self._kinds = np.array([o.kind for o in self.obstacles], dtype=np.int64)
-        self._params = np.array([o.packed() for o in self.obstacles]).reshape(n, 8)
+        self._params = np.array([o.packed() for o in self.obstacles]).reshape(
+            n, kernels.PARAM_WIDTH)
         boxes = [o.aabb() for o in self.obstacles]
         self._lo = np.array([b[0] for b in boxes]).reshape(n, 3)
         self._hi = np.array([b[1] for b in boxes]).reshape(n, 3)

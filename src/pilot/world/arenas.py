@@ -21,52 +21,32 @@ from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from pilot.errors import ConfigError
 from pilot.validation import check_choice
-from pilot.world.arena import PLATFORMS, Arena, Bounds
+from pilot.world import grammar, heldout
+from pilot.world.arena import PLATFORMS, Arena
+from pilot.world.layout import (
+    LAYOUTS,
+    MAX_PLACEMENT_TRIES,
+    WALL_THICKNESS_M,
+    Draw,
+    Layout,
+    SceneDraw,
+    opening_z,
+    scatter,
+    wall,
+    xy,
+)
 from pilot.world.primitives import Box, Cylinder, Primitive
 
-
-@dataclass(frozen=True)
-class Layout:
-    """Where a platform's arenas put start, goal and obstacles (m)."""
-
-    start_x: float
-    goal_x: float
-    endpoint_y: float  # start and goal y ~ U[-endpoint_y, endpoint_y]
-    altitude: float  # start and goal z
-    region_x: tuple[float, float]
-    region_y: tuple[float, float]
-    bounds: Bounds
-    obstacle_top: float  # obstacles stand on z = 0 and reach this height
-    keep_out: float  # minimum distance from start and goal to any obstacle
-    radius: tuple[float, float]  # cylinder radius range
-
-    @property
-    def region_area(self) -> float:
-        return (self.region_x[1] - self.region_x[0]) * (self.region_y[1] - self.region_y[0])
-
-
-LAYOUTS = {
-    "quadrotor": Layout(0.0, 20.0, 1.0, 1.5, (3.0, 17.0), (-6.0, 6.0),
-                        Bounds((-2.0, 22.0), (-8.0, 8.0), (0.5, 3.0)), 4.0, 1.0,
-                        (0.15, 0.35)),
-    "fixedwing": Layout(0.0, 100.0, 5.0, 10.0, (10.0, 90.0), (-30.0, 30.0),
-                        Bounds((-10.0, 110.0), (-40.0, 40.0), (5.0, 15.0)), 30.0, 5.0,
-                        (1.0, 3.0)),
-}
-
 GAP_SIDE_M = 1.3
-WALL_THICKNESS_M = 0.2
 MAX_TILT_RAD = math.radians(30.0)
 CUBE_SIDE_M = (0.6, 1.2)
 OPENING_SIDE_M = (1.0, 2.0)
-MAX_PLACEMENT_TRIES = 1000
 #: The quadrotor's varied training family (arena ``varied``): every seed draws its own
 #: composition. Each of vertical cylinders, tilted cylinders and cubes is in the mix with
 #: ``kind_probability`` (vertical cylinders alone when none is drawn); 0–3 walls with
@@ -79,15 +59,8 @@ VARIED = {"kind_probability": 0.6, "walls_p": (0.45, 0.2, 0.2, 0.15),
           "endpoint_z": (1.0, 2.5), "yaw_offset_rad": math.radians(45.0),
           "start_speed_mps": (0.0, 2.0)}
 
-Draw = Callable[[np.random.Generator, Layout], Primitive]
-
-
-def _xy(rng: np.random.Generator, lay: Layout) -> tuple[float, float]:
-    return rng.uniform(*lay.region_x), rng.uniform(*lay.region_y)
-
-
 def vertical_cylinder(rng: np.random.Generator, lay: Layout) -> Primitive:
-    x, y = _xy(rng, lay)
+    x, y = xy(rng, lay)
     return Cylinder((x, y, lay.obstacle_top / 2), (0.0, 0.0, 1.0), rng.uniform(*lay.radius),
                     lay.obstacle_top)
 
@@ -95,7 +68,7 @@ def vertical_cylinder(rng: np.random.Generator, lay: Layout) -> Primitive:
 def tilted_cylinder(rng: np.random.Generator, lay: Layout) -> Primitive:
     """A cylinder tilted by U[0°, 30°] toward a uniform azimuth, long enough to span the
     same height as the vertical ones."""
-    x, y = _xy(rng, lay)
+    x, y = xy(rng, lay)
     radius = rng.uniform(*lay.radius)
     tilt, azimuth = rng.uniform(0.0, MAX_TILT_RAD), rng.uniform(0.0, 2 * math.pi)
     axis = (math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth),
@@ -106,46 +79,10 @@ def tilted_cylinder(rng: np.random.Generator, lay: Layout) -> Primitive:
 
 def cube(rng: np.random.Generator, lay: Layout) -> Primitive:
     """A cube of side U[0.6, 1.2] m, yaw U[0, π/2), centre height over the flight band."""
-    x, y = _xy(rng, lay)
+    x, y = xy(rng, lay)
     side = rng.uniform(*CUBE_SIDE_M)
     z = rng.uniform(*lay.bounds.z)
     return Box((x, y, z), (side, side, side), rng.uniform(0.0, math.pi / 2))
-
-
-def _scatter(rng: np.random.Generator, lay: Layout, start: np.ndarray, goal: np.ndarray,
-             count: int, draw: Draw) -> list[Primitive]:
-    """``count`` primitives from ``draw``, each redrawn until it keeps clear of start/goal."""
-    ends = np.stack([start, goal])
-    out = []
-    for _ in range(count):
-        for _ in range(MAX_PLACEMENT_TRIES):
-            candidate = draw(rng, lay)
-            if np.all(candidate.sdf(ends) >= lay.keep_out):
-                out.append(candidate)
-                break
-        else:  # only reachable with a layout whose region covers start or goal
-            raise RuntimeError("could not place an obstacle clear of start and goal")
-    return out
-
-
-def _wall(x: float, openings: list[tuple[float, float, float, float]], lay: Layout
-          ) -> list[Primitive]:
-    """A wall across the whole flight region at ``x``, 0.2 m thick, from the ground to the
-    obstacle top, with rectangular ``openings`` (centre y, centre z, width, height; m; not
-    overlapping in y), stored as boxes: the full-height pieces beside the openings (from
-    low y to high y), then one piece below and one above each opening."""
-    top = lay.obstacle_top
-    openings = sorted(openings)
-    edges = [lay.bounds.y[0] - 0.5]
-    for gy, _, width, _ in openings:
-        edges += [gy - width / 2, gy + width / 2]
-    edges.append(lay.bounds.y[1] + 0.5)
-    pieces = [((ya, yb), (0.0, top)) for ya, yb in zip(edges[::2], edges[1::2], strict=True)]
-    for gy, gz, width, height in openings:
-        pieces += [((gy - width / 2, gy + width / 2), (0.0, gz - height / 2)),
-                   ((gy - width / 2, gy + width / 2), (gz + height / 2, top))]
-    return [Box((x, (ya + yb) / 2, (za + zb) / 2), (WALL_THICKNESS_M, yb - ya, zb - za), 0.0)
-            for (ya, yb), (za, zb) in pieces]
 
 
 def wall_openings(arena: Arena) -> np.ndarray:
@@ -172,11 +109,6 @@ def wall_openings(arena: Arena) -> np.ndarray:
     return np.array(sorted(rows), dtype=np.float64).reshape(-1, 5)
 
 
-def _opening_z(rng: np.random.Generator, lay: Layout, height: float) -> float:
-    """An opening's centre height: within the flight band with 0.15 m to spare."""
-    return rng.uniform(lay.bounds.z[0] + height / 2 + 0.15, lay.bounds.z[1] - height / 2 - 0.15)
-
-
 def _walls(rng: np.random.Generator, lay: Layout) -> list[Primitive]:
     """2–3 walls across the whole flight region, each with one square 1.3 m opening.
 
@@ -190,8 +122,8 @@ def _walls(rng: np.random.Generator, lay: Layout) -> list[Primitive]:
     for k in range(n_walls):
         x = x0 + (k + 0.5) * (x1 - x0) / n_walls + rng.uniform(-1.0, 1.0)
         gy = rng.uniform(-5.0, 5.0)
-        gz = _opening_z(rng, lay, GAP_SIDE_M)
-        boxes += _wall(x, [(gy, gz, GAP_SIDE_M, GAP_SIDE_M)], lay)
+        gz = opening_z(rng, lay, GAP_SIDE_M)
+        boxes += wall(x, [(gy, gz, GAP_SIDE_M, GAP_SIDE_M)], lay)
     return boxes
 
 
@@ -208,9 +140,9 @@ def _varied_walls(rng: np.random.Generator, lay: Layout, count: int) -> list[Pri
             for _ in range(MAX_PLACEMENT_TRIES):
                 gy = rng.uniform(-5.0, 5.0)
                 if all(abs(gy - oy) >= (width + ow) / 2 + 0.5 for oy, _, ow, _ in openings):
-                    openings.append((gy, _opening_z(rng, lay, height), width, height))
+                    openings.append((gy, opening_z(rng, lay, height), width, height))
                     break
-        boxes += _wall(x, openings, lay)
+        boxes += wall(x, openings, lay)
     return boxes
 
 
@@ -224,7 +156,7 @@ def _varied(rng: np.random.Generator, lay: Layout, start: np.ndarray, goal: np.n
     density = rng.uniform(*VARIED["density"]) * (VARIED["density_with_walls"] if n_walls else 1)
     count = round(density * lay.region_area)
     mixed: Draw = lambda r, lay_: kinds[int(r.integers(len(kinds)))](r, lay_)  # noqa: E731
-    return _varied_walls(rng, lay, n_walls) + _scatter(rng, lay, start, goal, count, mixed)
+    return _varied_walls(rng, lay, n_walls) + scatter(rng, lay, start, goal, count, mixed)
 
 
 @dataclass(frozen=True)
@@ -242,6 +174,9 @@ class ArenaSpec:
     endpoint_z: tuple[float, float] | None = None
     #: the varied family's probabilities of 0, 1, 2, 3 walls; None: ``VARIED["walls_p"]``
     walls_p: tuple[float, float, float, float] | None = None
+    #: a scene family that draws the whole scene (``draw`` unused): the training grammar
+    #: and the held-out families
+    scene: SceneDraw | None = None
 
 
 ARENAS: dict[str, dict[str, ArenaSpec]] = {
@@ -261,6 +196,11 @@ ARENAS: dict[str, dict[str, ArenaSpec]] = {
         # the varied family with 2 or 3 walls in every scene (its own stream): DAgger's
         # scenes for a student that stops at walls
         "varied-walls": ArenaSpec("varied", (0.0, 0.0), walls_p=(0.0, 0.0, 0.5, 0.5)),
+        # the training grammar: geometry of every kind, not the evaluation arenas'
+        "grammar": ArenaSpec("scene", (0.0, 0.0), scene=grammar.compose),
+        # held out: never trained on or chosen by (pilot.world.heldout)
+        **{name: ArenaSpec("scene", (0.0, 0.0), scene=draw)
+           for name, draw in heldout.FAMILIES.items()},
     },
     # Sparse / Moderate / Dense calibrated so that the expert's TL and D2NO land near the
     # paper's Table VI (benchmarks/calibrate_fixedwing.py, docs/arenas.md); the paper's
@@ -319,6 +259,10 @@ def build_arena(platform: str, name: str, seed: int, spec: ArenaSpec) -> Arena:
     if spec.radius is not None:
         lay = replace(lay, radius=spec.radius)
     rng = arena_rng(platform, spec.stream or name, seed)
+    if spec.scene is not None:
+        scene = spec.scene(rng, lay)
+        return Arena(platform, name, int(seed), scene.start, scene.goal, lay.bounds,
+                     scene.obstacles, start_yaw=scene.start_yaw, start_speed=scene.start_speed)
     if spec.draw == "varied":
         y, z = VARIED["endpoint_y"], spec.endpoint_z or VARIED["endpoint_z"]
         start = np.array([lay.start_x, rng.uniform(-y, y), rng.uniform(*z)])
@@ -341,5 +285,5 @@ def build_arena(platform: str, name: str, seed: int, spec: ArenaSpec) -> Arena:
     else:
         density = rng.uniform(*spec.density)
         count = round(density * lay.region_area)
-        obstacles = _scatter(rng, lay, start, goal, count, spec.draw)
+        obstacles = scatter(rng, lay, start, goal, count, spec.draw)
     return Arena(platform, name, int(seed), start, goal, lay.bounds, obstacles, start_yaw=yaw)

@@ -1,9 +1,11 @@
 """Numba kernels: exact signed distance and ray intersection of packed primitives.
 
-Primitives are packed as ``kinds: int64[N]`` and ``params: float64[N, 8]``:
+Primitives are packed as ``kinds: int64[N]`` and ``params: float64[N, 15]``:
 
-- ``CYLINDER`` (finite, capped, any axis): centre (3), unit axis (3), radius, half-height;
-- ``BOX`` (yawed about world z): centre (3), half-sizes (3), cos(yaw), sin(yaw).
+- ``CYLINDER`` (finite, capped, any axis): centre (3), unit axis (3), radius, half-height
+  (the rest unused);
+- ``BOX`` (any orientation): centre (3), half-sizes (3), the world-to-box rotation R_bw
+  row by row (9): a point's box coordinates are R_bw (p − centre).
 
 ``lo, hi: float64[N, 3]`` are each primitive's world axis-aligned bounding box. All values
 are world-frame metres. Ray directions must be unit vectors; distances are along the ray.
@@ -20,7 +22,7 @@ from pilot.threads import parallel
 
 CYLINDER = 0
 BOX = 1
-PARAM_WIDTH = 8
+PARAM_WIDTH = 15
 EDGE_TOLERANCE_M = 1e-9  # rays grazing an edge count as hits despite rounding
 # Each batch kernel has a serial and a parallel (prange) form; the parallel one runs only
 # when threads are allowed (pilot.threads) and the batch is at least its crossover, the
@@ -41,10 +43,9 @@ def _sdf_one(kind, prm, px, py, pz):
         qb = abs(along) - prm[7]
         oa, ob = max(qa, 0.0), max(qb, 0.0)
         return min(max(qa, qb), 0.0) + math.sqrt(oa * oa + ob * ob)
-    c, s = prm[6], prm[7]
-    qx = abs(c * dx + s * dy) - prm[3]
-    qy = abs(-s * dx + c * dy) - prm[4]
-    qz = abs(dz) - prm[5]
+    qx = abs(prm[6] * dx + prm[7] * dy + prm[8] * dz) - prm[3]
+    qy = abs(prm[9] * dx + prm[10] * dy + prm[11] * dz) - prm[4]
+    qz = abs(prm[12] * dx + prm[13] * dy + prm[14] * dz) - prm[5]
     ox, oy, oz = max(qx, 0.0), max(qy, 0.0), max(qz, 0.0)
     return min(max(qx, max(qy, qz)), 0.0) + math.sqrt(ox * ox + oy * oy + oz * oz)
 
@@ -81,9 +82,10 @@ def _ray_one(kind, prm, ox, oy, oz, dx, dy, dz):
                     if math.sqrt(qx * qx + qy * qy + qz * qz) <= r + EDGE_TOLERANCE_M:
                         best = t
         return best
-    cs, sn = prm[6], prm[7]
-    lo_ = (cs * px + sn * py, -sn * px + cs * py, pz)
-    ld = (cs * dx + sn * dy, -sn * dx + cs * dy, dz)
+    lo_ = (prm[6] * px + prm[7] * py + prm[8] * pz, prm[9] * px + prm[10] * py + prm[11] * pz,
+           prm[12] * px + prm[13] * py + prm[14] * pz)
+    ld = (prm[6] * dx + prm[7] * dy + prm[8] * dz, prm[9] * dx + prm[10] * dy + prm[11] * dz,
+          prm[12] * dx + prm[13] * dy + prm[14] * dz)
     t_near, t_far = -math.inf, math.inf
     for i in range(3):
         h = prm[3 + i]

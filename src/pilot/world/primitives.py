@@ -1,4 +1,4 @@
-"""Obstacle primitives: finite cylinders (any axis) and boxes (yawed about z).
+"""Obstacle primitives: finite cylinders (any axis) and boxes (any orientation).
 
 Each primitive gives an exact signed distance (negative inside), an exact ray intersection
 and a surface point cloud at a chosen spacing (the expert's privileged map). World frame,
@@ -9,7 +9,8 @@ Sane sizes (checked on creation, so a loaded file and a generated arena obey the
 every size — a cylinder's radius and height, a box's edges — lies in
 [``MIN_SIZE_M``, ``MAX_SIZE_M``] = [1 mm, 1 km], every centre coordinate within
 ±``MAX_COORDINATE_M`` = 10 km of the origin, a cylinder's axis a finite non-zero vector
-(normalised) and a box's yaw within ±``MAX_YAW_RAD`` = 1000 rad; anything else is one
+(normalised) and a box's yaw, pitch and roll within ±``MAX_YAW_RAD`` = 1000 rad; anything
+else is one
 :class:`~pilot.errors.ConfigError` naming the field.
 """
 
@@ -61,7 +62,9 @@ def _position(value: Any, name: str) -> np.ndarray:
 
 def _direction(value: Any, name: str) -> np.ndarray:
     """A unit float[3] from a finite non-zero vector (scaled first, so neither a huge nor a
-    tiny vector overflows or vanishes)."""
+    tiny vector overflows or vanishes). A vector already unit to 1e-12 is kept as given:
+    dividing by its norm again can move a last bit, and a saved axis must reload bit for
+    bit."""
     v = field_vector(value, name, 3)
     scale = np.max(np.abs(v))
     if not scale > 0:
@@ -71,7 +74,8 @@ def _direction(value: Any, name: str) -> np.ndarray:
     if not (np.isfinite(norm) and norm > 1e-150):  # rescaled only when the norm would
         v = v / scale  # overflow or underflow, so a saved unit axis reloads bit for bit
         norm = np.linalg.norm(v)
-    v = v / norm
+    if abs(norm - 1.0) > 1e-12:
+        v = v / norm
     v.setflags(write=False)
     return v
 
@@ -104,7 +108,7 @@ class Primitive(ABC):
 
     @abstractmethod
     def packed(self) -> np.ndarray:
-        """float64[8] kernel parameters (see :mod:`pilot.world.kernels`)."""
+        """float64[PARAM_WIDTH] kernel parameters (see :mod:`pilot.world.kernels`)."""
 
     @abstractmethod
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:
@@ -161,7 +165,9 @@ class Cylinder(Primitive):
         object.__setattr__(self, "height", _size(self.height, "height"))
 
     def packed(self) -> np.ndarray:
-        return np.array([*self.center, *self.axis, self.radius, self.height / 2])
+        prm = np.zeros(kernels.PARAM_WIDTH)
+        prm[:8] = [*self.center, *self.axis, self.radius, self.height / 2]
+        return prm
 
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:
         extent = (np.abs(self.axis) * self.height / 2
@@ -192,17 +198,21 @@ class Cylinder(Primitive):
 
 @dataclass(frozen=True, eq=False)
 class Box(Primitive):
-    """A box yawed about the world z axis (cubes, and the walls of the Narrow Gap arena).
+    """A box of any orientation: plates, fences, beams, blocks and overhangs, the arenas'
+    cubes and walls (yawed only).
 
     Attributes:
         center: float[3] (m, world).
         size: float[3] full edge lengths along the box's own x, y, z (m).
-        yaw: rotation about world z (rad).
+        yaw, pitch, roll: the box-to-world rotation R = R_z(yaw) R_y(pitch) R_x(roll) (rad;
+            intrinsic z-y'-x'', as for aircraft attitude); pitch and roll default to 0.
     """
 
     center: np.ndarray
     size: np.ndarray
     yaw: float = 0.0
+    pitch: float = 0.0
+    roll: float = 0.0
 
     kind: ClassVar[int] = kernels.BOX
     type_name: ClassVar[str] = "box"
@@ -213,19 +223,27 @@ class Box(Primitive):
         if not np.all(size > 0):
             raise ConfigError(f"field 'size' must be positive, got {size.tolist()}")
         object.__setattr__(self, "size", _sizes(size, "size"))
-        yaw = field_number(self.yaw, "yaw")
-        if not abs(yaw) <= MAX_YAW_RAD:
-            raise ConfigError(f"field 'yaw' must be within ±{MAX_YAW_RAD:g} rad, got {yaw!r}")
-        object.__setattr__(self, "yaw", yaw)
+        for name in ("yaw", "pitch", "roll"):
+            angle = field_number(getattr(self, name), name)
+            if not abs(angle) <= MAX_YAW_RAD:
+                raise ConfigError(f"field '{name}' must be within ±{MAX_YAW_RAD:g} rad, got "
+                                  f"{angle!r}")
+            object.__setattr__(self, name, angle)
 
     @property
     def rotation(self) -> np.ndarray:
-        """float[3, 3] box-to-world rotation."""
+        """float[3, 3] box-to-world rotation R_z(yaw) R_y(pitch) R_x(roll)."""
         c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        yawed = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        if self.pitch == 0.0 and self.roll == 0.0:
+            return yawed  # exactly, as before boxes could tilt
+        cp, sp = math.cos(self.pitch), math.sin(self.pitch)
+        cr, sr = math.cos(self.roll), math.sin(self.roll)
+        return yawed @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]]) @ \
+            np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
 
     def packed(self) -> np.ndarray:
-        return np.array([*self.center, *(self.size / 2), math.cos(self.yaw), math.sin(self.yaw)])
+        return np.array([*self.center, *(self.size / 2), *self.rotation.T.ravel()])
 
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:
         extent = np.abs(self.rotation) @ (self.size / 2)
@@ -247,8 +265,10 @@ class Box(Primitive):
         return self.center + local @ self.rotation.T
 
     def to_dict(self) -> dict[str, Any]:
+        """Pitch and roll only where set (a yawed box's form is unchanged)."""
+        tilt = {k: getattr(self, k) for k in ("pitch", "roll") if getattr(self, k) != 0.0}
         return {"type": "box", "center": self.center.tolist(), "size": self.size.tolist(),
-                "yaw": self.yaw}
+                "yaw": self.yaw, **tilt}
 
 
 PRIMITIVE_TYPES: dict[str, type[Primitive]] = {"cylinder": Cylinder, "box": Box}
