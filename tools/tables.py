@@ -441,6 +441,24 @@ def _grammar(root: Path) -> str:
     return markdown(("key", "value"), [[f"`{k}`", shown(v)] for k, v in GRAMMAR.items()])
 
 
+#: the scene families no model trains on or is chosen by (pilot.world.heldout), and the
+#: training grammar beside them
+HELDOUT = ("grammar", "colonnade", "stairwell", "room", "undergrowth")
+
+
+def _heldout(root: Path) -> str:
+    """SR [95 % CI] and failures of the expert and the shipped student in each family."""
+    rows = []
+    for arena in HELDOUT:
+        row = [f"`{arena}`"]
+        for planner in ("expert", "pilot"):
+            s = load_summary(f"{R}/{planner}", "quadrotor", arena, root)
+            row += [sr_interval(s), _outcomes(s)]
+        rows.append(row)
+    return markdown(("family", "expert SR (%)", "expert collision / timeout / out",
+                     "pilot SR (%)", "pilot collision / timeout / out"), rows)
+
+
 def _zarr_arrays(root: Path) -> str:
     """The per-step arrays of a demonstration store, from :mod:`pilot.data.schema`."""
     from pilot.data.schema import STEP_ARRAYS
@@ -738,6 +756,7 @@ TABLES: dict[str, Table] = {
     "model_times": Computed(_model_times, ("src/pilot/models",)),
     "arenas": Computed(_arenas),
     "grammar": Computed(_grammar),
+    "heldout": Computed(_heldout, (R,)),
     "zarr_arrays": Computed(_zarr_arrays),
     "ros2_topics": Computed(_ros2_topics),
     **{name: Computed(_domains(packages)) for name, packages in DOMAIN_PAGES.items()},

@@ -178,3 +178,13 @@ def test_the_rigid_kernel_flies_what_the_step_by_step_loop_flies(monkeypatch):
     for name in ("t", "position", "velocity", "acceleration", "acceleration_cmd", "yaw",
                  "clearance"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+
+
+def test_the_flight_kernels_clearance_is_the_arenas_sdf_among_tilted_boxes():
+    """Every logged clearance is the arena's exact SDF at the logged position, in a scene of
+    boxes of every orientation (the kernel inlines the world's SDF; a numba cache compiled
+    against an older primitive layout would fail here)."""
+    arena = make_arena("quadrotor", "grammar", 1022)
+    assert any(getattr(o, "roll", 0.0) != 0.0 for o in arena.obstacles)
+    log = run_episode(make("expert"), arena, 1022)
+    np.testing.assert_array_equal(log.clearance[1:], arena.sdf(log.position[1:]))

@@ -8,7 +8,7 @@ planner flies scenes nobody drew for it. Never used for training; seeds 1000–1
 - ``stairwell``: 2–3 stairwells along the path, each a core column with six landings
   (level slabs 2.2 × 2.2 × 0.15 m) spiralling around it a quarter turn and 0.45 m up at a
   time, so that the free space between them climbs;
-- ``room``: a hall 6–8 m wide (side walls along the path) split into 2–3 rooms by cross
+- ``room``: a hall 6–8 m wide (side walls along the whole arena) split into 2–3 rooms by cross
   walls, each with one doorway from the floor (0.9–1.4 m wide, 2.0–2.4 m tall), furnished
   with tables (a top on four legs), shelves against the walls and chairs;
 - ``undergrowth``: a forest of trunks (r U[0.1, 0.35] m) carrying branches (thin cylinders
@@ -102,7 +102,7 @@ def room(rng: np.random.Generator, lay: Layout) -> Scene:
     shelves and chairs"""
     start, goal = _endpoints(rng, lay)
     half = rng.uniform(3.0, 4.0)  # the hall's half width
-    x0, x1 = lay.start_x - 1.0, lay.goal_x + 1.0
+    x0, x1 = lay.bounds.x[0] - 0.5, lay.bounds.x[1] + 0.5  # no way around the hall
     top = lay.obstacle_top
     pieces: list[Primitive] = [
         Box(((x0 + x1) / 2, sign * (half + WALL_THICKNESS_M / 2), top / 2),

@@ -9,6 +9,11 @@ Primitives are packed as ``kinds: int64[N]`` and ``params: float64[N, 15]``:
 
 ``lo, hi: float64[N, 3]`` are each primitive's world axis-aligned bounding box. All values
 are world-frame metres. Ray directions must be unit vectors; distances are along the ray.
+
+Kernels elsewhere (:mod:`pilot.sim.flight`, :mod:`pilot.sim.navrl_vector`) inline these, and
+numba's on-disk cache of a caller is keyed on the caller's file only: after editing this
+file in a checkout, delete the ``*.nbi`` / ``*.nbc`` files under ``src/pilot`` (an install
+gets fresh ones). ``tests/sim/test_episode.py`` fails on such a stale cache.
 """
 
 from __future__ import annotations
