@@ -100,6 +100,26 @@ def test_an_existing_run_is_refused_and_resume_flies_no_finished_cell(toy):
     assert (summary.stat().st_mtime_ns, (toy / "cells.json").read_text()) == before
 
 
+def test_a_cell_interrupted_after_its_last_trial_is_concluded_on_resume(toy, tmp_path):
+    """A run stopped between a cell's last recorded trial and its summary flies nothing
+    on --resume: the cell is concluded from its recorded trials, to the same summary."""
+    import shutil
+
+    copy = tmp_path / "run"
+    shutil.copytree(toy, copy)
+    cell = cell_dir(copy, ("pilot-a", "quadrotor", "dense"))
+    summary = (cell / "summary.json").read_text()
+    (cell / "summary.json").unlink()
+    (cell / "figure.json").unlink()
+    trial = next((cell / "trials").glob("*.npz"))
+    before = trial.stat().st_mtime_ns
+    run(PaperConfig(out=str(copy), resume=True, **TOY))
+    assert (cell / "summary.json").read_text() == summary and (cell / "figure.json").exists()
+    assert trial.stat().st_mtime_ns == before  # not flown again
+    record = json.loads((copy / "paper.json").read_text())
+    assert record["runs"][0]["trials"] == 2 and record["runs"][-1]["trials"] == 0
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--only", "table9"], "unknown part 'table9'"),
     (["--planners", "rrt-star"], "unknown planner 'rrt-star'"),
