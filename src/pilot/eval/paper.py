@@ -13,8 +13,9 @@ Output directory (``out``)::
                                 profiles at the planning rate, each success's THS and TCS
         trials/                 the per-step arrays (not kept in results/paper); a cell
                                 draws no figures of its own (``figures=False``)
-    cells.json                  each cell's trial time (its trials' seconds in the workers,
-                                summed), when it finished and the load average then
+    cells.json                  each cell's trial time (the seconds its trials took in the
+                                workers, summed over the run that concluded it), when it
+                                finished and the load average then
     tables/<table>.md, .csv     Tables I–VI, ours beside the paper's
     figures/<label>.png         the paper's figures from our runs
     report.md                   all of it, with the claims checked cell by cell
