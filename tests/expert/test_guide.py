@@ -12,6 +12,7 @@ from pilot.expert.guide import (
 from pilot.geometry.polytope import inner_polytope
 from pilot.world import Arena, Cylinder, make_arena
 from pilot.world.arenas import LAYOUTS
+from pilot.world.layout import wall as wall_with_openings
 
 
 def test_guide_threads_the_narrow_gap_openings():
@@ -22,6 +23,23 @@ def test_guide_threads_the_narrow_gap_openings():
         dense = np.concatenate([np.linspace(a, b, 10) for a, b in itertools.pairwise(path)])
         assert arena.sdf(dense).min() >= 0.3  # clear of every wall, through the openings
         assert np.all(dense[:, 2] >= 0.5) and np.all(dense[:, 2] <= 3.0)
+
+
+def test_a_doorway_narrower_than_the_clearance_is_found_at_a_narrower_one():
+    """A wall across the arena with a 0.7 m doorway: at 0.4 m clearance no grid path exists
+    (the straight segment through the wall comes back); with narrower clearances to try,
+    the path goes through the door and keeps the narrower clearance."""
+    lay = LAYOUTS["quadrotor"]
+    wall = wall_with_openings(10.0, [(2.0, 1.1, 0.7, 2.2)], lay)
+    arena = Arena("quadrotor", "door", 0, [0, 0, 1.5], [20, 0, 1.5], lay.bounds, wall)
+    blocked = grid_path(arena, arena.start, arena.goal, 3, 0.25, 0.4, 1.0, margin=0.5)
+    assert len(blocked) == 2 and arena.sdf(np.array([[10.0, 0.0, 1.5]]))[0] < 0
+    path = grid_path(arena, arena.start, arena.goal, 3, 0.25, 0.4, 1.0, margin=0.5,
+                     narrower=(0.3, 0.2))
+    dense = np.concatenate([np.linspace(a, b, 20) for a, b in itertools.pairwise(path)])
+    assert len(path) > 2 and arena.sdf(dense).min() >= 0.2 - 0.125  # a cell's half-width
+    crossing = dense[np.argmin(np.abs(dense[:, 0] - 10.0))]
+    assert abs(crossing[1] - 2.0) < 0.35 and crossing[2] < 2.2  # through the door
 
 
 def test_forward_only_guide_never_turns_back():

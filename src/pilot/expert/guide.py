@@ -29,8 +29,11 @@ from pilot.world import Arena
 
 def grid_path(arena: Arena, start: np.ndarray, goal: np.ndarray, dim: int, resolution: float,
               clearance: float, preferred: float, plane_z: float | None = None,
-              forward_only: bool = False, margin: float = 0.0) -> np.ndarray:
-    """Waypoints float[P, dim] from ``start`` to ``goal`` (world, m), both included.
+              forward_only: bool = False, margin: float = 0.0,
+              narrower: tuple[float, ...] = ()) -> np.ndarray:
+    """Waypoints float[P, dim] from ``start`` to ``goal`` (world, m), both included; the
+    straight segment when no path keeps ``clearance`` nor any of the ``narrower``
+    clearances, tried in turn (an opening narrower than twice the first).
 
     Args:
         dim: 3 (grid over the bounds) or 2 (the horizontal plane at ``plane_z``).
@@ -53,37 +56,46 @@ def grid_path(arena: Arena, start: np.ndarray, goal: np.ndarray, dim: int, resol
         return int(ids[tuple(index)])
 
     s, g = nearest(start), nearest(goal)
-    free = sdf >= clearance
-    free[[s, g]] = True
     cost = 1.0 + 2.0 * np.clip(1.0 - sdf / preferred, 0.0, 1.0)  # per cell, ≥ 1
-    rows, cols, weights = [], [], []
-    for offset in itertools.product((-1, 0, 1), repeat=dim):
-        if offset <= (0,) * dim:  # each undirected edge once
-            continue
-        if forward_only and offset[0] != 1:
-            continue
-        src = tuple(slice(max(0, -o), n - max(0, o)) for o, n in zip(offset, shape,
-                                                                      strict=True))
-        dst = tuple(slice(max(0, o), n - max(0, -o) if o < 0 else n) for o, n in
-                    zip(offset, shape, strict=True))
-        a, b = ids[src].ravel(), ids[dst].ravel()
-        keep = free[a] & free[b]
-        a, b = a[keep], b[keep]
-        rows.append(a)
-        cols.append(b)
-        weights.append(resolution * np.linalg.norm(offset) * 0.5 * (cost[a] + cost[b]))
-    n = len(centres)
-    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-                       shape=(n, n)).tocsr()
-    _, predecessors = dijkstra(graph, directed=forward_only, indices=s,
-                               return_predecessors=True)
-    if predecessors[g] < 0 and g != s:
-        return np.stack([start[:dim], goal[:dim]])
-    chain = [g]
-    while chain[-1] != s:
-        chain.append(int(predecessors[chain[-1]]))
-    path = centres[chain[::-1]]
-    return np.vstack([start[:dim], path[1:-1], goal[:dim]])
+
+    def search(keep_m: float) -> np.ndarray | None:
+        free = sdf >= keep_m
+        free[[s, g]] = True
+        rows, cols, weights = [], [], []
+        for offset in itertools.product((-1, 0, 1), repeat=dim):
+            if offset <= (0,) * dim:  # each undirected edge once
+                continue
+            if forward_only and offset[0] != 1:
+                continue
+            src = tuple(slice(max(0, -o), n - max(0, o)) for o, n in zip(offset, shape,
+                                                                          strict=True))
+            dst = tuple(slice(max(0, o), n - max(0, -o) if o < 0 else n) for o, n in
+                        zip(offset, shape, strict=True))
+            a, b = ids[src].ravel(), ids[dst].ravel()
+            keep = free[a] & free[b]
+            a, b = a[keep], b[keep]
+            rows.append(a)
+            cols.append(b)
+            weights.append(resolution * np.linalg.norm(offset) * 0.5 * (cost[a] + cost[b]))
+        n = len(centres)
+        graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows),
+                                                      np.concatenate(cols))),
+                           shape=(n, n)).tocsr()
+        _, predecessors = dijkstra(graph, directed=forward_only, indices=s,
+                                   return_predecessors=True)
+        if predecessors[g] < 0 and g != s:
+            return None
+        chain = [g]
+        while chain[-1] != s:
+            chain.append(int(predecessors[chain[-1]]))
+        path = centres[chain[::-1]]
+        return np.vstack([start[:dim], path[1:-1], goal[:dim]])
+
+    for keep_m in (clearance, *narrower):
+        path = search(keep_m)
+        if path is not None:
+            return path
+    return np.stack([start[:dim], goal[:dim]])
 
 
 class GuideFollower:

@@ -47,6 +47,8 @@ from pilot.world import Arena
 
 #: :meth:`MPCExpert.label` searches the guide again beyond this distance from it (m)
 GUIDE_RESEARCH_M = 1.0
+#: the guide's narrowest retry keeps the vehicle radius plus this (m)
+GUIDE_FLOOR_MARGIN_M = 0.05
 
 
 def slot_capacity(counts: np.ndarray) -> np.ndarray:
@@ -140,6 +142,15 @@ class MPCExpert(Planner):
         if cfg.obstacle_points == "nearest":
             self._build_qp(cfg.nearest_k)
 
+    def _narrower_clearances(self) -> tuple[float, ...]:
+        """The guide's clearances after ``guide_clearance_m`` where no path keeps it: ¾ and
+        ½ of it, never below the vehicle radius + ``GUIDE_FLOOR_MARGIN_M`` (a doorway
+        narrower than twice the guide's clearance would otherwise leave only the straight
+        line to the goal, through the wall beside it)."""
+        c = self.config.guide_clearance_m
+        floor = self.context.vehicle_radius_m + GUIDE_FLOOR_MARGIN_M
+        return tuple(v for v in dict.fromkeys(max(floor, c * f) for f in (0.75, 0.5)) if v < c)
+
     def _search_guide(self, arena: Arena | SeenSurface, position: np.ndarray,
                       velocity: np.ndarray) -> None:
         """The guide from ``position`` to the goal (:mod:`pilot.expert.guide`) in ``arena``
@@ -152,7 +163,8 @@ class MPCExpert(Planner):
             waypoints = grid_path(arena, position, ctx.goal_w, n, cfg.guide_resolution_m,
                                   cfg.guide_clearance_m, cfg.guide_preferred_clearance_m,
                                   plane_z=self.altitude, forward_only=self.min_speed > 0,
-                                  margin=cfg.bounds_margin_m + cfg.guide_margin_m)
+                                  margin=cfg.bounds_margin_m + cfg.guide_margin_m,
+                                  narrower=self._narrower_clearances())
         if waypoints is None:
             waypoints = np.stack([position[:n], ctx.goal_w[:n]])
         points = waypoints if n == 3 else np.column_stack([waypoints,

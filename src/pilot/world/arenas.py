@@ -71,8 +71,9 @@ def tilted_cylinder(rng: np.random.Generator, lay: Layout) -> Primitive:
     x, y = xy(rng, lay)
     radius = rng.uniform(*lay.radius)
     tilt, azimuth = rng.uniform(0.0, MAX_TILT_RAD), rng.uniform(0.0, 2 * math.pi)
-    axis = (math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth),
-            math.cos(tilt))
+    axis = np.array([math.sin(tilt) * math.cos(azimuth), math.sin(tilt) * math.sin(azimuth),
+                     math.cos(tilt)])
+    axis /= np.linalg.norm(axis)  # as every arena of this family was drawn: normalised here
     return Cylinder((x, y, lay.obstacle_top / 2), axis, radius,
                     lay.obstacle_top / math.cos(tilt))
 
