@@ -55,8 +55,9 @@ class MPCExpertConfig:
             its clearance, :func:`pilot.expert.guide.curvature_bounded_path`; ``astar`` where
             none is found) or ``none`` (the goal itself).
         guide_resolution_m, guide_clearance_m, guide_preferred_clearance_m: the guide's grid
-            cell, the clearance a cell needs to be free, and the clearance below which the
-            path pays extra (edge cost × (1 + 2 (1 − sdf / preferred))).
+            cell, the clearance a cell needs to be free (where no path keeps it, ¾ and ½ of
+            it are tried, down to the vehicle radius + 5 cm), and the clearance below which
+            the path pays extra (edge cost × (1 + 2 (1 − sdf / preferred))).
         guide_margin_m: the guide keeps this much farther inside the bounds than the plan.
         guide_turn_radius_m: the ``curvature`` guide's smallest turn radius (m): 7.5 m =
             1.2 × the 6.25 m that 10 m/s needs at 16 m/s² (at ``guide_speed_m_s`` = 9 m/s it
