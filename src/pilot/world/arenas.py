@@ -38,6 +38,7 @@ from pilot.world.layout import (
     SceneDraw,
     opening_z,
     scatter,
+    station,
     wall,
     xy,
 )
@@ -118,10 +119,9 @@ def _walls(rng: np.random.Generator, lay: Layout) -> list[Primitive]:
     with 0.15 m to spare. Each wall is stored as four boxes around its opening.
     """
     n_walls = int(rng.integers(2, 4))
-    x0, x1 = lay.region_x
     boxes: list[Primitive] = []
     for k in range(n_walls):
-        x = x0 + (k + 0.5) * (x1 - x0) / n_walls + rng.uniform(-1.0, 1.0)
+        x = station(rng, lay, k, n_walls)
         gy = rng.uniform(-5.0, 5.0)
         gz = opening_z(rng, lay, GAP_SIDE_M)
         boxes += wall(x, [(gy, gz, GAP_SIDE_M, GAP_SIDE_M)], lay)
@@ -131,10 +131,9 @@ def _walls(rng: np.random.Generator, lay: Layout) -> list[Primitive]:
 def _varied_walls(rng: np.random.Generator, lay: Layout, count: int) -> list[Primitive]:
     """``count`` walls at evenly spaced x stations (±1 m), each with 1–2 openings of width
     and height U[1.0, 2.0] m at y ~ U[-5, 5] m (two openings at least 0.5 m apart)."""
-    x0, x1 = lay.region_x
     boxes: list[Primitive] = []
     for k in range(count):
-        x = x0 + (k + 0.5) * (x1 - x0) / count + rng.uniform(-1.0, 1.0)
+        x = station(rng, lay, k, count)
         openings: list[tuple[float, float, float, float]] = []
         for _ in range(int(rng.integers(1, 3))):
             width, height = rng.uniform(*OPENING_SIDE_M, size=2)

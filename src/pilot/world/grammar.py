@@ -46,6 +46,7 @@ from pilot.world.layout import (
     Scene,
     opening_z,
     scatter,
+    station,
     wall,
     xy,
 )
@@ -184,11 +185,10 @@ def _corridor(rng: np.random.Generator, lay: Layout) -> list[Primitive]:
 def _gates(rng: np.random.Generator, lay: Layout) -> list[Primitive]:
     """2–4 gate frames at evenly spaced x stations (±1 m): two posts and a lintel."""
     count = int(rng.integers(2, 5))
-    x0, x1 = lay.region_x
     out: list[Primitive] = []
     post = 0.15
     for k in range(count):
-        x = x0 + (k + 0.5) * (x1 - x0) / count + rng.uniform(-1.0, 1.0)
+        x = station(rng, lay, k, count)
         width, height = _u(rng, "gate_side_m"), _u(rng, "gate_side_m")
         gy, gz = float(rng.uniform(-3.0, 3.0)), opening_z(rng, lay, height)
         top = gz + height / 2

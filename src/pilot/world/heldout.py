@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from pilot.world.layout import WALL_THICKNESS_M, Layout, Scene, scatter, xy
+from pilot.world.layout import WALL_THICKNESS_M, Layout, Scene, scatter, station, xy
 from pilot.world.primitives import Box, Cylinder, Primitive
 
 
@@ -68,10 +68,9 @@ def stairwell(rng: np.random.Generator, lay: Layout) -> Scene:
     """held out: 2–3 stairwells, landings spiralling up around a core column"""
     start, goal = _endpoints(rng, lay)
     count = int(rng.integers(2, 4))
-    x0, x1 = lay.region_x
     pieces: list[Primitive] = []
     for k in range(count):
-        cx = x0 + (k + 0.5) * (x1 - x0) / count + rng.uniform(-0.8, 0.8)
+        cx = station(rng, lay, k, count, 0.8)
         cy = rng.uniform(-2.0, 2.0)
         core = rng.uniform(0.4, 0.8)
         pieces.append(Box((cx, cy, lay.obstacle_top / 2), (core, core, lay.obstacle_top)))

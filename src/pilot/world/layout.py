@@ -70,6 +70,14 @@ def xy(rng: np.random.Generator, lay: Layout) -> tuple[float, float]:
     return rng.uniform(*lay.region_x), rng.uniform(*lay.region_y)
 
 
+def station(rng: np.random.Generator, lay: Layout, k: int, count: int,
+            jitter_m: float = 1.0) -> float:
+    """The x (m) of the k-th of ``count`` structures along the obstacle region: evenly spaced
+    stations, each moved by U[±``jitter_m``] (one draw of ``rng``)."""
+    x0, x1 = lay.region_x
+    return x0 + (k + 0.5) * (x1 - x0) / count + rng.uniform(-jitter_m, jitter_m)
+
+
 def scatter(rng: np.random.Generator, lay: Layout, start: np.ndarray, goal: np.ndarray,
              count: int, draw: Draw) -> list[Primitive]:
     """``count`` primitives from ``draw``, each redrawn until it keeps clear of start/goal."""
