@@ -29,6 +29,11 @@ toward a face), and then brakes as hard as the limits allow. A step whose soluti
 the box by more than ``OUTSIDE_M`` is counted (:attr:`outside`; the planner's event
 ``geofence_outside``).
 
+With ``guard_times`` (the student's depth guard, :mod:`pilot.planners.guard`) the QP also
+holds one half-space row per guard sample time t_j, inactive until :meth:`repair` loads it:
+n_jᵀ p(t_j) + σ_j ≥ b_j with a slack σ_j ≥ 0 costing ``HALFSPACE_PENALTY`` σ_j (exact again:
+where the half-spaces can be kept within the limits, they are).
+
 The equality-constrained least-squares solution is exact and closed-form (one matrix
 product); when it already meets the polytopes it is the projection. Otherwise OSQP solves
 the QP (its pattern set up once per episode, warm-started from that solution). A step OSQP
@@ -57,6 +62,8 @@ BOX_PENALTY = 10.0  # the cost of the box's slack, × σ (an exact penalty: the 
 # cost ‖U − U_s‖² / 2 pulls with ‖U − U_s‖, a few metres at most; a quadratic penalty made
 # OSQP stall where the box and the limits conflict)
 OUTSIDE_M = 0.01  # a slack above this counts as leaving the box (below: the soft box's give)
+HALFSPACE_PENALTY = 100.0  # the cost of a guard half-space's slack, × σ (exact, as the box's;
+# larger than the box's: a few centimetres into an observed obstacle cost more than ‖U − U_s‖)
 
 
 def region_box(context: EpisodeContext) -> tuple[np.ndarray, np.ndarray]:
@@ -70,9 +77,11 @@ class DynamicProjection:
     """The projection QP of one plan shape and one vehicle's limits."""
 
     def __init__(self, basis: BezierBasis, max_speed: float, max_acceleration: float,
-                 box: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+                 box: tuple[np.ndarray, np.ndarray] | None = None,
+                 guard_times: np.ndarray | None = None) -> None:
         """``box``: (lo, hi), float[n] each (m, world), the box the plan's free position
-        control points must stay in; None: no position rows."""
+        control points must stay in; None: no position rows. ``guard_times``: float[J] the
+        times (s, in the horizon) of the half-space rows :meth:`repair` uses; None: none."""
         n, nu = basis.dim, basis.num_variables
         self.basis = basis
         self.normals, bounds = inner_polytope(n, POLYTOPE_DIRECTIONS, VERTICAL_FRACTION)
@@ -106,13 +115,45 @@ class DynamicProjection:
             pick, eye = sparse.identity(nu, format="csr")[3 * n:], sparse.identity(f)
             P = sparse.block_diag([P, sparse.csc_matrix((f, f))], format="csc")
             A = sparse.bmat([[A, None], [pick, eye], [pick, -eye], [None, eye]], format="csc")
+        self._guard = 0
+        if guard_times is not None:
+            P, A = self._add_halfspace_rows(P, A, np.asarray(guard_times, float))
         self.solver = osqp.OSQP()
-        self.solver.setup(P, np.zeros(nu + f), A, self.l, self.u,
+        self.solver.setup(P, np.zeros(nu + f + self._guard), A, self.l, self.u,
                           eps_abs=EPS, eps_rel=EPS, max_iter=4000, polishing=False,
                           verbose=False, warm_starting=True)
         #: steps solved in closed form / by OSQP / of those, leaving the box (OUTSIDE_M)
         self.closed_form = self.solved = self.outside = 0
         self._rows: dict[float, np.ndarray] = {}
+
+    def _add_halfspace_rows(self, P, A, times: np.ndarray):
+        """P and A with the guard's J half-space rows (S_j U ⊗ n_j + σ_j ≥ b_j) and their
+        slacks σ ≥ 0 appended, inactive (l = −∞); the rows' CSC entries remembered for
+        :meth:`repair` to overwrite."""
+        n, J = self.basis.dim, len(times)
+        self.guard_sampling = self.basis.scalar_sampling_matrix(times, 0)  # [J, M(m+1)]
+        # a placeholder normal of nonzero components: the pattern keeps every (point, axis)
+        # of each sample's support, whatever normal a repair loads
+        rows = sparse.csr_matrix(np.kron(self.guard_sampling, np.full(n, 1.0 / np.sqrt(n))))
+        eye, zero = sparse.identity(J), sparse.csr_matrix((J, J))
+        width = A.shape[1] - self.basis.num_variables  # the box's slacks
+        block = rows if not width else sparse.hstack([rows, sparse.csr_matrix((J, width))])
+        A = sparse.bmat([[A, None], [block, eye], [None, eye]], format="csc")
+        A.sort_indices()
+        P = sparse.block_diag([P, zero], format="csc")
+        self._guard, self._guard_row = J, A.shape[0] - 2 * J
+        self.l = np.concatenate([self.l, np.full(J, -np.inf), np.zeros(J)])
+        self.u = np.concatenate([self.u, np.full(2 * J, np.inf)])
+        # the CSC entries of the rows' control-point columns: their sample j, point, axis
+        columns = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
+        entry = np.flatnonzero((A.indices >= self._guard_row)
+                               & (A.indices < self._guard_row + J)
+                               & (columns < self.basis.num_variables))
+        self._guard_entry = entry
+        self._guard_index = (A.indices[entry] - self._guard_row, columns[entry] // n,
+                             columns[entry] % n)
+        self._Ax = A.data.copy()
+        return P, A
 
     def state_at(self, points: np.ndarray, time_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Velocity and acceleration (float[n], world) of the plan ``points`` at ``time_s``
@@ -137,11 +178,10 @@ class DynamicProjection:
                                self.velocity_bound)
         return v0, a0
 
-    def project(self, points: np.ndarray, position: np.ndarray, velocity: np.ndarray,
-                acceleration: np.ndarray) -> np.ndarray | None:
-        """The projection of ``points`` (float[M, m+1, n], world) for a plan that starts at
-        ``position`` with ``velocity`` and ``acceleration`` (float[n], world; the latter two
-        are projected first, :meth:`start_state`); None when OSQP does not solve it."""
+    def _start(self, points: np.ndarray, position: np.ndarray, velocity: np.ndarray,
+               acceleration: np.ndarray):
+        """(target, c, box, x): the stacked relative target, the start-state values, the
+        box relative to ``position`` (or None) and the closed-form solution."""
         v0, a0 = self.start_state(velocity, acceleration)
         n = self.basis.dim
         c = np.zeros(self._eq)
@@ -151,7 +191,15 @@ class DynamicProjection:
         if self.box is not None:
             count = self._free // n
             box = (np.tile(self.box[0] - position, count), np.tile(self.box[1] - position, count))
-        x = target - self.K @ (self.A @ target - c)
+        return target, c, box, target - self.K @ (self.A @ target - c)
+
+    def project(self, points: np.ndarray, position: np.ndarray, velocity: np.ndarray,
+                acceleration: np.ndarray) -> np.ndarray | None:
+        """The projection of ``points`` (float[M, m+1, n], world) for a plan that starts at
+        ``position`` with ``velocity`` and ``acceleration`` (float[n], world; the latter two
+        are projected first, :meth:`start_state`); None when OSQP does not solve it."""
+        n = self.basis.dim
+        target, c, box, x = self._start(points, position, velocity, acceleration)
         if np.all(self.G @ x <= self.h + SLACK) and (
                 box is None or np.all((x[3 * n:] >= box[0] - SLACK)
                                       & (x[3 * n:] <= box[1] + SLACK))):
@@ -162,7 +210,33 @@ class DynamicProjection:
             return None
         self.solved += 1
         if box is not None:
-            self.outside += bool(np.any(solved[self.basis.num_variables:] > OUTSIDE_M))
+            nu = self.basis.num_variables
+            self.outside += bool(np.any(solved[nu:nu + self._free] > OUTSIDE_M))
+        return solved[:self.basis.num_variables].reshape(points.shape) + position
+
+    def repair(self, points: np.ndarray, position: np.ndarray, velocity: np.ndarray,
+               acceleration: np.ndarray, normals: np.ndarray, offsets: np.ndarray
+               ) -> np.ndarray | None:
+        """As :meth:`project`, with the guard's half-spaces n_jᵀ p(t_j) ≥ b_j loaded (needs
+        ``guard_times``): ``normals`` float[J, n] (unit; a zero row leaves its sample free),
+        ``offsets`` float[J] (m, world). Always solved by OSQP (the closed form knows no
+        half-spaces); None when it does not solve. The rows are inactive again afterwards."""
+        J = self._guard
+        target, c, box, x = self._start(points, position, velocity, acceleration)
+        j, point, axis = self._guard_index
+        self._Ax[self._guard_entry] = self.guard_sampling[j, point] * normals[j, axis]
+        rows = slice(self._guard_row, self._guard_row + J)
+        used = np.any(normals != 0.0, axis=1)
+        # relative to the vehicle: nᵀ (p − position) ≥ b − nᵀ position
+        self.l[rows] = np.where(used, offsets - normals @ position, -np.inf)
+        self.solver.update(Ax=self._Ax)
+        try:
+            solved = self.solve_qp(target, c, x, box)
+        finally:  # inactive again, and no dual of theirs left to warm-start the next solve
+            self.l[rows] = -np.inf
+            self.solver.warm_start(y=np.zeros(len(self.l)))
+        if solved is None:
+            return None
         return solved[:self.basis.num_variables].reshape(points.shape) + position
 
     def solve_qp(self, target: np.ndarray, c: np.ndarray, x0: np.ndarray | None = None,
@@ -172,7 +246,7 @@ class DynamicProjection:
         ``box`` (lo, hi; relative; needed when the projection has one); None when it does
         not solve."""
         self.l[:self._eq] = self.u[:self._eq] = c
-        f = self._free
+        f, J = self._free, self._guard
         q = -target
         if f:
             rows = self._eq + len(self.h)
@@ -180,6 +254,10 @@ class DynamicProjection:
             q = np.concatenate([q, np.full(f, BOX_PENALTY)])
             if x0 is not None:
                 x0 = np.concatenate([x0, np.zeros(f)])
+        if J:
+            q = np.concatenate([q, np.full(J, HALFSPACE_PENALTY)])
+            if x0 is not None:
+                x0 = np.concatenate([x0, np.zeros(J)])
         self.solver.update(q=q, l=self.l, u=self.u)
         if x0 is not None:
             self.solver.warm_start(x=x0)

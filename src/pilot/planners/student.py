@@ -31,6 +31,13 @@ be. The network itself never sees it. The box is soft (:mod:`pilot.planners.limi
 step on which no plan within the limits keeps it brakes as hard as they allow and is
 counted (the event ``geofence_outside``).
 
+``guard=true`` (off by default, needs ``limits``; the quadrotor) checks each projected plan
+against the depth points the camera has shown over the last second, carried into the world
+frame by odometry, for a clearance of the vehicle radius + ``guard_margin_m`` over the
+horizon; a plan that lacks it is repaired by the projection QP with half-spaces from the
+nearest observed points, or else replaced by a braking plan (the events ``guard_repair``
+and ``guard_brake``; :mod:`pilot.planners.guard`).
+
 Shipped models, by platform and planner name (:data:`pilot.models.SHIPPED`): for the
 quadrotor ``pilot`` is the generalist (varied scenes + DAgger), ``pilot-paper`` the
 paper-protocol student (expert demonstrations in the cylinder training arenas, as the paper
@@ -59,6 +66,7 @@ from pilot.errors import CheckpointError, ConfigError, require_torch
 from pilot.geometry.bezier import PiecewiseBezier, fit_positions
 from pilot.models import shipped_files
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
+from pilot.planners.guard import DepthGuard, guard_times
 from pilot.planners.limits import DynamicProjection, region_box
 from pilot.validation import check_choice
 
@@ -82,6 +90,9 @@ class StudentOptions:
         limits: project each plan into the dynamic limits (:mod:`pilot.planners.limits`).
         geofence: the projection also keeps the plan inside the episode's region (needs
             ``limits``).
+        guard: check each plan against the observed depth points, repair or brake
+            (:mod:`pilot.planners.guard`; needs ``limits``).
+        guard_margin_m: the guard's clearance beyond the vehicle radius (m).
     """
 
     checkpoint: str | None = None
@@ -91,13 +102,17 @@ class StudentOptions:
     backend: str = "onnx"
     limits: bool = True
     geofence: bool = False
+    guard: bool = False
+    guard_margin_m: float = bounded(0.1, ge=0.0, le=2.0, unit="m", kind="physical",
+                                    note="beyond 2 m no doorway of the arenas passes")
 
     def __post_init__(self) -> None:
         check_choice(self.backend, BACKENDS, "backend")
         check_domains(self)
-        if self.geofence and not self.limits:
-            raise ConfigError("geofence=true needs limits=true (the geofence is a row of "
-                              "the limits projection)")
+        for name in ("geofence", "guard"):
+            if getattr(self, name) and not self.limits:
+                raise ConfigError(f"{name}=true needs limits=true (its rows are the limits "
+                                  f"projection's)")
 
 
 class TorchStep:
@@ -172,12 +187,16 @@ class StudentPlanner(Planner):
     options_type: ClassVar[type] = StudentOptions
 
     def __init__(self, checkpoint: str | None = None, threads: int = 1,
-                 backend: str = "onnx", limits: bool = True, geofence: bool = False) -> None:
-        StudentOptions(checkpoint, threads, backend, limits, geofence)  # checks
+                 backend: str = "onnx", limits: bool = True, geofence: bool = False,
+                 guard: bool = False, guard_margin_m: float = 0.1) -> None:
+        StudentOptions(checkpoint, threads, backend, limits, geofence, guard,
+                       guard_margin_m)  # checks
         self.threads, self.backend, self.limits = threads, backend, bool(limits)
-        self.geofence = bool(geofence)
+        self.geofence, self.guard_on = bool(geofence), bool(guard)
+        self.guard_margin_m = float(guard_margin_m)
         self.shipped = checkpoint is None  # follow the platform of each trial
         self._projection: DynamicProjection | None = None
+        self.guard: DepthGuard | None = None
         self._keep: list = []  # temporary export directories
         self._load(self._shipped_checkpoint("quadrotor") if checkpoint is None else checkpoint)
 
@@ -214,8 +233,12 @@ class StudentPlanner(Planner):
         self._previous = None
         if self.limits:
             box = region_box(context) if self.geofence else None
+            times = guard_times(b.horizon) if self.guard_on else None
             self._projection = DynamicProjection(b, context.max_speed, context.max_acceleration,
-                                                 box)
+                                                 box, times)
+        if self.guard_on:
+            self.guard = DepthGuard(context, self._projection,
+                                    (c["depth_height"], c["depth_width"]), self.guard_margin_m)
         horizon = c["segments"] * c["segment_duration_s"]
         self._dt = horizon / c["horizon_samples"]
         self._fit_times = np.linspace(0.0, horizon, 4 * b.num_points)
@@ -242,7 +265,8 @@ class StudentPlanner(Planner):
     def _project(self, points: np.ndarray, observation: Observation,
                  info: dict[str, Any]) -> np.ndarray:
         """``points`` projected into the limits from the previous projected plan's state
-        (:mod:`pilot.planners.limits`); the network's own on a failed solve (flagged)."""
+        (:mod:`pilot.planners.limits`), then guarded (with ``guard``); the network's own on
+        a failed solve (flagged)."""
         n = self.context.basis.dim
         if self._previous is None:
             v0, a0 = observation.velocity_w[:n], np.zeros(n)
@@ -252,11 +276,18 @@ class StudentPlanner(Planner):
         outside = self._projection.outside
         projected = self._projection.project(points, observation.position_w[:n], v0, a0)
         if self._projection.outside > outside:
-            info["events"] = ["geofence_outside"]  # counted by the episode log
-        if projected is None:
+            info.setdefault("events", []).append("geofence_outside")  # counted by the log
+        if projected is None and self.guard is None:
             info["fallback"] = True  # counted by the episode log
             self._previous = None
             return points
+        if self.guard is not None:
+            if projected is None:
+                info["fallback"] = True  # the guard checks the network's own plan
+            checked = points if projected is None else projected
+            projected, events = self.guard.apply(points, checked, observation, v0, a0)
+            if events:
+                info.setdefault("events", []).extend(events)
         self._previous = (projected, observation.time_s)
         return projected
 

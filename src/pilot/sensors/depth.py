@@ -180,14 +180,16 @@ class DepthCamera:
         return uv, z
 
     def unproject(self, depth: np.ndarray, position_w: np.ndarray,
-                  rotation_wb: np.ndarray) -> np.ndarray:
-        """World points of a depth image: float[H·W, 3] (m), row-major over pixels; NaN where
+                  rotation_wb: np.ndarray, stride: int = 1) -> np.ndarray:
+        """World points of a depth image: float[h·w, 3] (m), row-major over the pixels of
+        every ``stride``-th row and column (h = ⌈H / stride⌉, w = ⌈W / stride⌉); NaN where
         the pixel has no return (``≥ max_range``) or is invalid (``≤ 0`` or non-finite)."""
         z = np.asarray(depth, dtype=np.float64)
         if z.shape != self.shape:
             raise ConfigError(f"depth must have shape {self.shape}, got {z.shape}")
+        z, rays = z[::stride, ::stride], self._rays_o[::stride, ::stride]
         origin, r_wo = self.pose(position_w, rotation_wb)
-        points = origin + (self._rays_o * z[..., None]).reshape(-1, 3) @ r_wo.T
+        points = origin + (rays * z[..., None]).reshape(-1, 3) @ r_wo.T
         valid = (np.isfinite(z) & (z > 0) & (z < self.max_range_m)).reshape(-1)
         points[~valid] = np.nan
         return points
