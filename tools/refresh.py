@@ -26,6 +26,7 @@ QUADROTOR = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap")
 FIXEDWING = ("sparse", "moderate", "dense")
 FIXEDWING_HARD = ("sparse-hard", "moderate-hard", "dense-hard")
 SEVERAL = ("sparse", "moderate", "dense")  # Tables IV and V
+HELDOUT = ("colonnade", "stairwell", "room", "undergrowth")  # pilot.world.heldout
 
 #: label → (planner arguments, platform, arenas); a label ``X-fixedwing`` writes under X
 RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
@@ -67,9 +68,12 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "pilot-a": (["--planner", "pilot-a"], "quadrotor", SEVERAL),
     "pilot-h5": (["--planner", "pilot-h5"], "quadrotor", SEVERAL),
     "pilot-h15": (["--planner", "pilot-h15"], "quadrotor", SEVERAL),
-    "pilot": (["--planner", "pilot"], "quadrotor", QUADROTOR),
-    "pilot-geofence": (["--planner", "pilot", "--planner-option", "geofence=true"], "quadrotor",
-                       QUADROTOR),
+    "pilot": (["--planner", "pilot"], "quadrotor", QUADROTOR + ("grammar",) + HELDOUT),
+    # the shipped pilot before the depth guard became its default (lab/depth-guard)
+    "pilot-noguard": (["--planner", "pilot", "--planner-option", "guard=false"], "quadrotor",
+                      QUADROTOR + ("grammar",) + HELDOUT),
+    "pilot-geofence": (["--planner", "pilot", "--planner-option", "geofence=true",
+                        "--planner-option", "guard=false"], "quadrotor", QUADROTOR),
     # the generalist shipped as pilot until 2026-12-22 (lab/candidates/pilot-varied-r2/)
     **{f"pilot-varied-r2{suffix}": (["--planner", "pilot", "--checkpoint",
                                      "lab/candidates/pilot-varied-r2/pilot-quadrotor-cpu.onnx",

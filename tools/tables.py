@@ -159,6 +159,8 @@ COLUMNS: dict[str, tuple[tuple[str, ...], Callable[[dict[str, Any]], list[str]]]
               lambda s: [pct(s.get("under_speed_pct")), pct(s.get("under_speed_cmd_pct"))]),
     "over_speed": (("time over 3 m/s (%)",), lambda s: [pct(s.get("over_speed_pct"))]),
     "over_accel": (("time over 4 m/s² (%)",), lambda s: [pct(s.get("over_accel_pct"))]),
+    **{f"{event}s": ((f"{event.removeprefix('guard_')}s / trial",), _per_trial((event,), 1))
+       for event in ("guard_repair", "guard_brake", "guard_short")},
 }
 PAPER_FIELDS = {"sr": 0, "sr_ci": 0, "d2no": 1, "tl": 2, "ct": 3}
 
@@ -743,6 +745,16 @@ TABLES: dict[str, Table] = {
         (f"{R}/pilot-geofence", "sr_ci", "geofence=true"),
         (f"{R}/pilot-geofence", "outcomes", "collided / timed out / left"),
         ("paper", "PILOT", "paper PILOT"))),
+    "guard": ByArena("quadrotor", QUADROTOR_ARENAS + HELDOUT[1:], (
+        (f"{R}/pilot", "sr_ci", "pilot (shipped)"),
+        (f"{R}/pilot", "outcomes", "collided / timed out / left"),
+        (f"{R}/pilot", "ct", "CT (ms)"),
+        (f"{R}/pilot-guard", "sr_ci", "guard=true"),
+        (f"{R}/pilot-guard", "outcomes", "collided / timed out / left"),
+        (f"{R}/pilot-guard", "ct", "CT (ms)"),
+        (f"{R}/pilot-guard", "over_accel", "time over 4 m/s² (%)"),
+        (f"{R}/pilot-guard", "guard_repairs", "repairs / trial"),
+        (f"{R}/pilot-guard", "guard_brakes", "brakes / trial"))),
     "ego": BesidePaper("quadrotor", QUADROTOR_ARENAS, (EGO, PILOT_PAPER, SHIPPED),
                        ("EGO-Planner", "PILOT"),
                        ("sr_ci", "d2no", "tl", "ct", "outcomes", "ego_events")),
@@ -990,6 +1002,10 @@ TABLES: dict[str, Table] = {
     "symmetric_fixedwing": _validation((("pilot", "shipped `pilot`"),
                                         ("pilot-symmetric", "the same, `symmetric=true`")),
                                        FIXEDWING_ARENAS, "fixedwing"),
+    "guard_validation": _validation((("pilot", "shipped `pilot`"),
+                                     ("pilot-guard", "the same, `guard=true`")),
+                                    QUADROTOR_ARENAS + HELDOUT[1:],
+                                    folder="lab/depth-guard/validation"),
     "geofence_validation": _validation((("pilot", PREVIOUS),
                                         ("pilot-geofence", "the same, `geofence=true`")),
                                        ("cube", "narrow_gap")),

@@ -173,8 +173,9 @@ def test_the_geofence_keeps_a_student_inside_the_flight_band():
     """A validation trial (seed 5011, not an evaluation seed) in which the generalist shipped
     before leaves the Cube arena through the floor it cannot see."""
     arena = make_arena("quadrotor", "cube", 5011)
-    plain = run_episode(make("pilot", checkpoint=PREVIOUS), arena, 5011)
-    fenced = run_episode(make("pilot", checkpoint=PREVIOUS, geofence=True), arena, 5011)
+    plain = run_episode(make("pilot", checkpoint=PREVIOUS, guard=False), arena, 5011)
+    fenced = run_episode(make("pilot", checkpoint=PREVIOUS, geofence=True, guard=False),
+                         arena, 5011)
     assert plain.outcome == "out_of_bounds" and plain.position[:, 2].min() < arena.bounds.z[0]
     assert fenced.outcome == "success"
     assert fenced.position[:, 2].min() > arena.bounds.z[0]

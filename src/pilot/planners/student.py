@@ -31,12 +31,16 @@ be. The network itself never sees it. The box is soft (:mod:`pilot.planners.limi
 step on which no plan within the limits keeps it brakes as hard as they allow and is
 counted (the event ``geofence_outside``).
 
-``guard=true`` (off by default, needs ``limits``; the quadrotor) checks each projected plan
-against the depth points the camera has shown over the last second, carried into the world
-frame by odometry, for a clearance of the vehicle radius + ``guard_margin_m`` over the
-horizon; a plan that lacks it is repaired by the projection QP with half-spaces from the
-nearest observed points, or else replaced by a braking plan (the events ``guard_repair``
-and ``guard_brake``; :mod:`pilot.planners.guard`).
+The depth guard (``guard``; needs ``limits`` and a vehicle that can stop) checks each
+projected plan against the depth points the camera has shown over the last second, carried
+into the world frame by odometry, for a clearance of the vehicle radius + ``guard_margin_m``
+over the horizon; a plan that lacks it is repaired by the projection QP with half-spaces
+from the nearest observed points, or else replaced by a braking plan (the events
+``guard_repair``, ``guard_brake``, ``guard_short``; :mod:`pilot.planners.guard`). By default
+(``guard`` unset) it is on for ``pilot`` on the quadrotor with ``limits`` — the rule of
+lab/depth-guard decided that at the validation seeds — and off for the other students
+(``pilot-paper`` and the ablations fly as the paper's), on the fixed-wing and without
+``limits``; ``guard=true`` / ``guard=false`` say so explicitly.
 
 Shipped models, by platform and planner name (:data:`pilot.models.SHIPPED`): for the
 quadrotor ``pilot`` is the generalist (varied scenes + DAgger), ``pilot-paper`` the
@@ -91,7 +95,8 @@ class StudentOptions:
         geofence: the projection also keeps the plan inside the episode's region (needs
             ``limits``).
         guard: check each plan against the observed depth points, repair or brake
-            (:mod:`pilot.planners.guard`; needs ``limits``).
+            (:mod:`pilot.planners.guard`; needs ``limits``); None: the planner's default
+            (:attr:`StudentPlanner.guard_default`, on the quadrotor with ``limits``).
         guard_margin_m: the guard's clearance beyond the vehicle radius (m).
     """
 
@@ -102,7 +107,7 @@ class StudentOptions:
     backend: str = "onnx"
     limits: bool = True
     geofence: bool = False
-    guard: bool = False
+    guard: bool | None = None
     guard_margin_m: float = bounded(0.1, ge=0.0, le=2.0, unit="m", kind="physical",
                                     note="beyond 2 m no doorway of the arenas passes")
 
@@ -185,14 +190,17 @@ class StudentPlanner(Planner):
     name: ClassVar[str] = "pilot"
     variant: ClassVar[str] = "pilot"
     options_type: ClassVar[type] = StudentOptions
+    #: whether the depth guard is on when ``guard`` is unset (quadrotor, with limits)
+    guard_default: ClassVar[bool] = True
 
     def __init__(self, checkpoint: str | None = None, threads: int = 1,
                  backend: str = "onnx", limits: bool = True, geofence: bool = False,
-                 guard: bool = False, guard_margin_m: float = 0.1) -> None:
+                 guard: bool | None = None, guard_margin_m: float = 0.1) -> None:
         StudentOptions(checkpoint, threads, backend, limits, geofence, guard,
                        guard_margin_m)  # checks
         self.threads, self.backend, self.limits = threads, backend, bool(limits)
-        self.geofence, self.guard_on = bool(geofence), bool(guard)
+        self.geofence = bool(geofence)
+        self.guard_on = None if guard is None else bool(guard)
         self.guard_margin_m = float(guard_margin_m)
         self.shipped = checkpoint is None  # follow the platform of each trial
         self._projection: DynamicProjection | None = None
@@ -231,12 +239,16 @@ class StudentPlanner(Planner):
                                   f"the {context.platform}")
         self.network.reset()
         self._previous = None
+        guard = self.guard_on
+        if guard is None:
+            guard = self.guard_default and self.limits and context.platform == "quadrotor"
         if self.limits:
             box = region_box(context) if self.geofence else None
-            times = guard_times(b.horizon) if self.guard_on else None
+            times = guard_times(b.horizon) if guard else None
             self._projection = DynamicProjection(b, context.max_speed, context.max_acceleration,
                                                  box, times)
-        if self.guard_on:
+        self.guard = None
+        if guard:
             self.guard = DepthGuard(context, self._projection,
                                     (c["depth_height"], c["depth_width"]), self.guard_margin_m)
         horizon = c["segments"] * c["segment_duration_s"]
@@ -310,19 +322,24 @@ class PilotPaper(StudentPlanner):
     """The paper-protocol student (its own shipped model)."""
 
     name, variant = "pilot-paper", "pilot"
+    guard_default = False
 
 
 class PilotS(StudentPlanner):
     name = variant = "pilot-s"
+    guard_default = False
 
 
 class PilotA(StudentPlanner):
     name = variant = "pilot-a"
+    guard_default = False
 
 
 class PilotH5(StudentPlanner):
     name = variant = "pilot-h5"
+    guard_default = False
 
 
 class PilotH15(StudentPlanner):
     name = variant = "pilot-h15"
+    guard_default = False

@@ -74,6 +74,10 @@ RUN_ONLY = ("rounds", "select", "workers", "executor", "ray_address", "progress"
 SELECT = ("best_held_out", "last")
 #: the most rounds of one run: each flies its episodes and trains a student (hours on CPUs)
 MAX_ROUNDS = 100
+#: how DAgger flies its students: without the depth guard, whatever the planner's default,
+#: so a round visits the states the network itself leads to (and the shipped recipes, made
+#: before the guard, replay as they were made)
+PUPIL_OPTIONS = {"guard": False}
 
 
 @dataclass(frozen=True)
@@ -250,7 +254,7 @@ def dagger_episode(config: DaggerConfig, index: int, student: str, variant: str
     beta = config.beta_of(index // config.episodes + 1)
     arena = make_arena(config.platform, config.arena, seed)
     expert = cached_planner(config.planner, config.planner_options)
-    pupil = cached_planner(variant, {"checkpoint": student})
+    pupil = cached_planner(variant, PUPIL_OPTIONS | {"checkpoint": student})
     episode = Episode(arena, seed, config=config.episode)
     observation = episode.reset()
     expert.reset(episode.context())
@@ -272,8 +276,8 @@ def held_out_episode(config: DaggerConfig, index: int, student: str, variant: st
     """The outcome of the ONNX ``variant`` student alone in held-out scene ``index``."""
     seed = config.eval_seed + index
     arena = make_arena(config.platform, config.arena, seed)
-    return run_episode(cached_planner(variant, {"checkpoint": student}), arena, seed,
-                       config=config.episode).outcome
+    planner = cached_planner(variant, PUPIL_OPTIONS | {"checkpoint": student})
+    return run_episode(planner, arena, seed, config=config.episode).outcome
 
 
 @dataclass

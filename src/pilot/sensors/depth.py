@@ -189,7 +189,7 @@ class DepthCamera:
             raise ConfigError(f"depth must have shape {self.shape}, got {z.shape}")
         z, rays = z[::stride, ::stride], self._rays_o[::stride, ::stride]
         origin, r_wo = self.pose(position_w, rotation_wb)
-        points = origin + (rays * z[..., None]).reshape(-1, 3) @ r_wo.T
-        valid = (np.isfinite(z) & (z > 0) & (z < self.max_range_m)).reshape(-1)
-        points[~valid] = np.nan
+        valid = np.isfinite(z) & (z > 0) & (z < self.max_range_m)
+        points = origin + (rays * np.where(valid, z, 0.0)[..., None]).reshape(-1, 3) @ r_wo.T
+        points[~valid.reshape(-1)] = np.nan
         return points
