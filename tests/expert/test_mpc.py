@@ -169,3 +169,35 @@ def test_unused_slots_do_not_change_the_all_mode_plan(monkeypatch):
     t = np.linspace(0.0, 1.5, 31)
     np.testing.assert_allclose(plans[0].trajectory.position(t), plans[1].trajectory.position(t),
                                atol=1e-3)
+
+
+def test_the_final_clearance_check_keeps_the_plan_off_a_doorway_jamb():
+    """A validation scene of the held-out room family (seed 5009, not a reporting seed) in
+    which the guide's half-spaces alone let the plan cut a doorway's jamb between two
+    samples: with the check the trial succeeds, and every plan it re-solved keeps more
+    clearance than the one it replaced (privileged SDF, dense over the horizon)."""
+    from pilot.expert import mpc
+
+    arena = make_arena("quadrotor", "room", 5009)
+    unchecked = run_episode(make("expert", clearance_check_m=None), arena, 5009)
+    assert unchecked.outcome == "collision"
+    seen = []
+    original = mpc.MPCExpert._check_clearance
+
+    def spy(self, points, y, p0, *args):
+        chosen = original(self, points, y, p0, *args)
+        times = np.linspace(0.0, self.context.basis.horizon, 241)
+        sampling = self.context.basis.scalar_sampling_matrix(times, 0)
+        seen.append([arena.sdf(sampling @ q.reshape(-1, 3) + p0).min()
+                     for q in (points, chosen[0])])
+        return chosen
+
+    mpc.MPCExpert._check_clearance = spy
+    try:
+        checked = run_episode(make("expert"), arena, 5009)
+    finally:
+        mpc.MPCExpert._check_clearance = original
+    assert checked.outcome == "success"
+    before, after = np.array(seen).T
+    assert np.all(after >= before - 1e-3)  # (241 samples here, 61 in the check)
+    assert np.any(after > before + 0.02)

@@ -91,6 +91,14 @@ class MPCExpertConfig:
             again whenever a newly seen point comes within ``guide_clearance_m`` + the
             spacing of it — :mod:`pilot.expert.seen`; a labeller that answers with what the
             student could know).
+        clearance_check_m: the final clearance check (quadrotor, ``nearest``): a solved plan
+            whose clearance, sampled every ``horizon / CHECK_SAMPLES`` against the scene it
+            plans in (the arena, or with ``seen`` the seen surface), falls below the vehicle
+            radius + this is solved again with half of each sample's slots linearised at its
+            own samples instead of the guide's, up to ``CHECK_ROUNDS`` times; the plan that
+            keeps the most clearance flies. The half-spaces of the guide alone let a plan that
+            turns through a doorway cut the jamb between two samples (room family: 12 of 100
+            grazing collisions at ``--seed 5000`` without it). None: no check.
         max_iter, eps: OSQP's iteration cap and absolute/relative tolerances; max_iter None:
             4000 with ``nearest``, 20 000 with ``all`` (its thousands of rows, many nearly
             parallel at a wall, need more ADMM iterations: at 4000 the Narrow Gap runs
@@ -168,6 +176,9 @@ class MPCExpertConfig:
     bounds_margin_m: float = bounded(0.2, gt=0, le=10.0, unit="m", kind="physical",
                                      note=MARGIN_NOTE)
     knowledge: str = "privileged"
+    clearance_check_m: float | None = bounded(
+        0.05, ge=0.0, le=5.0, unit="m", kind="physical",
+        note="a check past 5 m asks for more room than the arenas' doorways give")
     max_iter: int | None = bounded(None, ge=1, le=1_000_000, kind="computational",
                                    note="OSQP's iterations: a million of the `all` mode's "
                                         "QP take minutes a step")

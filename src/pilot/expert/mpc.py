@@ -49,6 +49,8 @@ from pilot.world import Arena
 GUIDE_RESEARCH_M = 1.0
 #: the guide's narrowest retry keeps the vehicle radius plus this (m)
 GUIDE_FLOOR_MARGIN_M = 0.05
+#: the final clearance check (``clearance_check_m``): samples over the horizon, re-solves
+CHECK_SAMPLES, CHECK_ROUNDS = 60, 2
 
 
 def slot_capacity(counts: np.ndarray) -> np.ndarray:
@@ -260,6 +262,10 @@ class MPCExpert(Planner):
         if relaxed:
             qp.relax_bounds()
             points, info, _, y = qp.solve(x0, y0)
+        if points is not None and self._checks_clearance():
+            points, y, normals, offsets = self._check_clearance(
+                points, y, p0, targets, np.concatenate([np.zeros(n), v0, a0]), normals,
+                offsets)
         constraints = ExpertConstraints(self.sample_times, normals, offsets,
                                         self.velocity_normals, self.velocity_bound,
                                         self.acceleration_normals, self.acceleration_bound,
@@ -274,6 +280,49 @@ class MPCExpert(Planner):
             trajectory = PiecewiseBezier(points + p0, basis.segment_duration)
             self._previous = (trajectory, observation.time_s, y)
         return Plan(trajectory=trajectory, info=plan_info)
+
+    def _checks_clearance(self) -> bool:
+        cfg = self.config
+        return (cfg.clearance_check_m is not None and self.dim == 3
+                and cfg.obstacle_points == "nearest" and self.tree is not None)
+
+    def _check_clearance(self, points: np.ndarray, y: np.ndarray, p0: np.ndarray,
+                         targets: np.ndarray, initial: np.ndarray, normals: np.ndarray,
+                         offsets: np.ndarray):
+        """The final clearance check (``clearance_check_m``): ``points`` (float[M, m+1, 3],
+        relative to p0) as solved, or a re-solve with half of each sample's slots linearised
+        at the plan's own samples, whichever keeps more clearance; returns (points, duals,
+        normals, offsets) of the plan chosen."""
+        basis, qp = self.context.basis, self._qp
+        floor = self.context.vehicle_radius_m + self.config.clearance_check_m
+        times = np.linspace(0.0, basis.horizon, CHECK_SAMPLES + 1)
+        sampling = basis.scalar_sampling_matrix(times, 0)
+        own_times = basis.scalar_sampling_matrix(self.sample_times, 0)
+        best = (float(self.scene.sdf(sampling @ points.reshape(-1, 3) + p0).min()),
+                points, y, normals, offsets)
+        slots = normals.shape[1]
+        half = slots // 2
+        for _ in range(CHECK_ROUNDS):
+            if best[0] >= floor:
+                break
+            own = own_times @ best[1].reshape(-1, 3) + p0  # float[H, 3], world
+            own_normals, own_offsets = self._halfspaces(p0, initial[3:6], own)
+            mixed_normals = np.concatenate([normals[:, :half], own_normals[:, :slots - half]],
+                                           axis=1)
+            mixed_offsets = np.concatenate([offsets[:, :half], own_offsets[:, :slots - half]],
+                                           axis=1)
+            relative = mixed_offsets - np.einsum("hkn,n->hk", mixed_normals, p0)
+            qp.set_problem(targets, initial, mixed_normals, relative, self.bounds_lo - p0,
+                           self.bounds_hi - p0)
+            x0 = np.concatenate([best[1].reshape(-1), np.zeros(qp.ns)])
+            solved, _, _, y_solved = qp.solve(x0)
+            if solved is None:
+                break
+            clearance = float(self.scene.sdf(sampling @ solved.reshape(-1, 3) + p0).min())
+            if clearance <= best[0]:
+                break
+            best = (clearance, solved, y_solved, mixed_normals, mixed_offsets)
+        return best[1:]
 
     def label(self, observation: Observation, privileged: Arena) -> Plan:
         """The expert's plan from the observed state alone, as DAgger's labeller asks for it
