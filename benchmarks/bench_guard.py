@@ -3,7 +3,7 @@
 Flies the shipped student with ``guard=true`` through Dense and Narrow Gap seeds 1000–1004,
 recording every observation, then times, side by side and interleaved over ``--rounds``
 passes on those observations: the whole planning step of the student with the limits
-projection alone (the default) and with the guard, and, within the latter, the guard's own
+projection alone (``guard=false``) and with the guard, and, within the latter, the guard's own
 work (:meth:`pilot.planners.guard.DepthGuard.apply`: the frame's points into the world,
 the clearance check and any repair or brake). Medians and p95 over the steps; the share of
 steps the guard repaired or braked in the recorded flights.
@@ -78,7 +78,7 @@ def main() -> None:
     parser.add_argument("--out", default="benchmarks/results/bench_guard.json")
     args = parser.parse_args()
     flights, events = record(args.planner)
-    plain, guarded = make(args.planner), make(args.planner, guard=True)
+    plain, guarded = make(args.planner, guard=False), make(args.planner, guard=True)
     rows: dict[str, list[float]] = {"step_without": [], "step_with": [], "guard": []}
     for _ in range(args.rounds):  # interleaved, so that each sees the same machine state
         rows["step_without"] += time_flights(plain, flights)
