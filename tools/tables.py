@@ -148,7 +148,8 @@ COLUMNS: dict[str, tuple[tuple[str, ...], Callable[[dict[str, Any]], list[str]]]
     "outcomes": (("collided / timed out / left",), lambda s: [_outcomes(s)]),
     "ego_events": (("emergency stops / trial", "failed replans / trial",
                     "A* failures / trial"),
-                   _per_trial(("emergency_stop", "replan_failed", "astar_failed"), 2)),
+                   _per_trial(("emergency_stop", "replan_failed", "astar_failed"), 2,
+                              planner="ego")),
     "navrl_events": (("gated-off steps / trial", "shield solves / trial",
                       "shield failures / trial"),
                      _per_trial(("direct", "shield", "shield_failed"), 1, planner="navrl")),
@@ -449,16 +450,22 @@ HELDOUT = ("grammar", "colonnade", "stairwell", "room", "undergrowth")
 
 
 def _heldout(root: Path) -> str:
-    """SR [95 % CI] and failures of the expert and the shipped student in each family."""
+    """SR [95 % CI] and failures of the expert and the shipped student in each family, and
+    the student's SR over the trials the expert solves (``results/heldout_paired.json``)."""
+    paired = json.loads((root / R / "heldout_paired.json").read_text())["families"]
     rows = []
     for arena in HELDOUT:
         row = [f"`{arena}`"]
         for planner in ("expert", "pilot"):
             s = load_summary(f"{R}/{planner}", "quadrotor", arena, root)
             row += [sr_interval(s), _outcomes(s)]
-        rows.append(row)
+        pair = paired[arena]
+        lo, hi = wilson(pair["pilot_solved_of_those"], pair["expert_solved"])
+        share = 100 * pair["pilot_solved_of_those"] / pair["expert_solved"]
+        rows.append([*row, f"{share:.0f} [{lo:.0f}, {hi:.0f}] of {pair['expert_solved']}"])
     return markdown(("family", "expert SR (%)", "expert collision / timeout / out",
-                     "pilot SR (%)", "pilot collision / timeout / out"), rows)
+                     "pilot SR (%)", "pilot collision / timeout / out",
+                     "pilot SR where the expert succeeds (%)"), rows)
 
 
 def _zarr_arrays(root: Path) -> str:
@@ -737,24 +744,25 @@ TABLES: dict[str, Table] = {
     "limits": ByRun("quadrotor", "dense", (
         (f"{R}/expert", "expert"), (f"{R}/pilot-paper-nolimits", "paper protocol, limits=false"),
         (f"{R}/pilot-paper", "paper protocol (limits projected)"),
-        (f"{R}/pilot", "pilot (shipped, limits projected)")),
+        (f"{R}/pilot-noguard", "pilot (shipped, limits projected, guard off)"),
+        (f"{R}/pilot", "pilot (shipped, limits projected, guard on)")),
         ("sr_ci", "ct", "over_speed", "over_accel"), "Dense, 100 trials"),
     "geofence": ByArena("quadrotor", QUADROTOR_ARENAS, (
-        (f"{R}/pilot", "sr_ci", "pilot (shipped)"),
-        (f"{R}/pilot", "outcomes", "collided / timed out / left"),
-        (f"{R}/pilot-geofence", "sr_ci", "geofence=true"),
+        (f"{R}/pilot-noguard", "sr_ci", "pilot, guard=false"),
+        (f"{R}/pilot-noguard", "outcomes", "collided / timed out / left"),
+        (f"{R}/pilot-geofence", "sr_ci", "geofence=true, guard=false"),
         (f"{R}/pilot-geofence", "outcomes", "collided / timed out / left"),
         ("paper", "PILOT", "paper PILOT"))),
     "guard": ByArena("quadrotor", QUADROTOR_ARENAS + HELDOUT[1:], (
-        (f"{R}/pilot", "sr_ci", "pilot (shipped)"),
+        (f"{R}/pilot-noguard", "sr_ci", "guard=false"),
+        (f"{R}/pilot-noguard", "outcomes", "collided / timed out / left"),
+        (f"{R}/pilot-noguard", "ct", "CT (ms)"),
+        (f"{R}/pilot", "sr_ci", "guard on (shipped default)"),
         (f"{R}/pilot", "outcomes", "collided / timed out / left"),
         (f"{R}/pilot", "ct", "CT (ms)"),
-        (f"{R}/pilot-guard", "sr_ci", "guard=true"),
-        (f"{R}/pilot-guard", "outcomes", "collided / timed out / left"),
-        (f"{R}/pilot-guard", "ct", "CT (ms)"),
-        (f"{R}/pilot-guard", "over_accel", "time over 4 m/s² (%)"),
-        (f"{R}/pilot-guard", "guard_repairs", "repairs / trial"),
-        (f"{R}/pilot-guard", "guard_brakes", "brakes / trial"))),
+        (f"{R}/pilot", "over_accel", "time over 4 m/s² (%)"),
+        (f"{R}/pilot", "guard_repairs", "repairs / trial"),
+        (f"{R}/pilot", "guard_brakes", "brakes / trial"))),
     "ego": BesidePaper("quadrotor", QUADROTOR_ARENAS, (EGO, PILOT_PAPER, SHIPPED),
                        ("EGO-Planner", "PILOT"),
                        ("sr_ci", "d2no", "tl", "ct", "outcomes", "ego_events")),
@@ -902,7 +910,7 @@ TABLES: dict[str, Table] = {
             (f"{GEN}/pilot-varied-r2", "varied + 2 rounds (shipped before)"),
             (f"{GEN}/pilot-dagger-r5", "varied + 5 rounds"),
             (f"{GEN}/pilot-walldemos-seed2-r0", "varied + walls scenes"),
-            (f"{R}/pilot", "varied + walls + 1 round (shipped)"))),
+            (f"{R}/pilot-noguard", "varied + walls + 1 round (shipped; guard off)"))),
         ("paper", "PILOT", "paper PILOT"))),
     "generalization_dagger": _dagger(("lab/generalization/dagger", "paper"),
                                      ("lab/generalization/dagger", "varied")),

@@ -84,8 +84,11 @@ def test_a_replayed_flight_over_loopback_gives_the_simulators_plans(bag, limits)
     expected = _expected(bag, limits)
     assert result.frames == result.plans == len(expected) > 50 and result.holds == {}
     assert len(result.outputs) == len(expected)
+    # with limits the depth guard is on, and its repairs are OSQP solves (eps 1e-3): a 1e-7
+    # difference in the network's output can end one a few iterations apart
+    atol = 1e-3 if limits else 1e-6
     for got, want in zip(result.outputs, expected, strict=True):
-        np.testing.assert_allclose(_points(got), want, atol=1e-6)
+        np.testing.assert_allclose(_points(got), want, atol=atol)
 
 
 def test_a_fixed_wing_flight_replays_to_the_simulators_plans(tmp_path):
