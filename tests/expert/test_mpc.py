@@ -179,7 +179,7 @@ def test_the_final_clearance_check_keeps_the_plan_off_a_doorway_jamb():
     from pilot.expert import mpc
 
     arena = make_arena("quadrotor", "room", 5009)
-    unchecked = run_episode(make("expert", clearance_check_m=None), arena, 5009)
+    unchecked = run_episode(make("expert"), arena, 5009)
     assert unchecked.outcome == "collision"
     seen = []
     original = mpc.MPCExpert._check_clearance
@@ -194,7 +194,7 @@ def test_the_final_clearance_check_keeps_the_plan_off_a_doorway_jamb():
 
     mpc.MPCExpert._check_clearance = spy
     try:
-        checked = run_episode(make("expert"), arena, 5009)
+        checked = run_episode(make("expert", clearance_check_m=0.05), arena, 5009)
     finally:
         mpc.MPCExpert._check_clearance = original
     assert checked.outcome == "success"

@@ -98,7 +98,10 @@ class MPCExpertConfig:
             own samples instead of the guide's, up to ``CHECK_ROUNDS`` times; the plan that
             keeps the most clearance flies. The half-spaces of the guide alone let a plan that
             turns through a doorway cut the jamb between two samples (room family: 12 of 100
-            grazing collisions at ``--seed 5000`` without it). None: no check.
+            grazing collisions at ``--seed 5000`` without it). None (the default): no check.
+            At 0.05 m it lifts the room and the grammar at the validation seeds but loses
+            one colonnade trial, so by the rule declared before (lab/expert-clearance) it is
+            opt-in.
         max_iter, eps: OSQP's iteration cap and absolute/relative tolerances; max_iter None:
             4000 with ``nearest``, 20 000 with ``all`` (its thousands of rows, many nearly
             parallel at a wall, need more ADMM iterations: at 4000 the Narrow Gap runs
@@ -177,7 +180,7 @@ class MPCExpertConfig:
                                      note=MARGIN_NOTE)
     knowledge: str = "privileged"
     clearance_check_m: float | None = bounded(
-        0.05, ge=0.0, le=5.0, unit="m", kind="physical",
+        None, ge=0.0, le=5.0, unit="m", kind="physical",
         note="a check past 5 m asks for more room than the arenas' doorways give")
     max_iter: int | None = bounded(None, ge=1, le=1_000_000, kind="computational",
                                    note="OSQP's iterations: a million of the `all` mode's "

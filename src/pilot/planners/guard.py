@@ -1,5 +1,5 @@
-"""The student's depth guard (``--planner-option guard=true``): a plan is checked against what
-the camera has seen before it is flown.
+"""The student's depth guard (``guard``, on by default for ``pilot`` on the quadrotor): a
+plan is checked against what the camera has seen before it is flown.
 
 Non-privileged: the guard knows only the observations. It keeps the valid depth points of
 the last ``GUARD_FRAMES`` frames (every ``GUARD_STRIDE``-th pixel row and column), carried
@@ -15,18 +15,24 @@ own clearance now (already inside the margin, a plan may not close in further, b
 on: a rule of r + margin alone would hold the vehicle where it is for good).
 
 - A plan that keeps it is flown unchanged.
-- One that does not is **repaired**: the projection QP is solved again with a half-space per
-  sample that lies within ``BAND_M`` of an observed point,
-  n_jᵀ p(t_j) ≥ n_jᵀ o_j + d_need, n_j = (p̄_j − o_j)/‖p̄_j − o_j‖, o_j the observed point
-  nearest the sample p̄_j of the plan being repaired — the expert's construction (eq. 16–17)
-  on observed points instead of privileged ones. The repaired plan is checked again (its
-  own nearest points, up to ``REPAIR_ROUNDS`` linearisations); it is flown when it passes
-  (the event ``guard_repair``).
+- One that does not is **repaired**: the projection QP is solved again (from the network's
+  plan) with a half-space per sample that lies within ``BAND_M`` of an observed point,
+  n_jᵀ p(t_j) ≥ n_jᵀ o_j + d_need + ``EXTRA_M``, n_j = (p̄_j − o_j)/‖p̄_j − o_j‖, o_j the
+  observed point nearest the sample p̄_j of the plan being repaired — the expert's
+  construction (eq. 16–17) on observed points instead of privileged ones. Where p̄_j lies
+  behind o_j as the camera saw it (a plan through a surface), n_j points from o_j toward
+  the camera centre it was seen from, the side known to be free. The repaired plan is
+  checked again, against its own nearest points, up to ``REPAIR_ROUNDS`` linearisations;
+  the first that passes flies (the event ``guard_repair``).
 - Otherwise the vehicle **brakes**: a stop along its start velocity at the acceleration
-  limit, fitted as a plan and projected into the limits (the event ``guard_brake``). A
-  frame that holds no information at all (every pixel invalid: blinded, or nothing but
-  dropouts) brakes too — the guard cannot vouch for a plan it has no depth for; a frame of
-  nothing but no-returns (open space to the camera's range) is information and passes.
+  limit, fitted as a plan and projected into the limits with the last repair's half-spaces,
+  so that it also bends away (the event ``guard_brake``). A frame that holds no
+  information at all (every pixel invalid: blinded, or nothing but dropouts) brakes too —
+  the guard cannot vouch for a plan it has no depth for; a frame of nothing but no-returns
+  (open space to the camera's range) is information and passes.
+- Where not even the stop keeps d_need, the step also counts as ``guard_short``: the stop
+  flies if it keeps at least r from every observed point, else whichever plan tried keeps
+  the most (a stop straight on can be worse than the turn it replaces).
 
 The events are counted per trial by the episode log. The guard needs a vehicle that can
 stop (the quadrotor): the fixed-wing's minimum speed leaves it no braking plan.
