@@ -20,7 +20,7 @@ from pilot.planners import make
 from pilot.planners.base import Observation
 from pilot.ros2 import dds
 from pilot.ros2 import messages as M
-from pilot.ros2.node import NodeConfig, PilotNode, depth_metres
+from pilot.ros2.node import NodeConfig, PilotNode, depth_metres, rotation_from_xyzw
 from pilot.ros2.replay import bag_inputs, replay
 
 DOMAIN = 37  # away from a developer's ROS 2 default of 0
@@ -57,7 +57,9 @@ def _expected(bag, limits: bool, platform: str = "quadrotor"):
                 odom = m
             elif channel.topic == "/camera/depth/image_rect_raw":
                 q = odom.pose.pose.orientation
-                r_wb = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+                # the node's own conversion (held to scipy's by a test below): the guard's
+                # repairs are OSQP solves, where 1e-16 apart can end a few iterations apart
+                r_wb = rotation_from_xyzw([q.x, q.y, q.z, q.w])
                 p = np.array([odom.pose.pose.position.x, odom.pose.pose.position.y,
                               odom.pose.pose.position.z])
                 v = odom.twist.twist.linear
@@ -84,11 +86,8 @@ def test_a_replayed_flight_over_loopback_gives_the_simulators_plans(bag, limits)
     expected = _expected(bag, limits)
     assert result.frames == result.plans == len(expected) > 50 and result.holds == {}
     assert len(result.outputs) == len(expected)
-    # with limits the depth guard is on, and its repairs are OSQP solves (eps 1e-3): a 1e-7
-    # difference in the network's output can end one a few iterations apart
-    atol = 1e-3 if limits else 1e-6
     for got, want in zip(result.outputs, expected, strict=True):
-        np.testing.assert_allclose(_points(got), want, atol=atol)
+        np.testing.assert_allclose(_points(got), want, atol=1e-6)
 
 
 def test_a_fixed_wing_flight_replays_to_the_simulators_plans(tmp_path):
@@ -331,3 +330,11 @@ def test_a_30_fps_camera_is_planned_on_at_10_hz():
     np.testing.assert_allclose(np.diff(planned), 0.1, atol=1 / 30 + 1e-9)
     assert len(planned) == 10
     assert node.due(0.0)  # the clock went back: a new recording, planned at once
+
+
+def test_the_nodes_quaternion_conversion_is_scipys():
+    quaternions = np.random.default_rng(0).normal(size=(50, 4))
+    quaternions /= np.linalg.norm(quaternions, axis=1, keepdims=True)
+    for q in quaternions:
+        np.testing.assert_allclose(rotation_from_xyzw(q), Rotation.from_quat(q).as_matrix(),
+                                   atol=1e-12)

@@ -251,7 +251,8 @@ class PilotNode:
             max_acceleration=vehicle.max_acceleration,
             min_speed=getattr(vehicle.config, "min_speed", 0.0),
             planning_period_s=self.config.planning_period_s,
-            vehicle_radius_m=0.0, rng=np.random.default_rng(0)))
+            vehicle_radius_m=vehicle.radius_m,  # the depth guard's clearance builds on it
+            rng=np.random.default_rng(0)))
         self.goal_w = goal_w
 
     def observation(self, image: dds.Image):
