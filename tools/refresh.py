@@ -68,10 +68,10 @@ RUNS: dict[str, tuple[list[str], str, tuple[str, ...]]] = {
     "pilot-a": (["--planner", "pilot-a"], "quadrotor", SEVERAL),
     "pilot-h5": (["--planner", "pilot-h5"], "quadrotor", SEVERAL),
     "pilot-h15": (["--planner", "pilot-h15"], "quadrotor", SEVERAL),
-    "pilot": (["--planner", "pilot"], "quadrotor", QUADROTOR + ("grammar",) + HELDOUT),
+    "pilot": (["--planner", "pilot"], "quadrotor", (*QUADROTOR, "grammar", *HELDOUT)),
     # the shipped pilot before the depth guard became its default (lab/depth-guard)
     "pilot-noguard": (["--planner", "pilot", "--planner-option", "guard=false"], "quadrotor",
-                      QUADROTOR + ("grammar",) + HELDOUT),
+                      (*QUADROTOR, "grammar", *HELDOUT)),
     "pilot-geofence": (["--planner", "pilot", "--planner-option", "geofence=true",
                         "--planner-option", "guard=false"], "quadrotor", QUADROTOR),
     # the generalist shipped as pilot until 2026-12-22 (lab/candidates/pilot-varied-r2/)

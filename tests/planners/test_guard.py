@@ -12,8 +12,14 @@ import pytest
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.planners import make
-from pilot.planners.guard import (GUARD_FRAMES, GUARD_STRIDE, TOLERANCE_M, DepthGuard,
-                                  guard_times, nearest_points)
+from pilot.planners.guard import (
+    GUARD_FRAMES,
+    GUARD_STRIDE,
+    TOLERANCE_M,
+    DepthGuard,
+    guard_times,
+    nearest_points,
+)
 from pilot.planners.limits import DynamicProjection
 from pilot.sensors.depth import DepthCamera
 from pilot.sim import Episode
@@ -193,11 +199,11 @@ def test_every_plan_the_guard_passes_keeps_its_clearance_from_the_observed_point
     frames = []
     checked = 0
     for observation, plan in recorder.steps:
-        frames = (frames + [camera.unproject(observation.depth_m[-1], observation.position_w,
-                                             observation.rotation_wb, GUARD_STRIDE)]
-                  )[-GUARD_FRAMES:]
+        frame = camera.unproject(observation.depth_m[-1], observation.position_w,
+                                 observation.rotation_wb, GUARD_STRIDE)
+        frames = [*frames, frame][-GUARD_FRAMES:]
         events = plan.info.get("events", [])
-        if "guard_short" in events or not frames:
+        if "guard_short" in events:
             continue
         points = np.concatenate(frames)
         if np.isnan(points).all():
