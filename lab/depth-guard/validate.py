@@ -19,7 +19,9 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 ARENAS = ("sparse", "moderate", "dense", "tilted", "cube", "narrow_gap",
           "colonnade", "stairwell", "room", "undergrowth")
-RUNS = {"pilot": [], "pilot-guard": ["--planner-option", "guard=true"]}
+# "pilot" flew before the guard became its default (so without it); guard=false says so now
+RUNS = {"pilot": ["--planner-option", "guard=false"],
+        "pilot-guard": ["--planner-option", "guard=true"]}
 MAX_LOSS, MAX_OVER_ACCEL_PCT = 2, 1.0
 
 
