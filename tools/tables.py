@@ -161,7 +161,7 @@ COLUMNS: dict[str, tuple[tuple[str, ...], Callable[[dict[str, Any]], list[str]]]
     "over_speed": (("time over 3 m/s (%)",), lambda s: [pct(s.get("over_speed_pct"))]),
     "over_accel": (("time over 4 m/s² (%)",), lambda s: [pct(s.get("over_accel_pct"))]),
     **{f"{event}s": ((f"{event.removeprefix('guard_')}s / trial",), _per_trial((event,), 1))
-       for event in ("guard_repair", "guard_brake", "guard_short")},
+       for event in ("guard_repair", "guard_brake")},
 }
 PAPER_FIELDS = {"sr": 0, "sr_ci": 0, "d2no": 1, "tl": 2, "ct": 3}
 

@@ -12,6 +12,7 @@ import pytest
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.planners import make
+from pilot.planners.base import Observation
 from pilot.planners.guard import (
     GUARD_FRAMES,
     GUARD_STRIDE,
@@ -72,73 +73,78 @@ def straight_plan(basis, position, speed):
     return position + np.stack([speed * times, 0 * times, 0 * times], axis=-1)
 
 
-def test_a_plan_through_an_observed_wall_is_repaired_or_braked_clear_of_it():
-    wall = Box(np.array([2.0, 0.0, 1.5]), np.array([0.2, 8.0, 3.0]))
-    episode = wall_episode([wall])
+@dataclasses.dataclass
+class Step:
+    """One guarded step: the network's plan, its projection, what the guard flies."""
+
+    episode: Episode
+    observation: Observation
+    guard: DepthGuard
+    v0: np.ndarray
+    projected: np.ndarray
+    plan: np.ndarray
+    events: list[str]
+
+
+def guarded_step(obstacles, speed, plan_speed, depth_fill=None) -> Step:
+    """The first step of :func:`wall_episode`, the vehicle at ``speed`` (m/s) along +x and
+    the network planning a line at ``plan_speed``; ``depth_fill``: every pixel that value."""
+    episode = wall_episode(obstacles)
     observation = episode.reset()
+    if depth_fill is not None:
+        observation = dataclasses.replace(
+            observation, depth_m=np.full_like(observation.depth_m, depth_fill))
     guard, projection = guard_for(episode)
-    p0, v0, a0 = observation.position_w, np.array([2.0, 0.0, 0.0]), np.zeros(3)
-    network = straight_plan(episode.context().basis, p0, 3.0)
+    p0, v0, a0 = observation.position_w, np.array([speed, 0.0, 0.0]), np.zeros(3)
+    network = straight_plan(episode.context().basis, p0, plan_speed)
     projected = projection.project(network, p0, v0, a0)
     plan, events = guard.apply(network, projected, observation, v0, a0)
-    assert guard.clearances(projected)[1].min() < 0.05  # it flew into the wall
-    assert events and events[0] in ("guard_repair", "guard_brake")
-    samples, clearance, _ = guard.clearances(plan)
-    assert clearance.min() >= guard.required_m - TOLERANCE_M or "guard_short" in events
+    return Step(episode, observation, guard, v0, projected, plan, events)
+
+
+def test_a_plan_through_an_observed_wall_is_repaired_or_braked_clear_of_it():
+    wall = Box(np.array([2.0, 0.0, 1.5]), np.array([0.2, 8.0, 3.0]))
+    step = guarded_step([wall], 2.0, 3.0)
+    assert step.guard.clearances(step.projected)[1].min() < 0.05  # it flew into the wall
+    assert step.events and step.events[0] in ("guard_repair", "guard_brake")
+    samples, clearance, _ = step.guard.clearances(step.plan)
+    assert (clearance.min() >= step.guard.required_m - TOLERANCE_M
+            or "guard_short" in step.events)
     # against the privileged geometry: the flown plan keeps off the wall itself
-    assert episode.arena.sdf(samples).min() > episode.context().vehicle_radius_m
+    assert step.episode.arena.sdf(samples).min() > step.episode.context().vehicle_radius_m
 
 
 def test_a_free_plan_comes_back_unchanged():
     post = Box(np.array([2.5, 1.0, 1.5]), np.array([0.3, 0.3, 3.0]))  # seen, beside the way
-    episode = wall_episode([post])
-    observation = episode.reset()
-    guard, projection = guard_for(episode)
-    p0, v0, a0 = observation.position_w, np.array([1.0, 0.0, 0.0]), np.zeros(3)
-    network = straight_plan(episode.context().basis, p0, 1.5)
-    projected = projection.project(network, p0, v0, a0)
-    plan, events = guard.apply(network, projected, observation, v0, a0)
-    assert events == [] and plan is projected
-    assert np.isfinite(guard.clearances(plan)[1]).any()  # the post was seen and measured
+    step = guarded_step([post], 1.0, 1.5)
+    assert step.events == [] and step.plan is step.projected
+    assert np.isfinite(step.guard.clearances(step.plan)[1]).any()  # the post was measured
 
 
 @pytest.mark.parametrize("blind", [0.0, np.nan])
 def test_a_frame_without_depth_brakes_instead_of_failing(blind):
-    episode = wall_episode([])
-    observation = episode.reset()
-    observation = dataclasses.replace(observation,
-                                      depth_m=np.full_like(observation.depth_m, blind))
-    guard, projection = guard_for(episode)
-    p0, v0, a0 = observation.position_w, np.array([2.0, 0.0, 0.0]), np.zeros(3)
-    network = straight_plan(episode.context().basis, p0, 3.0)
-    plan, events = guard.apply(network, projection.project(network, p0, v0, a0),
-                               observation, v0, a0)
-    assert events == ["guard_brake"]
-    trajectory = PiecewiseBezier(plan, episode.context().basis.segment_duration)
-    np.testing.assert_allclose(trajectory.velocity(0.0), v0, atol=1e-2)
-    assert np.linalg.norm(trajectory.velocity(episode.context().basis.horizon)) < 0.1
+    step = guarded_step([], 2.0, 3.0, depth_fill=blind)
+    assert step.events == ["guard_brake"]
+    context = step.episode.context()
+    trajectory = PiecewiseBezier(step.plan, context.basis.segment_duration)
+    np.testing.assert_allclose(trajectory.velocity(0.0), step.v0, atol=1e-2)
+    assert np.linalg.norm(trajectory.velocity(context.basis.horizon)) < 0.1
     # it stops within v² / (2 a_max) (and the fit's give)
-    travelled = trajectory.position(episode.context().basis.horizon)[0] - p0[0]
-    assert travelled <= 2.0**2 / (2 * episode.context().max_acceleration) + 0.1
+    travelled = trajectory.position(context.basis.horizon)[0] - step.observation.position_w[0]
+    assert travelled <= 2.0**2 / (2 * context.max_acceleration) + 0.1
 
 
 def test_a_frame_of_no_returns_is_open_space_not_blindness():
-    episode = wall_episode([])  # nothing within the camera's range
-    observation = episode.reset()
-    assert np.all(observation.depth_m[-1] >= 7.0 - 1e-6) or np.mean(
-        observation.depth_m[-1] == 0) < 0.05
-    guard, projection = guard_for(episode)
-    p0, v0, a0 = observation.position_w, np.array([1.0, 0.0, 0.0]), np.zeros(3)
-    network = straight_plan(episode.context().basis, p0, 1.5)
-    projected = projection.project(network, p0, v0, a0)
-    assert guard.apply(network, projected, observation, v0, a0) == (projected, [])
+    step = guarded_step([], 1.0, 1.5)  # nothing within the camera's range
+    depth = step.observation.depth_m[-1]
+    assert np.all(depth >= 7.0 - 1e-6) or np.mean(depth == 0) < 0.05
+    assert step.plan is step.projected and step.events == []
 
 
 def test_the_repair_keeps_its_halfspaces_within_the_limits():
     episode = wall_episode([])
     context = episode.context()
-    projection = DynamicProjection(context.basis, context.max_speed, context.max_acceleration,
-                                   guard_times=guard_times(context.basis.horizon))
+    _, projection = guard_for(episode)
     p0, v0, a0 = np.array([0.0, 0.0, 1.5]), np.array([1.0, 0.0, 0.0]), np.zeros(3)
     network = straight_plan(context.basis, p0, 2.0)
     J = len(projection.guard_sampling)

@@ -114,6 +114,11 @@ class MPCExpert(Planner):
         self.acceleration_bound = context.max_acceleration * bounds
         self.min_speed = context.min_speed
         self._fit_times = np.linspace(0.0, basis.horizon, 4 * basis.num_points)
+        #: the final clearance check's rows (``clearance_check_m``): positions over the horizon,
+        #: and at the sample times
+        self._check_sampling = basis.scalar_sampling_matrix(
+            np.linspace(0.0, basis.horizon, CHECK_SAMPLES + 1), 0)
+        self._sample_rows = basis.scalar_sampling_matrix(self.sample_times, 0)
         self._qp: ExpertQP | None = None
         self._arena: Arena | None = None
         self._previous: tuple[PiecewiseBezier, float, np.ndarray] | None = None
@@ -293,11 +298,8 @@ class MPCExpert(Planner):
         relative to p0) as solved, or a re-solve with half of each sample's slots linearised
         at the plan's own samples, whichever keeps more clearance; returns (points, duals,
         normals, offsets) of the plan chosen."""
-        basis, qp = self.context.basis, self._qp
+        qp, sampling = self._qp, self._check_sampling
         floor = self.context.vehicle_radius_m + self.config.clearance_check_m
-        times = np.linspace(0.0, basis.horizon, CHECK_SAMPLES + 1)
-        sampling = basis.scalar_sampling_matrix(times, 0)
-        own_times = basis.scalar_sampling_matrix(self.sample_times, 0)
         best = (float(self.scene.sdf(sampling @ points.reshape(-1, 3) + p0).min()),
                 points, y, normals, offsets)
         slots = normals.shape[1]
@@ -305,7 +307,7 @@ class MPCExpert(Planner):
         for _ in range(CHECK_ROUNDS):
             if best[0] >= floor:
                 break
-            own = own_times @ best[1].reshape(-1, 3) + p0  # float[H, 3], world
+            own = self._sample_rows @ best[1].reshape(-1, 3) + p0  # float[H, 3], world
             own_normals, own_offsets = self._halfspaces(p0, initial[3:6], own)
             mixed_normals = np.concatenate([normals[:, :half], own_normals[:, :slots - half]],
                                            axis=1)

@@ -289,15 +289,14 @@ class StudentPlanner(Planner):
         projected = self._projection.project(points, observation.position_w[:n], v0, a0)
         if self._projection.outside > outside:
             info.setdefault("events", []).append("geofence_outside")  # counted by the log
-        if projected is None and self.guard is None:
+        if projected is None:
             info["fallback"] = True  # counted by the episode log
-            self._previous = None
-            return points
+            if self.guard is None:
+                self._previous = None
+                return points
+            projected = points  # the guard checks the network's own plan
         if self.guard is not None:
-            if projected is None:
-                info["fallback"] = True  # the guard checks the network's own plan
-            checked = points if projected is None else projected
-            projected, events = self.guard.apply(points, checked, observation, v0, a0)
+            projected, events = self.guard.apply(points, projected, observation, v0, a0)
             if events:
                 info.setdefault("events", []).extend(events)
         self._previous = (projected, observation.time_s)
