@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from pilot.parallel import EXECUTORS, map_unordered
+from ray_driver import run_in_own_driver
 
 
 # --- jobs (module level: the spawn pool pickles them by reference) ---------------------
@@ -140,23 +141,8 @@ def test_closing_a_pool_iterator_cancels_the_jobs_not_started(tmp_path):
     assert len(list(tmp_path.glob("*.started"))) == started
 
 
-# --- Ray --------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def local_ray():
-    """A 2-CPU local instance (map_unordered uses one that is running; it would otherwise
-    start one sized to the machine)."""
-    import ray
-
-    started = not ray.is_initialized()
-    if started:
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    yield ray
-    if started:
-        ray.shutdown()
-
-
-@pytest.mark.slow
-def test_ray_equals_a_serial_map_and_surfaces_errors(local_ray, tmp_path):
+# --- Ray: each check in its own driver process (tests/ray_driver.py) ------------------
+def draws_and_errors_like_a_serial_map():
     # Ray's workers do not see this test module: local functions travel by value
     def draw_here(seed, scale):
         return seed, scale, (scale * np.random.default_rng(seed).normal(size=3)).tolist()
@@ -174,9 +160,8 @@ def test_ray_equals_a_serial_map_and_surfaces_errors(local_ray, tmp_path):
     assert list(map_unordered(draw_here, [], executor="ray")) == []
 
 
-@pytest.mark.slow
-def test_ray_yields_in_the_order_jobs_finish(local_ray, tmp_path):
-    flag = tmp_path / "fast-received"
+def yields_in_the_order_jobs_finish(directory):
+    flag = Path(directory) / "fast-received"
 
     def either(path, result):
         deadline = time.monotonic() + 60
@@ -193,8 +178,7 @@ def test_ray_yields_in_the_order_jobs_finish(local_ray, tmp_path):
     assert list(it) == []
 
 
-@pytest.mark.slow
-def test_closing_a_ray_iterator_cancels_the_jobs_not_started(local_ray, tmp_path):
+def closing_cancels_the_jobs_not_started(directory):
     def mark_and_sleep_here(directory, job):
         import pathlib
         import time as time_
@@ -203,14 +187,40 @@ def test_closing_a_ray_iterator_cancels_the_jobs_not_started(local_ray, tmp_path
         time_.sleep(0.3)
         return job
 
-    jobs = [(str(tmp_path), i) for i in range(20)]
+    jobs = [(directory, i) for i in range(20)]
     with contextlib.closing(map_unordered(mark_and_sleep_here, jobs, executor="ray")) as it:
         assert 0 <= next(it) < 20
     # uncancelled, 2 CPUs at 0.3 s a job would start ~10 more in this time (measured: 12
     # started without the cancel, 3-4 with it)
     time.sleep(1.5)
-    started = len(list(tmp_path.glob("*.started")))
-    assert 1 <= started <= 8
+    return len(list(Path(directory).glob("*.started")))
+
+
+def refuses_an_unreachable_address_with_ray_running():
+    from pilot.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"cannot reach a Ray cluster at 127\.0\.0\.1:1 "):
+        list(map_unordered(abs, [(-1,)], executor="ray", ray_address="127.0.0.1:1"))
+
+
+@pytest.mark.slow
+def test_ray_equals_a_serial_map_and_surfaces_errors():
+    run_in_own_driver(draws_and_errors_like_a_serial_map)
+
+
+@pytest.mark.slow
+def test_ray_yields_in_the_order_jobs_finish(tmp_path):
+    run_in_own_driver(yields_in_the_order_jobs_finish, str(tmp_path))
+
+
+@pytest.mark.slow
+def test_closing_a_ray_iterator_cancels_the_jobs_not_started(tmp_path):
+    assert 1 <= run_in_own_driver(closing_cancels_the_jobs_not_started, str(tmp_path)) <= 8
+
+
+@pytest.mark.slow
+def test_an_unreachable_address_is_refused_even_with_ray_running():
+    run_in_own_driver(refuses_an_unreachable_address_with_ray_running)
 
 
 def test_an_unknown_executor_is_refused():
@@ -273,13 +283,6 @@ def test_what_ray_init_refuses_is_one_line():
         _init_ray(Refusing, "auto")
     assert str(info.value) == ("cannot start Ray on auto: Could not find any running Ray "
                                "instance. Please specify the one to connect to.")
-
-
-def test_an_unreachable_address_is_refused_even_with_ray_running(local_ray):
-    from pilot.errors import ConfigError
-
-    with pytest.raises(ConfigError, match=r"cannot reach a Ray cluster at 127\.0\.0\.1:1 "):
-        list(map_unordered(abs, [(-1,)], executor="ray", ray_address="127.0.0.1:1"))
 
 
 @pytest.mark.slow

@@ -15,6 +15,7 @@ from pilot.eval.montecarlo import EvaluateConfig, evaluate
 from pilot.eval.records import check_summary
 from pilot.sim import EpisodeConfig, EpisodeLog
 from pilot.world import make_arena
+from ray_driver import run_in_own_driver
 
 SMALL = EpisodeConfig(depth_height=16, depth_width=28)
 ARRAYS = ("t", "position", "velocity", "acceleration_cmd", "yaw", "clearance", "plan_index")
@@ -115,12 +116,7 @@ def test_saved_arena_file_is_flown_as_is(tmp_path):
 
 @pytest.mark.slow
 def test_ray_executor_equals_the_process_pool(tmp_path):
-    import ray
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    try:
-        evaluate(config(tmp_path / "ray", executor="ray", trials=3))
-    finally:
-        ray.shutdown()
+    run_in_own_driver(evaluate, config(tmp_path / "ray", executor="ray", trials=3))
     evaluate(config(tmp_path / "pool", trials=3))
     same_results(tmp_path / "ray", tmp_path / "pool", range(10, 13))
 

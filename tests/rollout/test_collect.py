@@ -19,6 +19,7 @@ from pilot.data.schema import OUTCOMES
 from pilot.errors import ConfigError
 from pilot.rollout import CollectConfig, collect
 from pilot.rollout.collect import collect_episode
+from ray_driver import run_in_own_driver
 
 
 def store_bytes(path: Path) -> dict[str, bytes]:
@@ -129,13 +130,8 @@ def test_worker_count_does_not_change_the_store(tmp_path, reference):
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
 @pytest.mark.slow
 def test_ray_executor_equals_the_process_pool(tmp_path, reference):
-    import ray
     out = tmp_path / "q.zarr"
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    try:
-        collect(config(out, executor="ray"))
-    finally:
-        ray.shutdown()
+    run_in_own_driver(collect, config(out, executor="ray"))
     assert store_bytes(out) == store_bytes(reference)
 
 
