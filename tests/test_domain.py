@@ -35,7 +35,7 @@ SETTABLE = {
     "QuadrotorConfig", "FixedWingConfig", "MPCExpertConfig", "EpisodeConfig",
     "StraightOptions", "StudentOptions", "EgoConfig", "NavRLOptions", "ShieldConfig",
     "MapConfig", "RLConfig", "PolicyConfig", "LossWeights", "TrainConfig", "CollectConfig",
-    "DaggerConfig", "Recipe", "EvaluateConfig", "PaperConfig", "NodeConfig",
+    "DaggerConfig", "Recipe", "EvaluateConfig", "PaperConfig", "NodeConfig", "Conditions",
 }
 
 

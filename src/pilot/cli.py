@@ -164,6 +164,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         checkpoint=args.checkpoint, executor=args.executor, ray_address=args.ray_address,
         overwrite=args.overwrite, resume=args.resume, progress=not args.no_progress,
         record=args.record,
+        world_options=parse_options(args.world_option, "--world-option"),
         episode=EpisodeConfig(vehicle=parse_options(args.vehicle_option, "--vehicle-option")))
     try:
         result = evaluate(config)
@@ -490,6 +491,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "the option's type")
     ev.add_argument("--vehicle-option", action="append", default=[], metavar="KEY=VALUE",
                     help="vehicle config field (repeatable), e.g. mode=point_mass")
+    ev.add_argument("--world-option", action="append", default=[], metavar="KEY=VALUE",
+                    help="flight condition (repeatable), e.g. wind_mps=4 turbulence=true "
+                    "drift_pct=1 latency_factor=3 frame_drop=0.1 (docs/simulation.md)")
     ev.add_argument("--executor", default="process", choices=["process", "ray"],
                     help="where the trials run")
     ev.add_argument("--ray-address", help="Ray cluster address (default: a local instance)")

@@ -44,9 +44,10 @@ from pilot.eval.metrics import summarize
 from pilot.eval.records import SUMMARY_VERSION
 from pilot.parallel import EXECUTORS, check_ray_address, map_unordered
 from pilot.planners import make as make_planner
+from pilot.sim.conditions import Conditions
 from pilot.sim.episode import Episode, EpisodeConfig, run_episode, typed_options
 from pilot.sim.log import EpisodeLog
-from pilot.validation import check_choice, check_counts, check_out_dir, fingerprint
+from pilot.validation import check_choice, check_counts, check_out_dir, coerce_options, fingerprint
 from pilot.vehicles import make_vehicle
 from pilot.world import PLATFORMS, Arena, make_arena
 
@@ -57,6 +58,8 @@ RUN_ONLY = ("workers", "executor", "ray_address", "overwrite", "resume", "progre
             "figures")
 #: recorded in config.json (resolved) but not compared on --resume: where the run lives
 NOT_COMPARED = ("out",)
+#: settings an older pilot did not record, with the value its runs flew
+ADDED_SINCE = {"world_options": {}}
 #: a path compared by the content hash recorded beside it, when both runs recorded one
 HASHED_PATHS = {"arena": "arena_sha256", "checkpoint": "checkpoint_sha256"}
 #: the most trials of one evaluation: a run must end (the paper flies 100 a cell)
@@ -79,6 +82,8 @@ class EvaluateConfig:
                            note="no machine here has more cores")
     out: str = "out/evaluate"
     planner_options: dict[str, Any] = field(default_factory=dict)
+    #: the flight conditions (:class:`pilot.sim.conditions.Conditions` fields); empty: calm
+    world_options: dict[str, Any] = field(default_factory=dict)
     checkpoint: str | None = None
     executor: str = "process"
     ray_address: str | None = None
@@ -102,6 +107,16 @@ class EvaluateConfig:
         if not isinstance(self.out, str) or not self.out.strip():
             raise ConfigError(f"out must be a directory path, got {self.out!r}")
         typed_options(self)
+        if not isinstance(self.world_options, dict):
+            raise ConfigError(f"world_options must be a mapping, got "
+                              f"{self.world_options!r:.60}")
+        object.__setattr__(self, "world_options", coerce_options(
+            Conditions, self.world_options, "the world"))
+        self.conditions  # noqa: B018 (builds them: a bad combination fails here)
+
+    @property
+    def conditions(self) -> Conditions:
+        return Conditions(**self.world_options)
 
     @property
     def arena_is_file(self) -> bool:
@@ -162,6 +177,9 @@ def settings_changed(previous: Any, current: dict[str, Any]) -> str | None:
     prev, cur = dict(previous), dict(current)
     for key in NOT_COMPARED:
         prev.pop(key, None), cur.pop(key, None)
+    for key in ADDED_SINCE:  # not recorded by an older pilot: its default then
+        if key not in prev and cur.get(key) == ADDED_SINCE[key]:
+            cur.pop(key)
     for path_key, hash_key in HASHED_PATHS.items():
         if hash_key in prev and hash_key in cur:
             prev.pop(path_key, None), cur.pop(path_key, None)
@@ -204,11 +222,13 @@ def run_trial(config: EvaluateConfig, seed: int, saved: Arena | None) -> Episode
     (the recorder returns the planner's plans untouched: the log is the same)."""
     arena = config.arena_for(seed, saved)
     if not config.record:
-        return run_episode(planner_for(config), arena, seed, config.platform, config.episode)
+        return run_episode(planner_for(config), arena, seed, config.platform, config.episode,
+                           config.conditions)
     from pilot.ros2.bag import FlightRecorder, write_bag
 
     recorder = FlightRecorder(planner_for(config))
-    log = run_episode(recorder, arena, seed, config.platform, config.episode)
+    log = run_episode(recorder, arena, seed, config.platform, config.episode,
+                      config.conditions)
     bags = Path(config.out) / "bags"
     bags.mkdir(exist_ok=True)
     write_bag(bags / f"{seed}.mcap", recorder.steps, list(arena.obstacles),
@@ -352,6 +372,8 @@ def conclude(prepared: Prepared) -> EvaluationResult:
     summary = {"schema_version": SUMMARY_VERSION, "planner": config.planner,
                "platform": config.platform, "arena": config.arena,
                "trials": config.trials, "seed": config.seed, **summarize(logs)}
+    if config.world_options:
+        summary["world"] = config.world_options
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     write_table([summary], out / "table.md")
     if config.figures:

@@ -35,6 +35,7 @@ SUMMARY = {
     "under_speed_cmd_pct": number(**PERCENT, nullable=True, required=False),
     "outcomes": mapping({"success": integer(ge=0)}, items=integer(ge=0)),
     "events": mapping(items=integer(ge=0), required=False),
+    "world": mapping(required=False),  # the flight conditions, when not calm
 }
 
 PAPER_ROW = mapping({"label": text(), "planners": mapping(items=text()),

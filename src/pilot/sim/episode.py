@@ -32,9 +32,11 @@ from pilot.planners import planner_class
 from pilot.planners.base import EpisodeContext, Observation, Plan, Planner
 from pilot.sensors import DepthCamera
 from pilot.sim import flight
+from pilot.sim.conditions import Conditions, Disturbances
 from pilot.sim.log import EpisodeLog
 from pilot.validation import coerce_options
 from pilot.vehicles import Quadrotor, Reference, Vehicle, make_vehicle, vehicle_options
+from pilot.vehicles.quadrotor import wind_drag
 from pilot.world import Arena
 
 GOAL_TOLERANCE_M = {"quadrotor": 0.5, "fixedwing": 3.0}
@@ -121,10 +123,13 @@ def constant_velocity_trajectory(basis: BezierBasis, position: np.ndarray,
 
 class Episode:
     """One trial, stepped one planning interval at a time (used by ``run_episode`` and the
-    Gymnasium environment, so both fly the same loop)."""
+    Gymnasium environment, so both fly the same loop). ``conditions``: the world's wind,
+    odometry error, latency and sensor degradation (:mod:`pilot.sim.conditions`; None:
+    calm, today's trial)."""
 
     def __init__(self, arena: Arena, seed: int, platform: str | None = None,
-                 config: EpisodeConfig | None = None) -> None:
+                 config: EpisodeConfig | None = None,
+                 conditions: Conditions | None = None) -> None:
         platform = platform or arena.platform
         if platform != arena.platform:
             raise ConfigError(f"arena {arena.name!r} is a {arena.platform} arena, not {platform}")
@@ -135,10 +140,17 @@ class Episode:
             raise ConfigError(f"physics rate {self.vehicle.rate_hz} Hz is not divisible by the "
                               f"planning rate {cfg.planning_hz} Hz")
         self.steps_per_plan = self.vehicle.rate_hz // cfg.planning_hz
+        self.conditions = world = conditions or Conditions()
         self.camera = DepthCamera.for_platform(platform, height=cfg.depth_height,
                                                width=cfg.depth_width)
+        if world.dropout_scale != 1 or world.depth_noise_scale != 1:
+            self.camera = DepthCamera.for_platform(
+                platform, height=cfg.depth_height, width=cfg.depth_width,
+                dropout=min(self.camera.dropout * world.dropout_scale, 0.99),
+                disparity_noise_px=self.camera.disparity_noise_px * world.depth_noise_scale)
         self.basis = cfg.plan.basis(self.vehicle.plan_dim)
-        noise_seq, planner_seq = np.random.SeedSequence(self.seed).spawn(2)
+        # the third child is the disturbances' (the first two are as they were before it)
+        noise_seq, planner_seq, self._world_seq = np.random.SeedSequence(self.seed).spawn(3)
         self._noise_rng = np.random.default_rng(noise_seq) if cfg.depth_noise else None
         self.planner_rng = np.random.default_rng(planner_seq)
         distance = float(np.linalg.norm(arena.goal - arena.start))
@@ -180,6 +192,15 @@ class Episode:
         self.log.record(0.0, state, np.zeros(3), self._clearance(state.position_w))
         self.outcome: str | None = None
         self._step = 0
+        self.disturbances, self._estimate_step = None, -1
+        if self.conditions.changed():
+            self.disturbances = Disturbances(
+                self.conditions, np.random.default_rng(self._world_seq), self.vehicle.dt,
+                self.time_limit_s, self.vehicle.max_speed, float(arena.start[2]))
+        #: the plan in effect (true frame) and the physics step its time counts from
+        self._active = (constant_velocity_trajectory(
+            self.basis, state.position_w[:self.basis.dim],
+            state.velocity_w[:self.basis.dim]), 0)
         self.render_s = self.physics_s = 0.0
         frame = self._render(state)
         self._history = deque([frame] * self.config.history, maxlen=self.config.history)
@@ -195,42 +216,93 @@ class Episode:
 
     def advance(self, plan: Plan) -> Observation | None:
         """Fly one planning interval on ``plan``; the next observation, or None when the trial
-        has ended (see ``outcome``)."""
+        has ended (see ``outcome``). With latency (:mod:`pilot.sim.conditions`) the previous
+        plan flies until this one takes effect, and the interval lasts as many planning
+        ticks as the planner was busy."""
         if self.done:
             raise RuntimeError("the episode has ended; call reset()")
         trajectory = self._world_trajectory(plan)
         self.log.record_plan(self._step, plan)
-        dt, n = self.vehicle.dt, self.basis.dim
-        taus = np.arange(self.steps_per_plan) * dt
-        ahead = taus + self.config.lookahead_s
-        p_ref, v_ref, a_ref = (trajectory.derivative(taus, d) for d in range(3))
-        p_ahead = trajectory.position(ahead)
-        if n == 2:  # the fixed-wing plans in the plane at its altitude
-            z = self.vehicle.state.position_w[2]
-            p_ref, p_ahead = (np.column_stack([p, np.full(len(p), z)]) for p in (p_ref, p_ahead))
-            v_ref, a_ref = (np.column_stack([x, np.zeros(len(x))]) for x in (v_ref, a_ref))
-        started = time.perf_counter()
-        if self._rigid:
-            self.outcome = self._fly_rigid(p_ref, v_ref, a_ref, p_ahead)
-        else:
-            for k in range(self.steps_per_plan):
-                state = self.vehicle.state
-                yaw = self._yaw_rule(state.position_w, p_ahead[k], dt)
-                state = self.vehicle.step(Reference(p_ref[k], v_ref[k], a_ref[k], p_ahead[k],
-                                                    yaw))
-                self._step += 1
-                clearance = self._clearance(state.position_w)
-                self.log.record(self.time_s, state, a_ref[k], clearance,
-                                float(np.linalg.norm(v_ref[k])))
-                self.outcome = self._judge(state.position_w, clearance)
-                if self.outcome:
-                    break
-        self.physics_s += time.perf_counter() - started
+        world = self.disturbances
+        if world is not None and self.conditions.drifting:  # the estimate's frame → truth
+            trajectory = PiecewiseBezier(world.to_true(
+                trajectory.control_points.reshape(-1, self.basis.dim),
+                self.vehicle.state.position_w).reshape(trajectory.control_points.shape),
+                trajectory.basis.segment_duration)
+        dt, sp = self.vehicle.dt, self.steps_per_plan
+        delay = self._delay_steps(plan)
+        ticks = max(1, math.ceil(delay / sp))
+        p_ref, v_ref, a_ref, p_ahead = self._references(trajectory, np.arange(sp * ticks) * dt)
+        if delay:  # the plan in effect until this one lands
+            old, t0 = self._active
+            before = self._references(old, (self._step - t0 + np.arange(delay)) * dt)
+            p_ref, v_ref, a_ref, p_ahead = (np.concatenate([b, x[delay:]]) for b, x in
+                                            zip(before, (p_ref, v_ref, a_ref, p_ahead),
+                                                strict=True))
+        self._active = (trajectory, self._step)
+        wind = None
+        if world is not None and self.conditions.windy:
+            wind = world.wind((self._step + np.arange(sp * ticks)) * dt)
+        row0 = self.log.recorded
+        for tick in range(ticks):
+            k = slice(tick * sp, (tick + 1) * sp)
+            started = time.perf_counter()
+            if self._rigid:
+                external = np.zeros((sp, 3)) if wind is None else wind_drag(wind[k])
+                self.outcome = self._fly_rigid(p_ref[k], v_ref[k], a_ref[k], p_ahead[k],
+                                               external)
+            else:
+                self.outcome = self._fly_steps(p_ref[k], v_ref[k], a_ref[k], p_ahead[k],
+                                               None if wind is None else wind[k])
+            self.physics_s += time.perf_counter() - started
+            if self.outcome:
+                break
+            if tick < ticks - 1:  # the camera runs on while the planner is busy
+                self._history.append(self._frame())
+        if world is not None:
+            flown = np.diff(self.log.position[row0 - 1:self.log.recorded], axis=0)
+            world.drift(float(np.linalg.norm(flown, axis=1).sum()))
         if self.outcome:
             self.log.finish(self.outcome)
             return None
-        self._history.append(self._render(self.vehicle.state))
+        self._history.append(self._frame())
         return self.observation()
+
+    def _references(self, trajectory: PiecewiseBezier, taus: np.ndarray) -> tuple:
+        """(position, velocity, acceleration, aim point ``lookahead_s`` ahead) float[K, 3]
+        of ``trajectory`` at its times ``taus`` (the fixed-wing's plane padded with its
+        altitude and zeros)."""
+        p_ref, v_ref, a_ref = (trajectory.derivative(taus, d) for d in range(3))
+        p_ahead = trajectory.position(taus + self.config.lookahead_s)
+        if self.basis.dim == 2:  # the fixed-wing plans in the plane at its altitude
+            z = self.vehicle.state.position_w[2]
+            p_ref, p_ahead = (np.column_stack([p, np.full(len(p), z)]) for p in (p_ref, p_ahead))
+            v_ref, a_ref = (np.column_stack([x, np.zeros(len(x))]) for x in (v_ref, a_ref))
+        return p_ref, v_ref, a_ref, p_ahead
+
+    def _delay_steps(self, plan: Plan) -> int:
+        """Physics steps from the observation until ``plan`` takes effect (0: at once)."""
+        c = self.conditions
+        latency_s = c.latency_s + c.latency_factor * (plan.compute_s or 0.0)
+        return math.ceil(latency_s / self.vehicle.dt - 1e-9) if latency_s > 0 else 0
+
+    def _fly_steps(self, p_ref, v_ref, a_ref, p_ahead, wind) -> str | None:
+        """One interval of a vehicle that steps in Python, logged and judged at each step;
+        returns the outcome or None."""
+        dt = self.vehicle.dt
+        for k in range(len(p_ref)):
+            state = self.vehicle.state
+            yaw = self._yaw_rule(state.position_w, p_ahead[k], dt)
+            state = self.vehicle.step(Reference(p_ref[k], v_ref[k], a_ref[k], p_ahead[k], yaw),
+                                      None if wind is None else wind[k])
+            self._step += 1
+            clearance = self._clearance(state.position_w)
+            self.log.record(self.time_s, state, a_ref[k], clearance,
+                            float(np.linalg.norm(v_ref[k])))
+            outcome = self._judge(state.position_w, clearance)
+            if outcome:
+                return outcome
+        return None
 
     def _world_trajectory(self, plan: Plan) -> PiecewiseBezier:
         n = self.basis.dim
@@ -238,8 +310,7 @@ class Episode:
             command = np.asarray(plan.velocity_command_w, dtype=float).reshape(-1)
             if command.shape != (n,) or not np.all(np.isfinite(command)):
                 raise ConfigError(f"velocity command must be {n} finite numbers, got {command}")
-            return constant_velocity_trajectory(self.basis, self.vehicle.state.position_w[:n],
-                                                command)
+            return constant_velocity_trajectory(self.basis, self._estimated()[0][:n], command)
         if plan.trajectory.basis.dim != n:
             raise ConfigError(f"a {self.platform} plan has {n} dimensions, got "
                               f"{plan.trajectory.basis.dim}")
@@ -253,21 +324,22 @@ class Episode:
         return self._yaw_ref
 
     def _fly_rigid(self, p_ref: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray,
-                   p_ahead: np.ndarray) -> str | None:
+                   p_ahead: np.ndarray, external: np.ndarray) -> str | None:
         """One interval of the rigid quadrotor in one kernel call (the Python loop's steps,
         logged and judged alike); returns the outcome or None."""
         log = self.log
         room = len(log.t) - log.recorded  # the time limit ends the trial within it
         if room <= 0:
             raise RuntimeError("the episode log is full before the time limit")
-        p_ref, v_ref, a_ref, p_ahead = (x[:room] for x in (p_ref, v_ref, a_ref, p_ahead))
+        p_ref, v_ref, a_ref, p_ahead, external = (x[:room] for x in (p_ref, v_ref, a_ref,
+                                                                     p_ahead, external))
         yaw = np.array([self._yaw_ref])
         kinds, params, _, _ = self.arena.packed
         steps, code = flight.fly_rigid(
             *self.vehicle.rigid_arrays, yaw, self.vehicle.constants, p_ref, v_ref, a_ref,
-            p_ahead, self.config.yaw_rate_max * self.vehicle.dt, kinds, params, self._lo,
-            self._hi, self.arena.goal, self.goal_tolerance_m, self.vehicle.radius_m,
-            self.time_limit_s, self._step, log.t, log.position, log.velocity,
+            p_ahead, np.ascontiguousarray(external), self.config.yaw_rate_max * self.vehicle.dt,
+            kinds, params, self._lo, self._hi, self.arena.goal, self.goal_tolerance_m,
+            self.vehicle.radius_m, self.time_limit_s, self._step, log.t, log.position, log.velocity,
             log.acceleration, log.acceleration_cmd, log.yaw, log.clearance, log.recorded)
         self._yaw_ref = float(yaw[0])
         self._step += steps
@@ -295,22 +367,46 @@ class Episode:
         self.render_s += time.perf_counter() - started
         return frame
 
-    def observation(self) -> Observation:
-        """The observation of the current state with the current depth history."""
+    def _frame(self) -> np.ndarray:
+        """The frame the camera delivers now: a new render, or the last one again when
+        the conditions lose it (rendered either way, so the noise draws stay aligned)."""
+        frame = self._render(self.vehicle.state)
+        if self.disturbances is not None and self.disturbances.frame_lost():
+            return self._history[-1]
+        return frame
+
+    def _estimated(self) -> tuple[np.ndarray, ...]:
+        """What the odometry says now: (position, rotation_wb, velocity, acceleration) in
+        the world frame; the truth unless the conditions drift (their white noise drawn
+        once per physics step, so that asking again changes nothing)."""
         state = self.vehicle.state
-        r_bw = state.rotation_wb.T
+        world = self.disturbances
+        if world is None or not self.conditions.drifting:
+            return state.position_w, state.rotation_wb, state.velocity_w, state.acceleration_w
+        if self._estimate_step != self._step:
+            self._estimate_step = self._step
+            self._estimate = world.estimate(state.position_w, state.rotation_wb,
+                                            state.velocity_w, state.acceleration_w)
+        return self._estimate
+
+    def observation(self) -> Observation:
+        """The observation of the current state with the current depth history (the
+        odometry's estimate of the state, :meth:`_estimated`)."""
+        position_w, rotation_wb, velocity_w, acceleration_w = self._estimated()
+        r_bw = rotation_wb.T
         return Observation(
             time_s=self.time_s, depth_m=np.stack(self._history),
-            velocity_b=r_bw @ state.velocity_w, acceleration_b=r_bw @ state.acceleration_w,
-            goal_b=r_bw @ (self.arena.goal - state.position_w),
-            position_w=state.position_w, rotation_wb=state.rotation_wb)
+            velocity_b=r_bw @ velocity_w, acceleration_b=r_bw @ acceleration_w,
+            goal_b=r_bw @ (self.arena.goal - position_w),
+            position_w=position_w, rotation_wb=rotation_wb)
 
 
 def run_episode(planner: Planner, arena: Arena, seed: int, platform: str | None = None,
-                config: EpisodeConfig | None = None) -> EpisodeLog:
-    """Fly one trial of ``planner`` in ``arena``; ``seed`` drives the sensor noise and the
-    planner's generator. Returns the episode log."""
-    episode = Episode(arena, seed, platform, config)
+                config: EpisodeConfig | None = None,
+                conditions: Conditions | None = None) -> EpisodeLog:
+    """Fly one trial of ``planner`` in ``arena``; ``seed`` drives the sensor noise, the
+    planner's generator and the conditions' draws. Returns the episode log."""
+    episode = Episode(arena, seed, platform, config, conditions)
     observation = episode.reset()
     planner.reset(episode.context())
     privileged = arena if planner.needs_privileged else None

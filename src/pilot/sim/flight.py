@@ -42,12 +42,14 @@ def yaw_rule(yaw_ref, dx, dy, max_step):
 
 
 @njit(cache=True)
-def fly_rigid(p, v, acc, rot, rate, yaw_ref, q, p_ref, v_ref, a_ref, p_ahead, yaw_step,
-              kinds, params, lo, hi, goal, tolerance, radius, time_limit, step0,
+def fly_rigid(p, v, acc, rot, rate, yaw_ref, q, p_ref, v_ref, a_ref, p_ahead, external,
+              yaw_step, kinds, params, lo, hi, goal, tolerance, radius, time_limit, step0,
               t, position, velocity, acceleration, acceleration_cmd, yaw, clearance, row0):
     """Fly the rigid quadrotor over the K sampled references float64[K, 3] (``p_ahead``:
     the yaw rule's aim points), logging each step at rows ``row0 + k`` of the log's arrays
-    and judging it; stops at the first verdict. ``yaw_ref`` float64[1] and the state arrays
+    and judging it; stops at the first verdict. ``external`` float64[K, 3]: each step's
+    external acceleration (m/s², world; the wind's drag, zeros in still air). ``yaw_ref``
+    float64[1] and the state arrays
     are updated in place; ``step0`` is the physics step count before the interval.
 
     Returns (steps flown, outcome code: ``NONE`` if the interval ended without one)."""
@@ -56,7 +58,7 @@ def fly_rigid(p, v, acc, rot, rate, yaw_ref, q, p_ref, v_ref, a_ref, p_ahead, ya
                               yaw_step)
         rigid_step(p, v, acc, rot, rate, p_ref[k, 0], p_ref[k, 1], p_ref[k, 2], v_ref[k, 0],
                    v_ref[k, 1], v_ref[k, 2], a_ref[k, 0], a_ref[k, 1], a_ref[k, 2],
-                   yaw_ref[0], q)
+                   yaw_ref[0], q, external[k, 0], external[k, 1], external[k, 2])
         now = (step0 + k + 1) * q[DT]
         c = sdf_first(kinds, params, kinds.shape[0], p[0], p[1], p[2])
         i = row0 + k

@@ -85,7 +85,8 @@ def fly_decision(p, v, acc, rot, rate, yaw_ref, physics_steps, actions, rot_wg, 
             yaw_ref[b] = yaw_rule(yaw_ref[b], p0x + cx * ahead - p[b, 0],
                                   p0y + cy * ahead - p[b, 1], yaw_step)
             rigid_step(p[b], v[b], acc[b], rot[b], rate[b], p0x + cx * tau, p0y + cy * tau,
-                       p0z + cz * tau, cx, cy, cz, 0.0, 0.0, 0.0, yaw_ref[b], q)
+                       p0z + cz * tau, cx, cy, cz, 0.0, 0.0, 0.0, yaw_ref[b], q, 0.0, 0.0,
+                       0.0)
             physics_steps[b] += 1
             clearance = sdf_first(kinds[b], params[b], counts[b], p[b, 0], p[b, 1], p[b, 2])
             if clearance < radius:

@@ -67,8 +67,10 @@ class Vehicle(ABC):
         (m/s) along it; the fixed-wing at cruise speed (``speed`` must be 0)."""
 
     @abstractmethod
-    def step(self, reference: Reference) -> VehicleState:
-        """Advance one physics step (``1 / rate_hz`` s) tracking ``reference``."""
+    def step(self, reference: Reference, wind_w: np.ndarray | None = None) -> VehicleState:
+        """Advance one physics step (``1 / rate_hz`` s) tracking ``reference``; ``wind_w``
+        float[3] the wind (m/s, world), None in still air (each vehicle states how the wind
+        acts on it)."""
 
     @property
     def dt(self) -> float:

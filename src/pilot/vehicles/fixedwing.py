@@ -87,7 +87,7 @@ class FixedWing(Vehicle):
             raise ConfigError("the fixed-wing starts at its cruise speed; speed must be 0")
         self._xy = np.array(position_w[:2], dtype=float)
         self._heading, self._speed = float(yaw), self.config.cruise_speed
-        self._acc = np.zeros(2)
+        self._acc, self._wind_xy = np.zeros(2), np.zeros(2)
         return self.state
 
     @property
@@ -95,11 +95,14 @@ class FixedWing(Vehicle):
         c, s = math.cos(self._heading), math.sin(self._heading)
         z = self.config.altitude_m
         return VehicleState(np.array([*self._xy, z]),
-                            np.array([self._speed * c, self._speed * s, 0.0]),
+                            np.array([self._speed * c + self._wind_xy[0],
+                                      self._speed * s + self._wind_xy[1], 0.0]),
                             np.array([*self._acc, 0.0]), rotation_z(self._heading),
                             self._heading)
 
-    def step(self, reference: Reference) -> VehicleState:
+    def step(self, reference: Reference, wind_w: np.ndarray | None = None) -> VehicleState:
+        """One step; speed and heading are air-relative, and the wind's horizontal part
+        carries the ground track (its vertical part is taken up by the altitude hold)."""
         c, dt = self.config, self.dt
         a_lat = l1_lateral_acceleration(self._xy, self._heading, self._speed,
                                         np.asarray(reference.position_ahead_w[:2]))
@@ -115,4 +118,7 @@ class FixedWing(Vehicle):
         self._heading = math.remainder(self._heading + a_lat / self._speed * dt, 2 * math.pi)
         self._xy = self._xy + self._speed * dt * np.array([math.cos(self._heading),
                                                             math.sin(self._heading)])
+        if wind_w is not None:
+            self._wind_xy = np.asarray(wind_w, float)[:2].copy()
+            self._xy = self._xy + self._wind_xy * dt
         return self.state

@@ -30,6 +30,15 @@ from pilot.vehicles.base import Reference, Vehicle, VehicleState
 
 E3 = np.array([0.0, 0.0, 1.0])
 MODES = ("rigid", "point_mass")
+#: linear rotor drag (1/s) in the world's x, y, z, of the order measured for small
+#: quadrotors (Faessler et al., RA-L 2018): the wind's acceleration is this times its
+#: velocity (:meth:`Quadrotor.step`)
+WIND_DRAG_PER_S = np.array([0.4, 0.4, 0.2])
+
+
+def wind_drag(wind_w: np.ndarray) -> np.ndarray:
+    """float[..., 3]: the wind's acceleration (m/s², world) of wind velocities (m/s)."""
+    return np.asarray(wind_w, float) * WIND_DRAG_PER_S
 
 
 @dataclass(frozen=True)
@@ -150,14 +159,18 @@ class Quadrotor(Vehicle):
         return VehicleState(self._p.copy(), self._v.copy(), self._a.copy(), self._rot.copy(),
                             yaw)
 
-    def step(self, reference: Reference) -> VehicleState:
+    def step(self, reference: Reference, wind_w: np.ndarray | None = None) -> VehicleState:
+        """One step; the wind acts as linear rotor drag, a = ``WIND_DRAG_PER_S`` · w (the
+        drag of the vehicle's own motion through still air is taken as compensated by the
+        tracker: the calm model)."""
         c, dt = self.config, self.dt
+        external = np.zeros(3) if wind_w is None else wind_drag(wind_w)
         if c.mode == "rigid":
             rigid.step(self._p, self._v, self._a, self._rot, self._rate,
                        np.asarray(reference.position_w, float),
                        np.asarray(reference.velocity_w, float),
                        np.asarray(reference.acceleration_w, float), float(reference.yaw),
-                       self.constants)
+                       self.constants, external)
             return self.state
         g = c.gravity * E3  # the point mass
         e_x, e_v = self._p - reference.position_w, self._v - reference.velocity_w
@@ -170,6 +183,6 @@ class Quadrotor(Vehicle):
             a_cmd = (a_cmd + g) * (self._max_thrust / c.mass_kg / thrust_acc) - g
         self._a = self._a + (a_cmd - self._a) * (dt / c.point_mass_lag_s)
         self._rot = desired_attitude(self._a + g, reference.yaw)
-        self._v = self._v + self._a * dt
+        self._v = self._v + (self._a + external) * dt
         self._p = self._p + self._v * dt
         return self.state

@@ -47,10 +47,12 @@ def _matmul(a, b):
 
 
 @njit(cache=True, inline="always")
-def rigid_step(p, v, acc, rot, rate, rx, ry, rz, vx, vy, vz, ax, ay, az, yaw, q):
+def rigid_step(p, v, acc, rot, rate, rx, ry, rz, vx, vy, vz, ax, ay, az, yaw, q, wx, wy, wz):
     """One physics step toward the reference (position r, velocity v_r, acceleration a_r,
     heading ``yaw`` in rad), in place: the SE(3) tracker's force and attitude error, the
-    body rate clipped, the attitude by the exponential map, then semi-implicit Euler."""
+    body rate clipped, the attitude by the exponential map, then semi-implicit Euler.
+    (wx, wy, wz): an external acceleration (m/s², world; the wind's drag), unknown to the
+    tracker; zeros add nothing."""
     m, g, dt = q[MASS], q[GRAVITY], q[DT]
     f0 = m * (ax + 0.0) - q[KX] * (p[0] - rx) - q[KV] * (v[0] - vx)
     f1 = m * (ay + 0.0) - q[KX] * (p[1] - ry) - q[KV] * (v[1] - vy)
@@ -85,15 +87,18 @@ def rigid_step(p, v, acc, rot, rate, rx, ry, rz, vx, vy, vz, ax, ay, az, yaw, q)
         ex = np.eye(3) + math.sin(angle) / angle * k + _matmul((1 - math.cos(angle))
                                                                / angle ** 2 * k, k)
     rot[:, :] = _matmul(rot, ex)
+    w_ext = (wx, wy, wz)
     for i in range(3):
-        acc[i] = thrust / m * rot[i, 2] - (g if i == 2 else 0.0)
+        acc[i] = thrust / m * rot[i, 2] - (g if i == 2 else 0.0) + w_ext[i]
         v[i] = v[i] + acc[i] * dt
         p[i] = p[i] + v[i] * dt
 
 
 @njit(cache=True)
-def step(p, v, acc, rot, rate, position_ref, velocity_ref, acceleration_ref, yaw, q):
-    """:func:`rigid_step` with the reference as float64[3] arrays (the vehicle's call)."""
+def step(p, v, acc, rot, rate, position_ref, velocity_ref, acceleration_ref, yaw, q, external):
+    """:func:`rigid_step` with the reference and the external acceleration as float64[3]
+    arrays (the vehicle's call)."""
     rigid_step(p, v, acc, rot, rate, position_ref[0], position_ref[1], position_ref[2],
                velocity_ref[0], velocity_ref[1], velocity_ref[2], acceleration_ref[0],
-               acceleration_ref[1], acceleration_ref[2], yaw, q)
+               acceleration_ref[1], acceleration_ref[2], yaw, q, external[0], external[1],
+               external[2])
