@@ -223,6 +223,25 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from pilot.eval.robustness import RobustnessConfig, run
+
+    if args.quick and args.trials is not None:
+        raise ConfigError("pilot robustness: --quick is 10 trials a cell; give it or --trials")
+    config = RobustnessConfig(
+        out=args.out, trials=10 if args.quick else 100 if args.trials is None else args.trials,
+        seed=args.seed, workers=args.workers, resume=args.resume,
+        progress=not args.no_progress)
+    try:
+        out = run(config)
+    except (KeyboardInterrupt, BrokenProcessPool) as err:
+        return _interrupted(err, f"finished cells and trials are kept in {args.out}; re-run "
+                                 f"with --resume to complete them")
+    print(f"wrote {out / 'robustness.md'}, {out / 'robustness.json'} and "
+          f"{out / 'robustness.png'}")
+    return 0
+
+
 def _cmd_ros2(args: argparse.Namespace) -> int:
     require_ros2("pilot ros2")
     from pilot.ros2.node import NodeConfig, PilotNode
@@ -400,6 +419,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 #: imported only when a flag is parsed or its help shown; pilot.domain.Flag)
 EVALUATE = "pilot.eval.montecarlo:EvaluateConfig"
 PAPER = "pilot.eval.paper:PaperConfig"
+ROBUSTNESS = "pilot.eval.robustness:RobustnessConfig"
 COLLECT = "pilot.rollout.collect:CollectConfig"
 TRAIN = "pilot.policy.config:TrainConfig"
 DAGGER = "pilot.rollout.dagger:DaggerConfig"
@@ -528,6 +548,20 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--overwrite", action="store_true", help="replace an existing run")
     pa.add_argument("--no-progress", action="store_true", help="no progress bars")
     pa.set_defaults(func=_cmd_paper)
+
+    rb = sub.add_parser("robustness", help="SR of the expert, the student and the baselines "
+                        "in Dense against wind, odometry drift and onboard compute")
+    rb.add_argument("--out", required=True, help="output directory")
+    rb.add_argument("--trials", type=Flag(ROBUSTNESS, "trials"), help="trials a cell "
+                    "(default 100)")
+    rb.add_argument("--quick", action="store_true", help="10 trials a cell")
+    rb.add_argument("--seed", type=Flag(ROBUSTNESS, "seed"), default=1000,
+                    help="trial i uses seed SEED + i")
+    rb.add_argument("--workers", type=Flag(ROBUSTNESS, "workers"), default=2,
+                    help="processes (results do not change)")
+    rb.add_argument("--resume", action="store_true", help="complete an interrupted run")
+    rb.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rb.set_defaults(func=_cmd_robustness)
 
     ro = sub.add_parser("ros2", help="the student as a ROS 2 node over Cyclone DDS (no ROS "
                         "install), or --replay a recorded flight through it")

@@ -6,9 +6,13 @@ import pytest
 
 from pilot.world import Arena, Box, Cylinder, arena_names, kernels, make_arena
 from pilot.world.arenas import ARENAS, GAP_SIDE_M, LAYOUTS, WALL_THICKNESS_M
+from pilot.world.realworld import FAMILIES as REAL_WORLD
 
 ALL = [(p, n) for p in ARENAS for n in ARENAS[p]]
-FIXED_ENDS = [(p, n) for p, n in ALL if ARENAS[p][n].draw != "varied" and n != "grammar"]
+#: the arenas whose start and goal the layout fixes (the real-world scenes set their own:
+#: tests/world/test_realworld.py)
+FIXED_ENDS = [(p, n) for p, n in ALL if ARENAS[p][n].draw != "varied"
+              and n not in ("grammar", *REAL_WORLD)]
 
 
 @pytest.mark.parametrize(("platform", "name"), ALL)
@@ -180,7 +184,7 @@ def test_unknown_names_list_the_choices():
     assert arena_names("quadrotor") == ("sparse", "moderate", "dense", "tilted", "cube",
                                         "narrow_gap", "train", "varied", "varied-level",
                                         "varied-walls", "grammar", "colonnade", "stairwell",
-                                        "room", "undergrowth")
+                                        "room", "undergrowth", "indoor", "wood", "pillars")
 
 
 def test_varied_level_is_the_varied_family_at_the_evaluation_height():

@@ -27,7 +27,7 @@ import numpy as np
 
 from pilot.errors import ConfigError
 from pilot.validation import check_choice
-from pilot.world import grammar, heldout
+from pilot.world import grammar, heldout, realworld
 from pilot.world.arena import PLATFORMS, Arena
 from pilot.world.layout import (
     LAYOUTS,
@@ -201,6 +201,9 @@ ARENAS: dict[str, dict[str, ArenaSpec]] = {
         # held out: never trained on or chosen by (pilot.world.heldout)
         **{name: ArenaSpec("scene", (0.0, 0.0), scene=draw)
            for name, draw in heldout.FAMILIES.items()},
+        # after the paper's real-world flights (pilot.world.realworld)
+        **{name: ArenaSpec("scene", (0.0, 0.0), scene=draw)
+           for name, draw in realworld.FAMILIES.items()},
     },
     # Sparse / Moderate / Dense calibrated so that the expert's TL and D2NO land near the
     # paper's Table VI (benchmarks/calibrate_fixedwing.py, docs/arenas.md); the paper's
