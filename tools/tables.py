@@ -449,6 +449,25 @@ def _grammar(root: Path) -> str:
 HELDOUT = ("grammar", "colonnade", "stairwell", "room", "undergrowth")
 
 
+def _grammar_student(root: Path) -> str:
+    """Successes at ``--seed 5000`` of the shipped student and the grammar candidates
+    (``lab/grammar-student/decision.json``)."""
+    d = load_json("lab/grammar-student/decision.json", root)
+    rounds = d["candidates"]
+    rows = [[f"`{cell}`", str(shipped), *(str(rounds[r]["success"][cell]) for r in rounds)]
+            for cell, shipped in d["shipped_success"].items()]
+    rows.append(["total", str(d["shipped_total"]), *(str(rounds[r]["total"]) for r in rounds)])
+    return markdown(("cell", "shipped pilot", *(r.replace("-", " ") for r in rounds)), rows)
+
+
+def _robustness(root: Path) -> str:
+    """The committed ``pilot robustness`` run, as the command renders it
+    (``results/robustness/robustness.json``)."""
+    from pilot.eval.robustness import tables as robustness_tables
+
+    return robustness_tables(load_json(f"{R}/robustness/robustness.json", root))
+
+
 def _heldout(root: Path) -> str:
     """SR [95 % CI] and failures of the expert and the shipped student in each family, and
     the student's SR over the trials the expert solves (``results/heldout_paired.json``)."""
@@ -777,6 +796,8 @@ TABLES: dict[str, Table] = {
     "arenas": Computed(_arenas),
     "grammar": Computed(_grammar),
     "heldout": Computed(_heldout, (R,)),
+    "robustness": Computed(_robustness, (f"{R}/robustness",)),
+    "grammar_student": Computed(_grammar_student, ("lab/grammar-student",)),
     "zarr_arrays": Computed(_zarr_arrays),
     "ros2_topics": Computed(_ros2_topics),
     **{name: Computed(_domains(packages)) for name, packages in DOMAIN_PAGES.items()},
