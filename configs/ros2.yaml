@@ -5,7 +5,7 @@ planner: pilot
 platform: quadrotor
 limits: false          # true: also project each plan into the limits, as the simulated
                        # student does by default (~0.6 ms more a frame)
-domain_id: 0           # ROS_DOMAIN_ID
+# domain_id: 0         # default: the ROS_DOMAIN_ID environment variable, else 0
 topics:
   depth: /camera/depth/image_rect_raw        # sensor_msgs/Image, 16UC1 mm or 32FC1 m
   odometry: /odom                            # nav_msgs/Odometry (pose in map, twist in base_link)

@@ -125,6 +125,15 @@ def test_low_layers_stay_low():
     assert {package_of(t) for t in runtime} <= {*BOTTOM, "validation", "geometry"}
 
 
+def test_the_onboard_side_needs_no_simulated_world():
+    # the ROS 2 node imports no arena and no simulator, and the planner interface it flies
+    # loads none (the privileged arena is only a type there; the bounds are geometry's)
+    assert not uses("ros2") & {"world", "sim", "expert", "eval", "rollout"}, uses("ros2")
+    loaded = loaded_by("import pilot.planners.base")["pilot"]
+    assert "pilot.geometry.bounds" in loaded
+    assert not [m for m in loaded if m.startswith(("pilot.world", "pilot.sim"))], loaded
+
+
 def test_mapping_and_baselines_see_only_the_observation():
     # docs/design.md §3: no arena, no expert and no simulator state reaches a non-privileged planner
     assert uses("mapping") <= {*BOTTOM, "validation", "geometry"}, uses("mapping")

@@ -1,6 +1,7 @@
 """pilot ros2: the node's messages are ROS 2's on the wire, a recorded flight replayed over
 DDS on loopback gives the simulator's plans, and bad inputs are counted holds."""
 
+import math
 import os
 
 os.environ["CYCLONEDDS_URI"] = (  # all traffic on loopback, before any participant exists
@@ -213,15 +214,6 @@ def test_a_16uc1_realsense_frame_is_millimetres_resampled_to_the_model():
     assert depth.dtype == np.float32
 
 
-def test_a_nan_depth_pixel_is_read_as_no_return_and_counted():
-    node = PilotNode(NodeConfig())
-    node.set_goal(dds.PoseStamped(pose=dds.Pose(dds.Point(20.0, 0.0, 1.5))))
-    node.odometry = _odom()
-    image = _image(value=float("nan"))
-    assert node.plan(image)[2] is not None
-    assert node.planner.network.last_nonfinite_pixels == 64 * 112
-
-
 def test_the_config_is_checked(tmp_path):
     with pytest.raises(ConfigError, match="camera_rotation_xyzw"):
         NodeConfig(camera_rotation_xyzw=(0.0, 0.0, 0.0, 1.0))
@@ -338,3 +330,61 @@ def test_the_nodes_quaternion_conversion_is_scipys():
     for q in quaternions:
         np.testing.assert_allclose(rotation_from_xyzw(q), Rotation.from_quat(q).as_matrix(),
                                    atol=1e-12)
+
+
+@pytest.mark.parametrize("shape", [(0, 0), (64, 0), (0, 112)])
+def test_an_empty_image_is_a_counted_hold_and_the_node_plans_on(shape):
+    node = PilotNode(NodeConfig())
+    node.set_goal(dds.PoseStamped(pose=dds.Pose(dds.Point(20.0, 0.0, 1.5))))
+    node.odometry = _odom()
+    empty = dds.Image(dds.Header(dds.to_time(1.0), M.OPTICAL), shape[0], shape[1], "32FC1", 0,
+                      shape[1] * 4, b"")
+    why, setpoint, path, _ = node.plan(empty)
+    assert why == f"empty depth image ({shape[0]}×{shape[1]})" and path is None
+    assert list(setpoint.position) == pytest.approx([0.0, 0.0, -1.5])
+    assert node.counts[why] == 1
+    assert node.plan(_image(t=1.1))[2] is not None  # alive
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")])
+def test_non_finite_32fc1_depth_is_invalid_like_a_16uc1_zero(value):
+    """REP 118: NaN (and here ±inf) is an invalid pixel; the model learnt invalid as 0, so
+    the frame plans as the same frame in 16UC1 with zeros does, not as open space."""
+    node = PilotNode(NodeConfig())
+    node.set_goal(dds.PoseStamped(pose=dds.Pose(dds.Point(20.0, 0.0, 1.5))))
+    node.odometry = _odom()
+    assert not depth_metres(_image(value=value), (64, 112), 0.001).any()
+    plan_32 = node.plan(_image(value=value))[0]
+    node.set_goal(dds.PoseStamped(pose=dds.Pose(dds.Point(20.0, 0.0, 1.6))))  # a fresh start
+    node.set_goal(dds.PoseStamped(pose=dds.Pose(dds.Point(20.0, 0.0, 1.5))))
+    plan_16 = node.plan(_image(encoding="16UC1", value=0))[0]
+    np.testing.assert_allclose(plan_32.trajectory.control_points,
+                               plan_16.trajectory.control_points, atol=1e-6)
+
+
+def test_no_setpoint_before_the_first_odometry_then_a_hold_at_its_pose():
+    node = PilotNode(NodeConfig())
+    why, setpoint, path, _ = node.plan(_image())
+    assert why == "no goal yet" and setpoint is None and path is None
+    turned = (0.0, 0.0, math.sin(math.pi / 8), math.cos(math.pi / 8))  # yaw 45° in ENU
+    node.odometry = _odom(p=(3.0, 4.0, 1.2), q=turned)
+    why, setpoint, _, _ = node.plan(_image())
+    assert why == "no goal yet"
+    assert list(setpoint.position) == pytest.approx([4.0, 3.0, -1.2])  # NED
+    assert setpoint.yaw == pytest.approx(math.pi / 4)  # NED yaw = π/2 − ENU yaw
+    assert list(setpoint.velocity) == [0.0, 0.0, 0.0]
+
+
+def test_ros_domain_id_is_honoured_and_an_explicit_domain_overrides_it(monkeypatch):
+    monkeypatch.setenv("ROS_DOMAIN_ID", "80")
+    assert NodeConfig().domain_id == 80
+    assert NodeConfig(domain_id=3).domain_id == 3
+    assert NodeConfig.load("configs/ros2.yaml").domain_id == 80
+    monkeypatch.setenv("ROS_DOMAIN_ID", "")
+    assert NodeConfig().domain_id == 0
+    for bad in ("eighty", "-1", "233"):
+        monkeypatch.setenv("ROS_DOMAIN_ID", bad)
+        with pytest.raises(ConfigError, match=f"ROS_DOMAIN_ID='{bad}' is not a DDS domain"):
+            NodeConfig()
+    monkeypatch.delenv("ROS_DOMAIN_ID")
+    assert NodeConfig().domain_id == 0

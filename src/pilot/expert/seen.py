@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from pilot.geometry.bounds import Bounds
 from pilot.sensors.depth import NATIVE_FX, DepthCamera
-from pilot.world import Bounds
 
 
 class SeenSurface:

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import BezierBasis, PiecewiseBezier
-from pilot.world import Arena, Bounds
+from pilot.geometry.bounds import Bounds
+
+if TYPE_CHECKING:  # the privileged arena: the simulator's, not the onboard side's
+    from pilot.world import Arena
 
 
 @dataclass(frozen=True)

@@ -20,9 +20,11 @@ Inputs that cannot be planned from — no goal yet, no odometry within
 ``odometry_timeout_s`` of the frame's stamp (stamps, not wall clock: a replayed bag behaves
 as the flight did), an image of another encoding, non-finite odometry, or one the runtime
 refuses — are counted (``counts``), logged (the first of each kind, then every 100th) and
-answered with a hold: a setpoint at the last known position, zero velocity and
-acceleration. NaN depth pixels are read as no return and counted by the runtime, as in
-simulation. The model expects its camera at the body origin, along the body's x; the YAML's
+answered with a hold: a setpoint at the last odometry's position and heading, zero velocity
+and acceleration, and no setpoint at all before the first odometry. An empty image is such
+an input too. Invalid depth pixels — 16UC1 zeros, NaN and ±inf in 32FC1 (REP 118) — are
+read as the simulated camera's invalid 0, which the model learnt. The model expects its
+camera at the body origin, along the body's x; the YAML's
 ``camera_rotation_xyzw`` must be that (the optical frame in ``base_link``).
 """
 
@@ -30,6 +32,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import time
 from collections import Counter
 from dataclasses import dataclass, field, fields
@@ -45,6 +48,8 @@ from pilot.ros2.messages import OPTICAL_IN_BASE_XYZW, PATH_STEP_S, lift
 from pilot.validation import check_choice, read_config
 
 LOG = logging.getLogger("pilot.ros2")
+#: DDS maps domain d to UDP ports 7400 + 250·d: 232 is the last that fits
+MAX_DOMAIN_ID = 232
 TOPICS = {"depth": "/camera/depth/image_rect_raw", "odometry": "/odom", "goal": "/goal_pose",
           "trajectory": "/pilot/trajectory", "control_points": "/pilot/control_points",
           "setpoint": "/fmu/in/trajectory_setpoint"}
@@ -74,7 +79,9 @@ class NodeConfig:
         limits: also project each plan into the vehicle's limits, as the simulated
             student does by default (off: the node's plan is ``Runtime.step``'s, in the map
             frame; on: ~0.6 ms more a frame, a small QP — docs/deployment.md).
-        domain_id: the DDS domain (ROS_DOMAIN_ID).
+        domain_id: the DDS domain; None (the default): the ``ROS_DOMAIN_ID`` environment
+            variable, as every ROS 2 node reads it, else 0. A value here (or
+            ``--domain-id``) overrides the variable.
         topics: ROS topic names by role (:data:`TOPICS`).
         sensor_reliability, sensor_depth: the QoS of the depth and odometry subscriptions
             and of the setpoint (ROS 2's sensor-data profile: ``best_effort``, depth 1);
@@ -93,9 +100,9 @@ class NodeConfig:
     planner: str = "pilot"
     platform: str = "quadrotor"
     limits: bool = False
-    domain_id: int = bounded(0, ge=0, le=232, kind="computational",
-                             note="DDS maps domain d to UDP ports 7400 + 250·d: 232 is the "
-                                  "last that fits")
+    domain_id: int | None = bounded(None, ge=0, le=MAX_DOMAIN_ID, kind="computational",
+                                    note="DDS maps domain d to UDP ports 7400 + 250·d: 232 "
+                                         "is the last that fits")
     topics: dict[str, str] = field(default_factory=lambda: dict(TOPICS))
     sensor_reliability: str = "best_effort"
     sensor_depth: int = bounded(1, ge=1, le=1000, unit="messages", kind="computational",
@@ -125,6 +132,8 @@ class NodeConfig:
             raise ConfigError(f"ros2 config: unknown topic role {sorted(unknown)[0]!r} "
                               f"(known: {', '.join(TOPICS)})")
         object.__setattr__(self, "topics", {**TOPICS, **self.topics})
+        if self.domain_id is None:
+            object.__setattr__(self, "domain_id", environment_domain())
         check_choice(self.sensor_reliability, ("best_effort", "reliable"),
                      "ros2 sensor_reliability")
         check_domains(self)
@@ -158,6 +167,18 @@ class NodeConfig:
             raise ConfigError(f"{path}: {err}") from None
 
 
+def environment_domain() -> int:
+    """The DDS domain ``ROS_DOMAIN_ID`` names (unset or empty: 0, ROS 2's default), or one
+    ConfigError naming the variable."""
+    value = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not value:
+        return 0
+    if not value.isdigit() or int(value) > MAX_DOMAIN_ID:
+        raise ConfigError(f"ROS_DOMAIN_ID={value!r} is not a DDS domain (an integer from 0 "
+                          f"to {MAX_DOMAIN_ID})")
+    return int(value)
+
+
 def rotation_from_xyzw(q) -> np.ndarray:
     """float[3, 3] of a unit quaternion (x, y, z, w)."""
     x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
@@ -168,10 +189,15 @@ def rotation_from_xyzw(q) -> np.ndarray:
 
 def depth_metres(image: dds.Image, shape: tuple[int, int], scale_16uc1: float) -> np.ndarray:
     """float32[h, w] metres from a ``32FC1`` or ``16UC1`` image, nearest-resampled to
-    ``shape``; PilotError for another encoding or a size that does not match its data."""
+    ``shape``, its invalid pixels 0 (the simulated camera's invalid value, which the model
+    learnt): 16UC1 zeros, and NaN and ±inf in 32FC1 (REP 118 and ``depth_image_proc`` write
+    invalid pixels as NaN). PilotError for another encoding, an empty image, or a size that
+    does not match its data."""
     kinds = {"32FC1": "f4", "16UC1": "u2"}
     if image.encoding not in kinds:
         raise PilotError(f"depth encoding {image.encoding!r} (expected 32FC1 or 16UC1)")
+    if image.height <= 0 or image.width <= 0:
+        raise PilotError(f"empty depth image ({image.height}×{image.width})")
     dtype = np.dtype(kinds[image.encoding]).newbyteorder(">" if image.is_bigendian else "<")
     raw = np.frombuffer(bytes(image.data), dtype=dtype)
     if raw.size != image.height * image.width or image.step != image.width * dtype.itemsize:
@@ -183,7 +209,10 @@ def depth_metres(image: dds.Image, shape: tuple[int, int], scale_16uc1: float) -
         cols = ((np.arange(shape[1]) + 0.5) * image.width / shape[1]).astype(int)
         depth = depth[np.ix_(rows, cols)]
     out = depth.astype(np.float32)
-    return out * np.float32(scale_16uc1) if image.encoding == "16UC1" else out
+    if image.encoding == "16UC1":
+        return out * np.float32(scale_16uc1)
+    out[~np.isfinite(out)] = 0.0
+    return out
 
 
 def _vec(v) -> np.ndarray:
@@ -235,9 +264,9 @@ class PilotNode:
 
     def set_goal(self, goal: dds.PoseStamped) -> None:
         """A new goal (in ``map``) starts a new flight: the planner's history is reset."""
+        from pilot.geometry.bounds import Bounds
         from pilot.planners.base import EpisodeContext
         from pilot.vehicles import make_vehicle
-        from pilot.world import Bounds
 
         goal_w = _vec(goal.pose.position)
         if self.goal_w is not None and np.array_equal(goal_w, self.goal_w):
@@ -293,15 +322,26 @@ class PilotNode:
         return plan, self._setpoint(u, observation, stamp), path, points
 
     def _hold(self, why: str, image: dds.Image):
+        """A hold at the last odometry's pose (its position and heading, zero velocity and
+        acceleration); no setpoint at all before the first odometry: the node knows no pose
+        to hold, and the origin is no place to fly to."""
         first = self.counts[why] == 0
         self.counts[why] += 1
         if first or self.counts[why] % 100 == 0:
             LOG.warning("hold (%s), %d so far", why, self.counts[why])
-        p = (_vec(self.odometry.pose.pose.position) if self.odometry is not None
-             else np.zeros(3))
+        if self.odometry is None:
+            return why, None, None, None
+        pose = self.odometry.pose.pose
+        q = np.array([pose.orientation.x, pose.orientation.y, pose.orientation.z,
+                      pose.orientation.w])
+        yaw = float("nan")  # PX4 keeps its heading where the odometry gives none
+        if np.isfinite(q).all() and np.linalg.norm(q) > 0:
+            r_wb = rotation_from_xyzw(q)
+            yaw = float(math.remainder(math.pi / 2 - math.atan2(r_wb[1, 0], r_wb[0, 0]),
+                                       2 * math.pi))
         setpoint = dds.TrajectorySetpoint(
             timestamp=round(dds.stamp_s(image.header.stamp) * 1e6),
-            position=_ned(p).tolist(), yaw=float("nan"))
+            position=_ned(_vec(pose.position)).tolist(), yaw=yaw)
         return why, setpoint, None, None
 
     def _setpoint(self, u: np.ndarray, observation, stamp) -> dds.TrajectorySetpoint:
@@ -389,7 +429,8 @@ class PilotNode:
         if path is not None:
             self._writers["trajectory"].write(path)
             self._writers["control_points"].write(points)
-        self._writers["setpoint"].write(setpoint)
+        if setpoint is not None:  # none before the first odometry
+            self._writers["setpoint"].write(setpoint)
         self.latency_s.append(time.perf_counter() - arrived)
         return True
 

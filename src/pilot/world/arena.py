@@ -37,16 +37,16 @@ import hashlib
 import json
 import math
 import stat
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pilot.errors import ConfigError
+from pilot.geometry.bounds import Bounds
 from pilot.validation import check_choice, check_points, check_rays, field_number, field_vector
 from pilot.world import kernels
-from pilot.world.primitives import MAX_COORDINATE_M, Primitive, primitive_from_dict
+from pilot.world.primitives import Primitive, primitive_from_dict
 
 SCHEMA_VERSION = 1
 PLATFORMS = ("quadrotor", "fixedwing")
@@ -60,42 +60,6 @@ MAX_OBSTACLES = 10_000
 MAX_FILE_BYTES = 16 * 2**20
 MAX_SEED = 2**63 - 1
 MAX_START_SPEED_MPS = 10.0
-
-
-@dataclass(frozen=True)
-class Bounds:
-    """An axis-aligned world box, each field a ``(lo, hi)`` pair in metres."""
-
-    x: tuple[float, float]
-    y: tuple[float, float]
-    z: tuple[float, float]
-
-    def __post_init__(self) -> None:
-        for axis in "xyz":
-            pair = field_vector(getattr(self, axis), f"bounds.{axis}", 2)
-            if not pair[0] < pair[1]:
-                raise ConfigError(f"field 'bounds.{axis}' must be [lo, hi] with lo < hi, "
-                                  f"got {pair.tolist()}")
-            if not np.all(np.abs(pair) <= MAX_COORDINATE_M):
-                raise ConfigError(f"field 'bounds.{axis}' must lie within "
-                                  f"±{MAX_COORDINATE_M:g} m of the origin, got {pair.tolist()}")
-            object.__setattr__(self, axis, (float(pair[0]), float(pair[1])))
-
-    @property
-    def lo(self) -> np.ndarray:
-        return np.array([self.x[0], self.y[0], self.z[0]])
-
-    @property
-    def hi(self) -> np.ndarray:
-        return np.array([self.x[1], self.y[1], self.z[1]])
-
-    def contains(self, points: np.ndarray) -> np.ndarray:
-        """bool[N]: each float[N, 3] point inside the box (boundary included)."""
-        p = check_points(points)
-        return np.all((p >= self.lo) & (p <= self.hi), axis=1)
-
-    def to_dict(self) -> dict[str, list[float]]:
-        return {"x": list(self.x), "y": list(self.y), "z": list(self.z)}
 
 
 class Arena:

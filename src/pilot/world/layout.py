@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pilot.world.arena import Bounds
+from pilot.geometry.bounds import Bounds
 from pilot.world.primitives import Box, Primitive
 
 WALL_THICKNESS_M = 0.2

@@ -24,12 +24,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from pilot.errors import ConfigError
+from pilot.geometry.bounds import MAX_COORDINATE_M
 from pilot.validation import check_points, check_rays, field_number, field_vector
 from pilot.world import kernels
 
 MIN_SIZE_M = 1e-3
 MAX_SIZE_M = 1000.0
-MAX_COORDINATE_M = 10_000.0
 MAX_YAW_RAD = 1000.0  # beyond this cos/sin lose precision for nothing
 
 
