@@ -15,7 +15,9 @@ topics:
   setpoint: /fmu/in/trajectory_setpoint      # px4_msgs/TrajectorySetpoint (NED)
 sensor_reliability: best_effort  # depth, odometry and setpoint QoS (ROS 2's sensor data)
 sensor_depth: 1
-map_frame: map
+map_frame: map            # the odometry's pose and the goal (odom: an odometry without a map)
+base_frame: base_link     # the odometry's twist (child_frame_id)
+camera_frame: camera_depth_optical_frame  # the depth image; inputs in another frame: hold
 camera_rotation_xyzw: [-0.5, 0.5, -0.5, 0.5]  # the optical frame in base_link (the model's)
 odometry_timeout_s: 0.2   # older odometry at a frame's stamp: hold
 depth_scale_16uc1: 0.001  # metres per 16UC1 unit (RealSense: millimetres)

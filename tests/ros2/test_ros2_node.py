@@ -388,3 +388,31 @@ def test_ros_domain_id_is_honoured_and_an_explicit_domain_overrides_it(monkeypat
             NodeConfig()
     monkeypatch.delenv("ROS_DOMAIN_ID")
     assert NodeConfig().domain_id == 0
+
+
+def test_inputs_in_other_frames_are_holds_and_plans_take_the_odometrys_frame():
+    node = PilotNode(NodeConfig())
+    node.set_goal(dds.PoseStamped(dds.Header(frame_id="map"),
+                                  dds.Pose(dds.Point(20.0, 0.0, 1.5))))
+    node.odometry = _odom()
+    node.odometry.header.frame_id = "odom"
+    assert node.plan(_image())[0] == "the odometry's pose is in frame 'odom', not 'map'"
+    node.odometry = _odom()
+    node.odometry.child_frame_id = "imu_link"
+    assert node.plan(_image())[0] == "the odometry's twist is in frame 'imu_link', not " \
+                                     "'base_link'"
+    node.odometry = _odom()
+    wrong_camera = _image()
+    wrong_camera.header.frame_id = "camera_color_optical_frame"
+    assert node.plan(wrong_camera)[0].startswith("the depth image is in frame 'camera_color")
+    # an odometry source without a map: the config says odom, and the plans say so too
+    node = PilotNode(NodeConfig(map_frame="odom"))
+    node.set_goal(dds.PoseStamped(dds.Header(frame_id="odom"),
+                                  dds.Pose(dds.Point(20.0, 0.0, 1.5))))
+    node.odometry = _odom()
+    node.odometry.header.frame_id = "odom"
+    _, _, path, points = node.plan(_image())
+    assert path.header.frame_id == points.header.frame_id == "odom"
+    node.set_goal(dds.PoseStamped(dds.Header(frame_id="map"),
+                                  dds.Pose(dds.Point(20.0, 1.0, 1.5))))
+    assert node.plan(_image(t=1.1))[0] == "the goal is in frame 'map', not 'odom'"

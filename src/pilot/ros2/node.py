@@ -56,13 +56,14 @@ TOPICS = {"depth": "/camera/depth/image_rect_raw", "odometry": "/odom", "goal": 
 #: role → (type, QoS, frame) of each topic, as the node reads and writes it
 TOPIC_SPECS = {
     "depth": ("`sensor_msgs/msg/Image`, `16UC1` mm or `32FC1` m", "best effort, depth 1",
-              "`camera_depth_optical_frame`"),
+              "`camera_frame` (checked)"),
     "odometry": ("`nav_msgs/msg/Odometry`", "best effort, depth 1",
-                 "pose in `map`, twist in `base_link` (REP 105)"),
-    "goal": ("`geometry_msgs/msg/PoseStamped`", "reliable", "`map`"),
-    "trajectory": ("`nav_msgs/msg/Path`, every 0.1 s over the plan", "reliable", "`map`"),
+                 "pose in `map_frame`, twist in `base_frame` (REP 105; checked)"),
+    "goal": ("`geometry_msgs/msg/PoseStamped`", "reliable", "`map_frame` (checked)"),
+    "trajectory": ("`nav_msgs/msg/Path`, every 0.1 s over the plan", "reliable",
+                   "the odometry's"),
     "control_points": ("`nav_msgs/msg/Path`: pose i·(m+1) + j is Bézier point j of "
-                       "segment i", "reliable", "`map`"),
+                       "segment i", "reliable", "the odometry's"),
     "setpoint": ("`px4_msgs/msg/TrajectorySetpoint` (position, velocity, acceleration, yaw)",
                  "best effort", "PX4's NED"),
 }
@@ -86,7 +87,11 @@ class NodeConfig:
         sensor_reliability, sensor_depth: the QoS of the depth and odometry subscriptions
             and of the setpoint (ROS 2's sensor-data profile: ``best_effort``, depth 1);
             the goal and the plans are ``reliable``, depth 1.
-        map_frame: the frame of the published plans and of the goal.
+        map_frame, base_frame, camera_frame: the frames the inputs must be in: the
+            odometry's pose and the goal in ``map_frame`` (e.g. ``odom`` for an odometry
+            source without a map), its twist in ``base_frame``, the depth image in
+            ``camera_frame``. An input in another frame is a counted hold (an empty
+            ``frame_id``, unset, passes); the plans are stamped with the odometry's frame.
         camera_rotation_xyzw: the optical frame in ``base_link`` (must be the model's).
         odometry_timeout_s: odometry older than this at a frame's stamp is stale (a hold).
         depth_scale_16uc1: metres per unit of a ``16UC1`` image (RealSense: 0.001).
@@ -109,6 +114,8 @@ class NodeConfig:
                                 note="a QoS history deeper than this only queues stale "
                                      "frames")
     map_frame: str = "map"
+    base_frame: str = "base_link"
+    camera_frame: str = "camera_depth_optical_frame"
     camera_rotation_xyzw: tuple[float, ...] = OPTICAL_IN_BASE_XYZW  # one value: checked so
     odometry_timeout_s: float = bounded(0.2, gt=0, le=10, unit="s",
                                         note="odometry seconds old is no estimate of the "
@@ -254,6 +261,7 @@ class PilotNode:
         self._ahead_map = b.sampling_matrix(np.array([min(1.0, b.horizon)]))
         self.odometry: dds.Odometry | None = None
         self.goal_w: np.ndarray | None = None
+        self.goal_frame = ""
         self.counts: Counter[str] = Counter()
         self.skipped = 0  # frames within the planning period of the last planned one
         self._last_planned_s: float | None = None
@@ -272,6 +280,7 @@ class PilotNode:
         if self.goal_w is not None and np.array_equal(goal_w, self.goal_w):
             return
         self._last_planned_s = None
+        self.goal_frame = goal.header.frame_id
         vehicle = make_vehicle(self.config.platform)
         big = (-1e4, 1e4)  # the planner keeps no bounds of its own onboard
         self.planner.reset(EpisodeContext(
@@ -294,6 +303,14 @@ class PilotNode:
         if odom is None or t - dds.stamp_s(odom.header.stamp) > self.config.odometry_timeout_s:
             raise PilotError("no odometry within "
                              f"{self.config.odometry_timeout_s:g} s of the frame")
+        c = self.config
+        for what, found, expected in (
+                ("the odometry's pose", odom.header.frame_id, c.map_frame),
+                ("the odometry's twist", odom.child_frame_id, c.base_frame),
+                ("the goal", self.goal_frame, c.map_frame),
+                ("the depth image", image.header.frame_id, c.camera_frame)):
+            if found and found != expected:
+                raise PilotError(f"{what} is in frame {found!r}, not {expected!r}")
         p = _vec(odom.pose.pose.position)
         o = odom.pose.pose.orientation
         r_wb = rotation_from_xyzw([o.x, o.y, o.z, o.w])
@@ -313,7 +330,8 @@ class PilotNode:
             plan = self.planner.plan(observation)
         except PilotError as err:
             return self._hold(str(err), image)
-        stamp, frame, n = image.header.stamp, self.config.map_frame, self.basis.dim
+        stamp, n = image.header.stamp, self.basis.dim
+        frame = self.odometry.header.frame_id or self.config.map_frame
         u = plan.trajectory.control_points.reshape(-1)
         altitude = observation.position_w[2]
         path = dds.SerializedPath(stamp, frame,
