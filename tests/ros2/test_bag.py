@@ -64,7 +64,10 @@ def test_odometry_and_depth_decode_to_what_the_vehicle_had(recorded):
     image = topics["/camera/depth/image_rect_raw"][-1]
     depth = np.frombuffer(bytes(image.data), "<f4").reshape(image.height, image.width)
     assert image.encoding == "32FC1" and image.step == 4 * image.width
-    assert depth.shape == (64, 112) and 0.0 <= depth.min() and depth.max() <= 7.0
+    valid = depth[np.isfinite(depth)]  # invalid pixels are NaN (REP 118), never 0
+    assert depth.shape == (64, 112) and 0.0 < valid.min() and valid.max() <= 7.0
+    frames = [np.frombuffer(bytes(i.data), "<f4") for i in topics["/camera/depth/image_rect_raw"]]
+    assert any(np.isnan(f).any() for f in frames)  # the stereo dropouts are there
 
 
 def test_the_plans_start_where_the_vehicle_is(recorded):
@@ -148,3 +151,53 @@ def test_without_the_extra_pilot_ros2_is_one_line(monkeypatch, capsys):
     assert main(["ros2", "--replay", "x.mcap"]) == 2
     err = capsys.readouterr().err
     assert "pilot ros2 needs cyclonedds" in err and "pilot-uav[ros2]" in err
+
+
+def test_latched_topics_are_offered_transient_local_and_the_rest_volatile(recorded):
+    import yaml
+
+    with open(recorded[2], "rb") as f:
+        channels = make_reader(f).get_summary().channels.values()
+    durability = {c.topic: yaml.safe_load(c.metadata["offered_qos_profiles"])[0]["durability"]
+                  for c in channels}
+    assert durability == {t: 1 if t in ("/tf_static", "/pilot/obstacles", "/goal_pose") else 2
+                          for t in M.TOPICS}  # rosbag2: 1 transient local, 2 volatile
+
+
+def test_the_camera_info_unprojects_as_the_simulated_camera(recorded):
+    from pilot.sensors import DepthCamera
+
+    info = _by_topic(recorded[2])["/camera/depth/camera_info"][0]
+    k = DepthCamera(height=64, width=112).intrinsics
+    assert (info.height, info.width) == (64, 112) and info.header.frame_id == M.OPTICAL
+    np.testing.assert_allclose(np.asarray(info.k).reshape(3, 3),
+                               [[k.fx, 0, k.cx], [0, k.fy, k.cy], [0, 0, 1]])
+    assert not np.any(info.d)
+
+
+def test_odometry_carries_the_body_rate_and_paths_stamp_each_pose(recorded):
+    _, log, path = recorded
+    topics = _by_topic(path)
+    from scipy.spatial.transform import Rotation
+
+    odom = topics["/odom"]
+    rates = np.array([[o.twist.twist.angular.x, o.twist.twist.angular.y,
+                       o.twist.twist.angular.z] for o in odom])
+    # the recorded attitudes, from the decoded quaternions: R_{k-1}⁻¹ R_k = exp(ω_k dt)
+    q = Rotation.from_quat([[o.pose.pose.orientation.x, o.pose.pose.orientation.y,
+                             o.pose.pose.orientation.z, o.pose.pose.orientation.w]
+                            for o in odom])
+    dt = np.diff(log.t[log.plan_index])
+    np.testing.assert_allclose((q[:-1].inv() * q[1:]).as_rotvec() / dt[:, None], rates[1:],
+                               atol=1e-6)
+    assert np.abs(rates[:, 2]).max() > 0.1  # the vehicle turns
+    yaw_rate = np.diff(np.unwrap(log.yaw[log.plan_index])) / dt  # the body z rate, roughly
+    assert np.median(np.abs(rates[1:, 2] - yaw_rate)) < 0.05
+    plan = topics["/pilot/trajectory"][3]
+    t0 = plan.header.stamp.sec + 1e-9 * plan.header.stamp.nanosec
+    stamps = [p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec - t0 for p in plan.poses]
+    np.testing.assert_allclose(stamps, 0.1 * np.arange(len(stamps)), atol=1e-6)
+    points = topics["/pilot/control_points"][3]
+    stamps = [p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec - t0 for p in points.poses]
+    np.testing.assert_allclose(stamps[:6], 0.5 * np.arange(6) / 5, atol=1e-6)  # segment 0
+    assert stamps[6] == pytest.approx(0.5)  # segment 1 starts where segment 0 ends

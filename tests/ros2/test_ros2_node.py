@@ -65,6 +65,7 @@ def _expected(bag, limits: bool, platform: str = "quadrotor"):
                               odom.pose.pose.position.z])
                 v = odom.twist.twist.linear
                 depth = np.frombuffer(m.data.tobytes(), "<f4").reshape(m.height, m.width)
+                depth = np.where(np.isnan(depth), 0.0, depth)  # REP 118's invalid: the sim's 0
                 t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
                 o = Observation(t, depth[None], np.array([v.x, v.y, v.z]), np.zeros(3),
                                 r_wb.T @ (goal - p), p, r_wb)

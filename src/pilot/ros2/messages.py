@@ -10,13 +10,16 @@ are the trial's time from 0 (s → ``builtin_interfaces/Time``).
 What each topic carries (:data:`TOPICS`):
 
 - ``/camera/depth/image_rect_raw`` ``sensor_msgs/msg/Image``: the newest depth frame,
-  ``32FC1`` metres (0: invalid), the camera's resolution;
+  ``32FC1`` metres (NaN: invalid, as REP 118 has it), the camera's resolution;
+- ``/camera/depth/camera_info`` ``sensor_msgs/msg/CameraInfo``: its pinhole intrinsics (no
+  distortion), so that RViz's DepthCloud and ``depth_image_proc`` can unproject it;
 - ``/odom`` ``nav_msgs/msg/Odometry``: pose in ``map``, twist in ``base_link`` (REP 105's
-  child frame), at the planning rate;
+  child frame) with the body rate (from consecutive attitudes), at the planning rate;
+  covariances zero (the simulator's odometry is exact);
 - ``/tf`` ``tf2_msgs/msg/TFMessage``: ``map`` → ``base_link``; ``/tf_static``: ``base_link``
   → ``camera_depth_optical_frame``;
 - ``/pilot/trajectory`` ``nav_msgs/msg/Path``: the plan sampled every 0.1 s over its
-  horizon, in ``map``, stamped at the planning time;
+  horizon, in ``map``, stamped at the planning time, each pose at its own time on the plan;
 - ``/pilot/control_points`` ``nav_msgs/msg/Path``: the plan's Bézier control points in
   ``map``, segment by segment (pose ``i·(m+1) + j`` is control point j of segment i; the
   segment duration is the horizon over the segment count; orientation identity);
@@ -36,6 +39,7 @@ import numpy as np
 #: topic → message type
 TOPICS = {
     "/camera/depth/image_rect_raw": "sensor_msgs/msg/Image",
+    "/camera/depth/camera_info": "sensor_msgs/msg/CameraInfo",
     "/odom": "nav_msgs/msg/Odometry",
     "/tf": "tf2_msgs/msg/TFMessage",
     "/tf_static": "tf2_msgs/msg/TFMessage",
@@ -118,22 +122,36 @@ def _pose(p, q=(0.0, 0.0, 0.0, 1.0)) -> Any:
 
 
 def image(t_s: float, depth_m: np.ndarray):
-    """``sensor_msgs/msg/Image``, ``32FC1`` metres, little-endian."""
-    d = np.ascontiguousarray(depth_m, dtype="<f4")
+    """``sensor_msgs/msg/Image``, ``32FC1`` metres, little-endian; the simulator's invalid
+    0 written as NaN (REP 118)."""
+    d = np.ascontiguousarray(np.where(depth_m > 0, depth_m, np.nan), dtype="<f4")
     h, w = d.shape
     return _t("sensor_msgs/msg/Image")(header=header(t_s, OPTICAL), height=h, width=w,
                                        encoding="32FC1", is_bigendian=0, step=4 * w,
                                        data=d.view(np.uint8).reshape(-1))
 
 
-def odometry(t_s: float, position_w, rotation_wb, velocity_b):
-    """``nav_msgs/msg/Odometry``: pose in ``map``, twist (linear only) in ``base_link``."""
+def camera_info(t_s: float, height: int, width: int, fx: float, fy: float, cx: float,
+                cy: float):
+    """``sensor_msgs/msg/CameraInfo`` of a distortion-free pinhole (pixels)."""
+    k = np.array([fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0])
+    p = np.array([fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0])
+    roi = _t("sensor_msgs/msg/RegionOfInterest")(x_offset=0, y_offset=0, height=0, width=0,
+                                                 do_rectify=False)
+    return _t("sensor_msgs/msg/CameraInfo")(
+        header=header(t_s, OPTICAL), height=height, width=width, distortion_model="plumb_bob",
+        d=np.zeros(5), k=k, r=np.eye(3).reshape(-1), p=p, binning_x=0, binning_y=0, roi=roi)
+
+
+def odometry(t_s: float, position_w, rotation_wb, velocity_b, rate_b=(0.0, 0.0, 0.0)):
+    """``nav_msgs/msg/Odometry``: pose in ``map``, twist (velocity and body rate ``rate_b``,
+    rad/s) in ``base_link``."""
     zeros = np.zeros(36)
     pose = _t("geometry_msgs/msg/PoseWithCovariance")(
         pose=_pose(position_w, quaternion_xyzw(rotation_wb)), covariance=zeros)
     twist = _t("geometry_msgs/msg/TwistWithCovariance")(
         twist=_t("geometry_msgs/msg/Twist")(linear=_vector(velocity_b),
-                                            angular=_vector(np.zeros(3))),
+                                            angular=_vector(rate_b)),
         covariance=zeros)
     return _t("nav_msgs/msg/Odometry")(header=header(t_s, MAP), child_frame_id=BASE,
                                        pose=pose, twist=twist)
@@ -154,10 +172,13 @@ def pose_stamped(t_s: float, position_w):
     return _t("geometry_msgs/msg/PoseStamped")(header=header(t_s, MAP), pose=_pose(position_w))
 
 
-def path(t_s: float, positions_w: np.ndarray):
-    """``nav_msgs/msg/Path`` of float[N, 3] positions in ``map`` (orientation identity)."""
+def path(t_s: float, positions_w: np.ndarray, times_s=None):
+    """``nav_msgs/msg/Path`` of float[N, 3] positions in ``map`` (orientation identity),
+    stamped ``t_s``; pose i at ``t_s + times_s[i]`` (None: all at ``t_s``)."""
     stamped = _t("geometry_msgs/msg/PoseStamped")
-    poses = [stamped(header=header(t_s, MAP), pose=_pose(p)) for p in positions_w]
+    times = np.zeros(len(positions_w)) if times_s is None else np.asarray(times_s, float)
+    poses = [stamped(header=header(t_s + dt, MAP), pose=_pose(p))
+             for p, dt in zip(positions_w, times, strict=True)]
     return _t("nav_msgs/msg/Path")(header=header(t_s, MAP), poses=poses)
 
 
