@@ -201,3 +201,16 @@ def test_odometry_carries_the_body_rate_and_paths_stamp_each_pose(recorded):
     stamps = [p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec - t0 for p in points.poses]
     np.testing.assert_allclose(stamps[:6], 0.5 * np.arange(6) / 5, atol=1e-6)  # segment 0
     assert stamps[6] == pytest.approx(0.5)  # segment 1 starts where segment 0 ends
+
+
+def test_the_odometry_covariances_are_the_noise_of_the_flights_conditions(tmp_path):
+    evaluate(EvaluateConfig(planner="straight", arena="sparse", trials=1, seed=1000,
+                            out=str(tmp_path / "noisy"), progress=False, record=True,
+                            world_options={"odometry_noise_m": 0.05,
+                                           "odometry_noise_mps": 0.1}))
+    odom = _by_topic(tmp_path / "noisy" / "bags" / "1000.mcap")["/odom"][0]
+    pose, twist = (np.asarray(c).reshape(6, 6) for c in (odom.pose.covariance,
+                                                          odom.twist.covariance))
+    np.testing.assert_allclose(np.diag(pose)[:3], 0.05 ** 2)
+    np.testing.assert_allclose(np.diag(twist)[:3], 0.1 ** 2)
+    assert not pose[3:].any() and not twist[3:].any()

@@ -231,8 +231,9 @@ def run_trial(config: EvaluateConfig, seed: int, saved: Arena | None) -> Episode
                       config.conditions)
     bags = Path(config.out) / "bags"
     bags.mkdir(exist_ok=True)
+    world = config.conditions
     write_bag(bags / f"{seed}.mcap", recorder.steps, list(arena.obstacles),
-              recorder.goal_w)
+              recorder.goal_w, world.odometry_noise_m, world.odometry_noise_mps)
     return log
 
 

@@ -125,9 +125,10 @@ def intrinsics(height: int, width: int) -> tuple[float, float, float, float]:
     return k.fx, k.fy, k.cx, k.cy
 
 
-def write_bag(path: str | Path, steps: list[Step], obstacles: list, goal_w: np.ndarray
-              ) -> Path:
-    """Write one flight's MCAP file (see the module docstring); returns its path."""
+def write_bag(path: str | Path, steps: list[Step], obstacles: list, goal_w: np.ndarray,
+              position_sigma_m: float = 0.0, velocity_sigma_mps: float = 0.0) -> Path:
+    """Write one flight's MCAP file (see the module docstring); returns its path. The
+    sigmas: the odometry's white noise (m, m/s), written as its covariances."""
     from mcap.writer import Writer
 
     path = Path(path)
@@ -158,7 +159,8 @@ def write_bag(path: str | Path, steps: list[Step], obstacles: list, goal_w: np.n
         for s, rate_b in zip(steps, body_rates(steps), strict=True):
             t = s.time_s
             # odometry first: a reader in log-time order has the pose before the frame
-            put("/odom", t, M.odometry(t, s.position_w, s.rotation_wb, s.velocity_b, rate_b))
+            put("/odom", t, M.odometry(t, s.position_w, s.rotation_wb, s.velocity_b, rate_b,
+                                       position_sigma_m, velocity_sigma_mps))
             put("/tf", t, M.tf_message([M.transform(t, M.MAP, M.BASE, s.position_w,
                                                     M.quaternion_xyzw(s.rotation_wb))]))
             put("/camera/depth/camera_info", t, M.camera_info(t, *s.depth_m.shape,

@@ -14,8 +14,8 @@ What each topic carries (:data:`TOPICS`):
 - ``/camera/depth/camera_info`` ``sensor_msgs/msg/CameraInfo``: its pinhole intrinsics (no
   distortion), so that RViz's DepthCloud and ``depth_image_proc`` can unproject it;
 - ``/odom`` ``nav_msgs/msg/Odometry``: pose in ``map``, twist in ``base_link`` (REP 105's
-  child frame) with the body rate (from consecutive attitudes), at the planning rate;
-  covariances zero (the simulator's odometry is exact);
+  child frame) with the body rate (from consecutive attitudes), at the planning rate; the
+  covariances hold the odometry noise of the flight's conditions (zero: exact);
 - ``/tf`` ``tf2_msgs/msg/TFMessage``: ``map`` → ``base_link``; ``/tf_static``: ``base_link``
   → ``camera_depth_optical_frame``;
 - ``/pilot/trajectory`` ``nav_msgs/msg/Path``: the plan sampled every 0.1 s over its
@@ -143,16 +143,20 @@ def camera_info(t_s: float, height: int, width: int, fx: float, fy: float, cx: f
         d=np.zeros(5), k=k, r=np.eye(3).reshape(-1), p=p, binning_x=0, binning_y=0, roi=roi)
 
 
-def odometry(t_s: float, position_w, rotation_wb, velocity_b, rate_b=(0.0, 0.0, 0.0)):
+def odometry(t_s: float, position_w, rotation_wb, velocity_b, rate_b=(0.0, 0.0, 0.0),
+             position_sigma_m: float = 0.0, velocity_sigma_mps: float = 0.0):
     """``nav_msgs/msg/Odometry``: pose in ``map``, twist (velocity and body rate ``rate_b``,
-    rad/s) in ``base_link``."""
-    zeros = np.zeros(36)
+    rad/s) in ``base_link``; the covariances' position and linear-velocity diagonals are
+    the odometry noise's variances (zero: exact)."""
+    pose_cov, twist_cov = np.zeros((6, 6)), np.zeros((6, 6))
+    pose_cov[:3, :3] = position_sigma_m ** 2 * np.eye(3)
+    twist_cov[:3, :3] = velocity_sigma_mps ** 2 * np.eye(3)
     pose = _t("geometry_msgs/msg/PoseWithCovariance")(
-        pose=_pose(position_w, quaternion_xyzw(rotation_wb)), covariance=zeros)
+        pose=_pose(position_w, quaternion_xyzw(rotation_wb)), covariance=pose_cov.reshape(-1))
     twist = _t("geometry_msgs/msg/TwistWithCovariance")(
         twist=_t("geometry_msgs/msg/Twist")(linear=_vector(velocity_b),
                                             angular=_vector(rate_b)),
-        covariance=zeros)
+        covariance=twist_cov.reshape(-1))
     return _t("nav_msgs/msg/Odometry")(header=header(t_s, MAP), child_frame_id=BASE,
                                        pose=pose, twist=twist)
 
