@@ -71,8 +71,9 @@ def test_the_pages_exist():
     names = {_name(p) for p in DOCS}
     for page in ("README.md", "results/README.md", "lab/README.md", "docs/results.md",
                  "docs/paper.md", "docs/student.md", "docs/training.md", "docs/baselines.md",
-                 "docs/deployment.md", "docs/formats.md", "docs/arenas.md", "docs/expert.md",
-                 "docs/simulation.md", "docs/benchmarks.md", "docs/getting-started.md"):
+                 "docs/deployment.md", "docs/ros2.md", "docs/formats.md", "docs/arenas.md",
+                 "docs/expert.md", "docs/simulation.md", "docs/benchmarks.md",
+                 "docs/getting-started.md"):
         assert page in names, page
 
 

@@ -183,7 +183,7 @@ def test_bad_conditions_are_one_line():
 
     with pytest.raises(ConfigError, match="the world has no option 'wind'"):
         EvaluateConfig(planner="straight", world_options={"wind": "3"})
-    with pytest.raises(ConfigError, match="frame_drop=1.0 is outside its domain"):
+    with pytest.raises(ConfigError, match=r"frame_drop=1\.0 is outside its domain"):
         EvaluateConfig(planner="straight", world_options={"frame_drop": "1"})
     with pytest.raises(ConfigError, match="wind_mps"):
         EvaluateConfig(planner="straight", world_options={"wind_mps": "nan"})

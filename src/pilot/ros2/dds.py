@@ -3,9 +3,10 @@ puts on the wire for the standard messages (``<pkg>::msg::dds_::<Type>_``, final
 extensibility, CDR), and ROS 2's topic naming (``rt/`` + the topic name).
 
 Only the types the node speaks: ``sensor_msgs/Image``, ``nav_msgs/Odometry``,
-``geometry_msgs/PoseStamped``, ``nav_msgs/Path`` and PX4's ``px4_msgs/TrajectorySetpoint``
-(what PX4's offboard mode takes over its micro-XRCE-DDS bridge: NED metres, m/s, m/s²,
-rad). Field for field the ``.msg`` definitions (ROS 2 Humble; px4_msgs of PX4 v1.14). No
+``geometry_msgs/PoseStamped``, ``nav_msgs/Path`` and PX4's ``px4_msgs`` ``TrajectorySetpoint``
+and ``OffboardControlMode`` (what PX4's offboard mode takes over its uXRCE-DDS bridge: NED
+metres, m/s, m/s², rad) and ``VehicleOdometry`` (what it gives). Field for field the ``.msg``
+definitions (ROS 2 Humble; px4_msgs of PX4 v1.16, ``tests/ros2/test_px4.py``). No
 ``from __future__ import annotations`` here: Cyclone resolves the field types at run time.
 """
 
@@ -14,7 +15,17 @@ from dataclasses import dataclass, field
 
 import cyclonedds.idl.annotations as annotate
 from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import array, float32, float64, int32, sequence, uint8, uint32, uint64
+from cyclonedds.idl.types import (
+    array,
+    float32,
+    float64,
+    int8,
+    int32,
+    sequence,
+    uint8,
+    uint32,
+    uint64,
+)
 
 
 def topic_name(ros_topic: str) -> str:
@@ -172,6 +183,41 @@ class TrajectorySetpoint(IdlStruct, typename="px4_msgs::msg::dds_::TrajectorySet
     jerk: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)  # m/s³
     yaw: float32 = 0.0  # rad, from north, clockwise
     yawspeed: float32 = 0.0  # rad/s
+
+
+@dataclass
+@annotate.final
+class OffboardControlMode(IdlStruct, typename="px4_msgs::msg::dds_::OffboardControlMode_"):
+    """What PX4's offboard mode controls; its heartbeat (PX4 leaves offboard below 2 Hz)."""
+
+    timestamp: uint64 = 0  # µs
+    position: bool = False
+    velocity: bool = False
+    acceleration: bool = False
+    attitude: bool = False
+    body_rate: bool = False
+    thrust_and_torque: bool = False
+    direct_actuator: bool = False
+
+
+@dataclass
+@annotate.final
+class VehicleOdometry(IdlStruct, typename="px4_msgs::msg::dds_::VehicleOdometry_"):
+    """PX4's odometry (``/fmu/out/vehicle_odometry``): NED or FRD world frame, FRD body."""
+
+    timestamp: uint64 = 0  # µs
+    timestamp_sample: uint64 = 0  # µs
+    pose_frame: uint8 = 0  # 0 unknown, 1 NED, 2 FRD (world-fixed, a heading offset)
+    position: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)  # m
+    q: array[float32, 4] = field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])  # w x y z
+    velocity_frame: uint8 = 0  # 0 unknown, 1 NED, 2 FRD, 3 body FRD
+    velocity: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)  # m/s
+    angular_velocity: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)  # rad/s
+    position_variance: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)
+    orientation_variance: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)
+    velocity_variance: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)
+    reset_counter: uint8 = 0
+    quality: int8 = 0
 
 
 def stamp_s(time: Time) -> float:

@@ -51,8 +51,13 @@ LOG = logging.getLogger("pilot.ros2")
 #: DDS maps domain d to UDP ports 7400 + 250·d: 232 is the last that fits
 MAX_DOMAIN_ID = 232
 TOPICS = {"depth": "/camera/depth/image_rect_raw", "odometry": "/odom", "goal": "/goal_pose",
+          "px4_odometry": "/fmu/out/vehicle_odometry",
           "trajectory": "/pilot/trajectory", "control_points": "/pilot/control_points",
-          "setpoint": "/fmu/in/trajectory_setpoint"}
+          "setpoint": "/fmu/in/trajectory_setpoint",
+          "offboard_mode": "/fmu/in/offboard_control_mode"}
+ODOMETRY_SOURCES = ("odometry", "px4")
+#: the offboard heartbeat's period (s): PX4 leaves offboard mode below 2 Hz
+HEARTBEAT_PERIOD_S = 0.1
 #: role → (type, QoS, frame) of each topic, as the node reads and writes it
 TOPIC_SPECS = {
     "depth": ("`sensor_msgs/msg/Image`, `16UC1` mm or `32FC1` m", "best effort, depth 1",
@@ -60,12 +65,17 @@ TOPIC_SPECS = {
     "odometry": ("`nav_msgs/msg/Odometry`", "best effort, depth 1",
                  "pose in `map_frame`, twist in `base_frame` (REP 105; checked)"),
     "goal": ("`geometry_msgs/msg/PoseStamped`", "reliable", "`map_frame` (checked)"),
+    "px4_odometry": ("`px4_msgs/msg/VehicleOdometry`, with `odometry_source: px4`",
+                     "best effort, transient local, depth 1 (PX4's)",
+                     "NED or FRD world, FRD body (converted)"),
     "trajectory": ("`nav_msgs/msg/Path`, every 0.1 s over the plan", "reliable",
                    "the odometry's"),
     "control_points": ("`nav_msgs/msg/Path`: pose i·(m+1) + j is Bézier point j of "
                        "segment i", "reliable", "the odometry's"),
     "setpoint": ("`px4_msgs/msg/TrajectorySetpoint` (position, velocity, acceleration, yaw)",
                  "best effort", "PX4's NED"),
+    "offboard_mode": ("`px4_msgs/msg/OffboardControlMode` (position, velocity, "
+                      "acceleration) every 0.1 s once a pose is known", "best effort", "-"),
 }
 
 
@@ -79,7 +89,7 @@ class NodeConfig:
             its platform.
         limits: also project each plan into the vehicle's limits, as the simulated
             student does by default (off: the node's plan is ``Runtime.step``'s, in the map
-            frame; on: ~0.6 ms more a frame, a small QP — docs/deployment.md).
+            frame; on: ~0.6 ms more a frame, a small QP — docs/ros2.md).
         domain_id: the DDS domain; None (the default): the ``ROS_DOMAIN_ID`` environment
             variable, as every ROS 2 node reads it, else 0. A value here (or
             ``--domain-id``) overrides the variable.
@@ -94,6 +104,9 @@ class NodeConfig:
             ``frame_id``, unset, passes); the plans are stamped with the odometry's frame.
         camera_rotation_xyzw: the optical frame in ``base_link`` (must be the model's).
         odometry_timeout_s: odometry older than this at a frame's stamp is stale (a hold).
+        odometry_source: ``odometry`` (``nav_msgs/Odometry`` on ``topics.odometry``) or
+            ``px4`` (PX4's ``VehicleOdometry`` on ``topics.px4_odometry``, converted from
+            NED/FRD, stamped on arrival: PX4's timestamps count from its boot).
         depth_scale_16uc1: metres per unit of a ``16UC1`` image (RealSense: 0.001).
         setpoint_lookahead_s: where on the plan the setpoint is taken (s after the frame).
         planning_period_s: the node plans on the first frame at least this long (by stamp)
@@ -110,6 +123,7 @@ class NodeConfig:
                                          "is the last that fits")
     topics: dict[str, str] = field(default_factory=lambda: dict(TOPICS))
     sensor_reliability: str = "best_effort"
+    odometry_source: str = "odometry"
     sensor_depth: int = bounded(1, ge=1, le=1000, unit="messages", kind="computational",
                                 note="a QoS history deeper than this only queues stale "
                                      "frames")
@@ -143,6 +157,7 @@ class NodeConfig:
             object.__setattr__(self, "domain_id", environment_domain())
         check_choice(self.sensor_reliability, ("best_effort", "reliable"),
                      "ros2 sensor_reliability")
+        check_choice(self.odometry_source, ODOMETRY_SOURCES, "ros2 odometry_source")
         check_domains(self)
         for name in ("domain_id", "sensor_depth"):  # the types (check_domains: the ranges)
             value = getattr(self, name)
@@ -400,7 +415,14 @@ class PilotNode:
             return Topic(self.participant, dds.topic_name(t[role]), kind)
 
         self._depth = DataReader(self.participant, topic("depth", dds.Image), qos=sensor)
-        self._odom = DataReader(self.participant, topic("odometry", dds.Odometry), qos=sensor)
+        if self.config.odometry_source == "px4":  # PX4's publishers: best effort, transient
+            px4_out = Qos(Policy.Reliability.BestEffort, Policy.Durability.TransientLocal,
+                          Policy.History.KeepLast(1))
+            self._odom = DataReader(self.participant,
+                                    topic("px4_odometry", dds.VehicleOdometry), qos=px4_out)
+        else:
+            self._odom = DataReader(self.participant, topic("odometry", dds.Odometry),
+                                    qos=sensor)
         self._goal = DataReader(self.participant, topic("goal", dds.PoseStamped), qos=reliable)
         self._writers = {
             "trajectory": DataWriter(self.participant, topic("trajectory", dds.Path),
@@ -408,7 +430,11 @@ class PilotNode:
             "control_points": DataWriter(self.participant, topic("control_points", dds.Path),
                                          qos=reliable),
             "setpoint": DataWriter(self.participant,
-                                   topic("setpoint", dds.TrajectorySetpoint), qos=sensor)}
+                                   topic("setpoint", dds.TrajectorySetpoint), qos=sensor),
+            "offboard_mode": DataWriter(self.participant,
+                                        topic("offboard_mode", dds.OffboardControlMode),
+                                        qos=sensor)}
+        self._last_beat = -math.inf
 
     def due(self, t_s: float) -> bool:
         """Whether a frame stamped ``t_s`` is planned on (``planning_period_s`` since the last
@@ -424,9 +450,32 @@ class PilotNode:
         goals, odometry = self._goal.take(N=16), self._odom.take()
         for goal in goals:
             self.set_goal(goal)
-        if odometry:
+        if odometry and self.config.odometry_source == "px4":
+            self.set_px4_odometry(odometry[-1], dds.to_time(time.time()))
+        elif odometry:
             self.odometry = odometry[-1]
         return len(goals) + len(odometry)
+
+    def set_px4_odometry(self, message: dds.VehicleOdometry, stamp: dds.Time) -> None:
+        """PX4's odometry as the node's (:func:`pilot.ros2.px4.odometry_from_px4`); one in
+        a frame the node cannot use is counted and the last good one kept."""
+        from pilot.ros2.px4 import odometry_from_px4
+
+        try:
+            self.odometry = odometry_from_px4(message, stamp, self.config.map_frame,
+                                              self.config.base_frame)
+        except PilotError as err:
+            self.counts[str(err)] += 1
+
+    def heartbeat(self) -> None:
+        """PX4's offboard heartbeat, every ``HEARTBEAT_PERIOD_S``, once a pose is known
+        (before it, PX4 has no setpoint to hold and must not enter offboard)."""
+        from pilot.ros2.px4 import offboard_mode
+
+        now = time.monotonic()
+        if self.odometry is not None and now - self._last_beat >= HEARTBEAT_PERIOD_S:
+            self._writers["offboard_mode"].write(offboard_mode(round(time.time() * 1e6)))
+            self._last_beat = now
 
     def spin_once(self, timeout_s: float = 1.0) -> bool:
         """Wait up to ``timeout_s`` for a depth frame and answer it; False if none came."""
@@ -437,6 +486,8 @@ class PilotNode:
                 break
             if time.monotonic() > deadline:
                 return False
+            self.take_inputs()
+            self.heartbeat()
             time.sleep(0.0005)
         arrived = time.perf_counter()
         self.take_inputs()

@@ -283,7 +283,7 @@ class Episode:
     def _delay_steps(self, plan: Plan) -> int:
         """Physics steps from the observation until ``plan`` takes effect (0: at once)."""
         c = self.conditions
-        latency_s = c.latency_s + c.latency_factor * (plan.compute_s or 0.0)
+        latency_s = c.latency_s + c.latency_factor * plan.compute_s
         return math.ceil(latency_s / self.vehicle.dt - 1e-9) if latency_s > 0 else 0
 
     def _fly_steps(self, p_ref, v_ref, a_ref, p_ahead, wind) -> str | None:

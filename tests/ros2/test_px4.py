@@ -1,0 +1,165 @@
+"""PX4's messages and frames: the IDL structs field for field against px4_msgs' ``.msg``
+definitions (PX4 v1.16, the release pinned in docs/ros2.md), the NED/FRD ↔ ENU/FLU
+conversions on hand-computed cases, and the offboard heartbeat over DDS."""
+
+from __future__ import annotations
+
+import math
+import time
+import typing
+
+import numpy as np
+import pytest
+
+from pilot.errors import PilotError
+from pilot.ros2 import dds
+from pilot.ros2.node import HEARTBEAT_PERIOD_S, NodeConfig, PilotNode
+from pilot.ros2.px4 import odometry_from_px4, offboard_mode
+
+# px4_msgs release/1.16 (github.com/PX4/px4_msgs), the field lines of each .msg (constants
+# and comments left out)
+MSG = {
+    "TrajectorySetpoint": """uint64 timestamp
+float32[3] position
+float32[3] velocity
+float32[3] acceleration
+float32[3] jerk
+float32 yaw
+float32 yawspeed""",
+    "OffboardControlMode": """uint64 timestamp
+bool position
+bool velocity
+bool acceleration
+bool attitude
+bool body_rate
+bool thrust_and_torque
+bool direct_actuator""",
+    "VehicleOdometry": """uint64 timestamp
+uint64 timestamp_sample
+uint8 pose_frame
+float32[3] position
+float32[4] q
+uint8 velocity_frame
+float32[3] velocity
+float32[3] angular_velocity
+float32[3] position_variance
+float32[3] orientation_variance
+float32[3] velocity_variance
+uint8 reset_counter
+int8 quality""",
+}
+
+
+def _idl_type(hint) -> str:
+    """The .msg spelling of an IDL field type (``array[float32, 3]`` → ``float32[3]``)."""
+    from cyclonedds.idl.types import array
+
+    if hint is bool:
+        return "bool"
+    (meta,) = hint.__metadata__
+    if isinstance(meta, array):
+        return f"{_idl_type(meta.subtype)}[{meta.length}]"
+    return meta
+
+
+@pytest.mark.parametrize("name", sorted(MSG))
+def test_the_structs_are_px4_msgs_field_for_field(name):
+    cls = getattr(dds, name)
+    assert cls.__idl_typename__ == f"px4_msgs::msg::dds_::{name}_"
+    hints = typing.get_type_hints(cls, include_extras=True)
+    ours = [f"{_idl_type(hints[f])} {f}" for f in cls.__dataclass_fields__]
+    assert ours == MSG[name].splitlines()
+
+
+def _px4(position=(1.0, 2.0, -3.0), q=(1.0, 0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0),
+         velocity_frame=1, pose_frame=1, angular=(0.0, 0.0, 0.0)):
+    return dds.VehicleOdometry(pose_frame=pose_frame, position=list(position), q=list(q),
+                               velocity_frame=velocity_frame, velocity=list(velocity),
+                               angular_velocity=list(angular))
+
+
+def _pose(odom):
+    p, o = odom.pose.pose.position, odom.pose.pose.orientation
+    return np.array([p.x, p.y, p.z]), np.array([o.x, o.y, o.z, o.w])
+
+
+def test_ned_positions_and_headings_become_enu():
+    stamp = dds.to_time(2.0)
+    # NED (north 1, east 2, down −3) is ENU (east 2, north 1, up 3)
+    odom = odometry_from_px4(_px4(), stamp, "map", "base_link")
+    p, q = _pose(odom)
+    assert p.tolist() == pytest.approx([2.0, 1.0, 3.0])
+    # PX4 heading north (identity) is ENU yaw +90° (facing y): q = (0, 0, sin 45°, cos 45°)
+    assert np.abs(q) == pytest.approx([0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5)])
+    assert (odom.header.frame_id, odom.child_frame_id) == ("map", "base_link")
+    assert dds.stamp_s(odom.header.stamp) == 2.0
+    # PX4 heading east (yaw +90° about down) is ENU yaw 0: the identity
+    east = (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))
+    _, q = _pose(odometry_from_px4(_px4(q=east), stamp, "map", "base_link"))
+    assert abs(q[3]) == pytest.approx(1.0) and np.abs(q[:3]) == pytest.approx([0, 0, 0], abs=1e-9)
+
+
+def test_velocities_in_each_px4_frame_become_the_body_flu_twist():
+    stamp = dds.to_time(0.0)
+    east = (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))  # facing east
+    # 1 m/s north while facing east: to the body's left (FLU +y); climbing 0.5 m/s: up
+    odom = odometry_from_px4(_px4(q=east, velocity=(1.0, 0.0, -0.5)), stamp, "map", "b")
+    v = odom.twist.twist.linear
+    assert [v.x, v.y, v.z] == pytest.approx([0.0, 1.0, 0.5], abs=1e-9)
+    # body FRD (1 forward, 2 right, 3 down) is FLU (1, −2, −3), whatever the heading
+    odom = odometry_from_px4(_px4(q=east, velocity=(1.0, 2.0, 3.0), velocity_frame=3,
+                                  angular=(0.1, 0.2, 0.3)), stamp, "map", "b")
+    v, w = odom.twist.twist.linear, odom.twist.twist.angular
+    assert [v.x, v.y, v.z] == pytest.approx([1.0, -2.0, -3.0])
+    assert [w.x, w.y, w.z] == pytest.approx([0.1, -0.2, -0.3])
+
+
+def test_unknown_frames_and_invalid_poses_are_refused():
+    stamp = dds.to_time(0.0)
+    with pytest.raises(PilotError, match="pose frame 0"):
+        odometry_from_px4(_px4(pose_frame=0), stamp, "map", "b")
+    with pytest.raises(PilotError, match="velocity frame 0"):
+        odometry_from_px4(_px4(velocity_frame=0), stamp, "map", "b")
+    with pytest.raises(PilotError, match="without a valid pose"):
+        odometry_from_px4(_px4(q=(float("nan"), 0, 0, 0)), stamp, "map", "b")
+    # an FRD world (no compass) is flown as if NED
+    frd = odometry_from_px4(_px4(pose_frame=2), stamp, "map", "b")
+    assert _pose(frd)[0].tolist() == pytest.approx([2.0, 1.0, 3.0])
+
+
+def test_a_node_on_px4_odometry_plans_and_counts_what_it_cannot_use():
+    node = PilotNode(NodeConfig(odometry_source="px4"))
+    node.set_goal(dds.PoseStamped(pose=dds.Pose(dds.Point(20.0, 0.0, 1.5))))
+    node.set_px4_odometry(_px4(position=(0.0, 0.0, -1.5)), dds.to_time(1.0))
+    depth = np.full((64, 112), 3.0, "<f4")
+    image = dds.Image(dds.Header(dds.to_time(1.0), "camera_depth_optical_frame"), 64, 112,
+                      "32FC1", 0, 112 * 4, depth.tobytes())
+    assert node.plan(image)[2] is not None
+    node.set_px4_odometry(_px4(pose_frame=0), dds.to_time(1.05))
+    assert node.counts["PX4 odometry in pose frame 0 (expected NED 1 or FRD 2)"] == 1
+    assert node.plan(image)[2] is not None  # the last good odometry is kept
+
+
+def test_the_heartbeat_flows_over_dds_once_a_pose_is_known():
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+
+    assert offboard_mode(5).position and offboard_mode(5).velocity and \
+        offboard_mode(5).acceleration and not offboard_mode(5).attitude
+    participant = DomainParticipant(41)
+    node = PilotNode(NodeConfig(domain_id=41))
+    node.attach(participant)
+    reader = DataReader(participant, Topic(participant, "rt/fmu/in/offboard_control_mode",
+                                           dds.OffboardControlMode),
+                        qos=Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(100)))
+    assert node.spin_once(timeout_s=0.3) is False  # no frame, and no pose: no heartbeat
+    assert reader.take(N=100) == []
+    node.odometry = dds.Odometry(dds.Header(dds.to_time(0.0), "map"), "base_link")
+    started = time.monotonic()
+    node.spin_once(timeout_s=1.0)
+    beats = reader.take(N=100)
+    elapsed = time.monotonic() - started
+    assert len(beats) >= int(elapsed / HEARTBEAT_PERIOD_S) - 1 >= 5  # ≥ 10 Hz, PX4 needs 2
+    assert all(b.position and b.velocity and b.acceleration for b in beats)
