@@ -262,9 +262,10 @@ def _cmd_ros2(args: argparse.Namespace) -> int:
           f"(Ctrl-C stops)", flush=True)
     try:
         while True:
-            if node.spin_once(1.0) and len(node.latency_s) % 100 == 0:
-                print(f"{len(node.latency_s)} frames; holds {dict(node.counts) or 'none'}",
-                      flush=True)
+            node.spin_once(1.0)
+            if node.summary is not None:  # every 100 frames answered
+                print(node.summary, flush=True)
+                node.summary = None
     except KeyboardInterrupt as err:
         return _interrupted(err, f"the node answered {len(node.latency_s)} frames")
 

@@ -71,3 +71,13 @@ def test_quick_and_trials_together_are_one_line(capsys, tmp_path):
     assert main(["robustness", "--out", str(tmp_path), "--quick", "--trials", "3"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--quick is 10 trials a cell" in err[0]
+
+
+def test_the_committed_run_agrees_with_its_cells():
+    """results/robustness: the record's rows are its cells' summaries, every cell there."""
+    from pathlib import Path
+
+    out = Path(__file__).resolve().parents[2] / "results" / "robustness"
+    record = json.loads((out / "robustness.json").read_text())
+    assert record["cells"] == collect(out)
+    assert record["trials"] == 100 and len(record["cells"]) == len(cells())

@@ -417,3 +417,18 @@ def test_inputs_in_other_frames_are_holds_and_plans_take_the_odometrys_frame():
     node.set_goal(dds.PoseStamped(dds.Header(frame_id="map"),
                                   dds.Pose(dds.Point(20.0, 1.0, 1.5))))
     assert node.plan(_image(t=1.1))[0] == "the goal is in frame 'map', not 'odom'"
+
+
+def test_the_node_logs_a_latency_summary_every_hundred_frames(caplog):
+    import logging
+
+    from pilot.ros2.node import LATENCY_WINDOW
+
+    node = PilotNode(NodeConfig())
+    with caplog.at_level(logging.INFO, logger="pilot.ros2"):
+        for k in range(2 * LATENCY_WINDOW + 5):
+            node.record_latency(0.001 * (1 + k % 10))
+    lines = [r.getMessage() for r in caplog.records if "latency" in r.getMessage()]
+    assert len(lines) == 2
+    assert lines[0].startswith("latency over the last 100 frames: median 5.50 ms, p95 10.00")
+    assert node.summary == lines[1] and "205" not in lines[1] and "200 frames" in lines[1]

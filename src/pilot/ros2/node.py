@@ -58,6 +58,8 @@ TOPICS = {"depth": "/camera/depth/image_rect_raw", "odometry": "/odom", "goal": 
 ODOMETRY_SOURCES = ("odometry", "px4")
 #: the offboard heartbeat's period (s): PX4 leaves offboard mode below 2 Hz
 HEARTBEAT_PERIOD_S = 0.1
+#: frames per latency summary line in the log (10 s at 10 Hz)
+LATENCY_WINDOW = 100
 #: role → (type, QoS, frame) of each topic, as the node reads and writes it
 TOPIC_SPECS = {
     "depth": ("`sensor_msgs/msg/Image`, `16UC1` mm or `32FC1` m", "best effort, depth 1",
@@ -281,6 +283,7 @@ class PilotNode:
         self.skipped = 0  # frames within the planning period of the last planned one
         self._last_planned_s: float | None = None
         self.latency_s: list[float] = []
+        self.summary: str | None = None  # the last latency summary line
         self._writers: dict[str, Any] = {}
 
     # -- planning (no DDS) --------------------------------------------------------------------
@@ -500,8 +503,24 @@ class PilotNode:
             self._writers["control_points"].write(points)
         if setpoint is not None:  # none before the first odometry
             self._writers["setpoint"].write(setpoint)
-        self.latency_s.append(time.perf_counter() - arrived)
+        self.record_latency(time.perf_counter() - arrived)
         return True
+
+    def record_latency(self, seconds: float) -> str | None:
+        """Keep a frame's latency (its arrival to its last write); each time another
+        ``LATENCY_WINDOW`` frames have been answered, the summary line of those (logged, and
+        returned for ``pilot ros2`` to print), else None."""
+        self.latency_s.append(seconds)
+        if len(self.latency_s) % LATENCY_WINDOW:
+            return None
+        window = np.array(self.latency_s[-LATENCY_WINDOW:]) * 1e3
+        line = (f"latency over the last {LATENCY_WINDOW} frames: median "
+                f"{np.median(window):.2f} ms, p95 {np.percentile(window, 95):.2f} ms, max "
+                f"{window.max():.2f} ms; {len(self.latency_s)} frames, holds "
+                f"{dict(self.counts) or 'none'}, {self.skipped} skipped")
+        LOG.info(line)
+        self.summary = line
+        return line
 
 
 def _ned(v: np.ndarray) -> np.ndarray:
