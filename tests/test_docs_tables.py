@@ -180,12 +180,13 @@ def test_validation_run_files_agree(run):
 
 
 def test_results_keeps_only_the_products_runs():
-    """results/ holds the pilot paper run and the shipped planners' headline runs."""
+    """results/ holds the pilot paper run, the robustness run and the shipped planners'
+    headline runs."""
     shipped = {"expert", "pilot", "pilot-paper", "pilot-s", "pilot-a", "pilot-h5", "pilot-h15",
                "pilot-geofence", "pilot-noguard", "pilot-paper-nolimits", "ego", "navrl",
                "straight"}
     folders = {p.name for p in (ROOT / "results").iterdir() if p.is_dir()}
-    assert folders <= shipped | {"paper"}, folders - shipped
+    assert folders <= shipped | {"paper", "robustness"}, folders - shipped
     machine = json.loads((ROOT / "results" / "machine.json").read_text())
     assert {k.split("/")[0] for k in machine["runs"]} <= shipped
 

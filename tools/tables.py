@@ -460,12 +460,14 @@ def _grammar_student(root: Path) -> str:
     return markdown(("cell", "shipped pilot", *(r.replace("-", " ") for r in rounds)), rows)
 
 
-def _robustness(root: Path) -> str:
-    """The committed ``pilot robustness`` run, as the command renders it
+def _robustness(name: str) -> Callable[[Path], str]:
+    """One table of the committed ``pilot robustness`` run, as the command renders it
     (``results/robustness/robustness.json``)."""
-    from pilot.eval.robustness import tables as robustness_tables
+    def render(root: Path) -> str:
+        from pilot.eval.robustness import table
 
-    return robustness_tables(load_json(f"{R}/robustness/robustness.json", root))
+        return table(load_json(f"{R}/robustness/robustness.json", root), name)
+    return render
 
 
 def _heldout(root: Path) -> str:
@@ -796,7 +798,8 @@ TABLES: dict[str, Table] = {
     "arenas": Computed(_arenas),
     "grammar": Computed(_grammar),
     "heldout": Computed(_heldout, (R,)),
-    "robustness": Computed(_robustness, (f"{R}/robustness",)),
+    **{f"robustness_{name}": Computed(_robustness(name), (f"{R}/robustness",))
+       for name in ("wind", "drift", "compute", "scenes")},
     "grammar_student": Computed(_grammar_student, ("lab/grammar-student",)),
     "zarr_arrays": Computed(_zarr_arrays),
     "ros2_topics": Computed(_ros2_topics),

@@ -198,31 +198,39 @@ def series(record: dict[str, Any], planner: str, axis: str) -> list[dict[str, An
     return sorted(rows, key=lambda r: r["strength"])
 
 
+def _interval(row: dict[str, Any]) -> str:
+    return f"{row['sr']:.0f} [{row['sr_lo']:.0f}, {row['sr_hi']:.0f}]"
+
+
+def table(record: dict[str, Any], name: str) -> str:
+    """One markdown table, a column per planner (SR % and its 95 % interval): a row per
+    strength of the axis ``name``, or (``scenes``) a row per scene."""
+    if name == "scenes":
+        first, keys = "scene", SCENES
+        rows = {(r["planner"], r["strength"]): r for r in record["cells"]
+                if r["axis"] == "scene"}
+    else:
+        first, keys = f"{name} ({AXES[name].unit})", AXES[name].strengths
+        rows = {(p, r["strength"]): r for p in PLANNERS for r in series(record, p, name)}
+    lines = [f"| {first} | " + " | ".join(PLANNERS) + " |",
+             "|---" * (len(PLANNERS) + 1) + "|"]
+    for key in keys:
+        label = key if isinstance(key, str) else f"{key:g}"
+        lines.append(f"| {label} | " + " | ".join(_interval(rows[(p, key)]) for p in PLANNERS)
+                     + " |")
+    return "\n".join(lines) + "\n"
+
+
+def headings() -> dict[str, str]:
+    """The tables of a run, by name (each axis, then ``scenes``), with their headings."""
+    return {**{name: axis.label for name, axis in AXES.items()},
+            "scenes": "the scenes after the paper's real-world flights, calm"}
+
+
 def tables(record: dict[str, Any]) -> str:
-    """Markdown: one table per axis, a row per strength, a column per planner (SR % and its
-    95 % interval)."""
-    parts = []
-    for name, axis in AXES.items():
-        head = f"| {name} ({axis.unit}) | " + " | ".join(PLANNERS) + " |"
-        lines = [f"**{axis.label}**", "", head, "|---" * (len(PLANNERS) + 1) + "|"]
-        for strength in axis.strengths:
-            cells_ = []
-            for planner in PLANNERS:
-                row = next(r for r in series(record, planner, name)
-                           if r["strength"] == strength)
-                cells_.append(f"{row['sr']:.0f} [{row['sr_lo']:.0f}, {row['sr_hi']:.0f}]")
-            lines.append(f"| {strength:g} | " + " | ".join(cells_) + " |")
-        parts.append("\n".join(lines))
-    lines = ["**the scenes after the paper's real-world flights, calm**", "",
-             "| scene | " + " | ".join(PLANNERS) + " |", "|---" * (len(PLANNERS) + 1) + "|"]
-    for scene in SCENES:
-        row = {r["planner"]: r for r in record["cells"]
-               if r["axis"] == "scene" and r["strength"] == scene}
-        lines.append(f"| {scene} | " + " | ".join(
-            f"{row[p]['sr']:.0f} [{row[p]['sr_lo']:.0f}, {row[p]['sr_hi']:.0f}]"
-            for p in PLANNERS) + " |")
-    parts.append("\n".join(lines))
-    return "\n\n".join(parts) + "\n"
+    """Markdown: each of :func:`headings`' tables under its heading."""
+    return "\n".join(f"**{heading}**\n\n{table(record, name)}"
+                     for name, heading in headings().items())
 
 
 def figure(record: dict[str, Any], path: Path) -> None:
