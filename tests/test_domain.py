@@ -26,6 +26,7 @@ REQUIRED: dict[str, dict[str, typing.Any]] = {
     "EvaluateConfig": {"planner": "expert"},
     "RLConfig": {"out": "o"},
     "PaperConfig": {"out": "o"},
+    "RobustnessConfig": {"out": "o"},
     "Intrinsics": {"fx": 60.0, "fy": 60.0, "cx": 56.0, "cy": 32.0, "width": 112,
                    "height": 64},
 }
@@ -36,6 +37,7 @@ SETTABLE = {
     "StraightOptions", "StudentOptions", "EgoConfig", "NavRLOptions", "ShieldConfig",
     "MapConfig", "RLConfig", "PolicyConfig", "LossWeights", "TrainConfig", "CollectConfig",
     "DaggerConfig", "Recipe", "EvaluateConfig", "PaperConfig", "NodeConfig", "Conditions",
+    "RobustnessConfig",
 }
 
 
