@@ -432,3 +432,14 @@ def test_the_node_logs_a_latency_summary_every_hundred_frames(caplog):
     assert len(lines) == 2
     assert lines[0].startswith("latency over the last 100 frames: median 5.50 ms, p95 10.00")
     assert node.summary == lines[1] and "205" not in lines[1] and "200 frames" in lines[1]
+
+
+def test_inputs_out_of_order_are_dropped_and_counted_but_a_new_recording_is_not():
+    node = PilotNode(NodeConfig())
+    assert node.due(1.0) and not node.due(0.95)  # a frame 50 ms older than the last planned
+    assert node.out_of_order["depth"] == 1
+    assert node.due(1.1) and node.due(0.3)  # 0.8 s back: a new recording, planned at once
+    node.odometry = _odom(t=2.0, p=(1.0, 0.0, 1.5))
+    assert not node._newer(_odom(t=1.9))  # 0.1 s older than the one held
+    assert node.out_of_order["odometry"] == 1
+    assert node._newer(_odom(t=2.05)) and node._newer(_odom(t=0.5))  # newer; a restart

@@ -33,12 +33,15 @@ def fly(conditions=None, seed=3, arena="sparse", platform="quadrotor", planner="
                        platform, conditions=conditions)
 
 
-@pytest.mark.parametrize("platform,arena", [("quadrotor", "sparse"), ("fixedwing", "sparse")])
-def test_calm_and_zero_strength_conditions_are_todays_trial(platform, arena):
-    calm = fly(None, platform=platform, arena=arena)
-    for zero in (Conditions(), Conditions(wind_mps=0, turbulence=True, gust_s=2.0),
-                 Conditions(wind_heading_deg=30.0)):
-        assert same_logs(calm, fly(zero, platform=platform, arena=arena))
+@pytest.mark.parametrize("seed", [3, 8])
+@pytest.mark.parametrize("platform,arena,planner", [
+    ("quadrotor", "sparse", "pilot"), ("quadrotor", "narrow_gap", "pilot"),
+    ("quadrotor", "cube", "expert"), ("fixedwing", "dense", "straight")])
+def test_calm_and_zero_strength_conditions_are_todays_trial(platform, arena, planner, seed):
+    calm = fly(None, seed, arena, platform, planner)
+    zero = Conditions(wind_mps=0, wind_heading_deg=30.0, turbulence=True, gust_s=2.0)
+    for conditions in (Conditions(), zero):
+        assert same_logs(calm, fly(conditions, seed, arena, platform, planner))
 
 
 @pytest.mark.parametrize("conditions,planner", [

@@ -292,3 +292,20 @@ def test_a_flattened_action_is_accepted():
     flat = straight_ahead(env, 1.0).ravel()
     _, _, _, _, info = env.step(flat.tolist())
     assert info["action_clipped"] is False and info["control_points_w"].shape == (3, 6, 3)
+
+
+def test_the_env_flies_its_conditions_and_replays_them():
+    from pilot.sim.conditions import Conditions
+
+    windy = Conditions(wind_mps=5.0, wind_heading_deg=90.0, turbulence=True)
+
+    def fly(conditions):
+        env = PilotEnv("quadrotor", "sparse", SMALL, conditions=conditions)
+        env.reset(seed=4)
+        for _ in range(10):
+            obs, *_ = env.step(straight_ahead(env, 1.0))
+        return obs["position_w"]
+
+    calm, blown, again = fly(None), fly(windy), fly(windy)
+    assert np.array_equal(blown, again)
+    assert blown[1] > calm[1] + 0.05  # pushed toward +y, where the wind blows

@@ -281,6 +281,8 @@ class PilotNode:
         self.goal_frame = ""
         self.counts: Counter[str] = Counter()
         self.skipped = 0  # frames within the planning period of the last planned one
+        #: inputs dropped for arriving older than what the node already had
+        self.out_of_order: Counter[str] = Counter()
         self._last_planned_s: float | None = None
         self.latency_s: list[float] = []
         self.summary: str | None = None  # the last latency summary line
@@ -441,11 +443,27 @@ class PilotNode:
 
     def due(self, t_s: float) -> bool:
         """Whether a frame stamped ``t_s`` is planned on (``planning_period_s`` since the last
-        planned one, or the clock went back: a new recording); if so it becomes the last."""
-        last = self._last_planned_s
-        if last is not None and 0.0 <= t_s - last < self.config.planning_period_s - 1e-3:
+        planned one, or the clock went back by more than that: a new recording); if so it
+        becomes the last. One that arrives out of order, older than the last planned one by
+        less than a period, is dropped and counted (``out_of_order``)."""
+        last, period = self._last_planned_s, self.config.planning_period_s
+        if last is not None and -period < t_s - last < 0.0:
+            self.out_of_order["depth"] += 1
+            return False
+        if last is not None and 0.0 <= t_s - last < period - 1e-3:
             return False
         self._last_planned_s = t_s
+        return True
+
+    def _newer(self, odometry: dds.Odometry) -> bool:
+        """Whether ``odometry`` may replace the one held: not older than it by less than
+        ``odometry_timeout_s`` (out of order: counted; older by more is a new recording)."""
+        if self.odometry is None:
+            return True
+        back = dds.stamp_s(self.odometry.header.stamp) - dds.stamp_s(odometry.header.stamp)
+        if 0.0 < back < self.config.odometry_timeout_s:
+            self.out_of_order["odometry"] += 1
+            return False
         return True
 
     def take_inputs(self) -> int:
@@ -455,7 +473,7 @@ class PilotNode:
             self.set_goal(goal)
         if odometry and self.config.odometry_source == "px4":
             self.set_px4_odometry(odometry[-1], dds.to_time(time.time()))
-        elif odometry:
+        elif odometry and self._newer(odometry[-1]):
             self.odometry = odometry[-1]
         return len(goals) + len(odometry)
 

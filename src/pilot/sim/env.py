@@ -53,6 +53,7 @@ from gymnasium import spaces
 from pilot.errors import ConfigError
 from pilot.geometry.bezier import PiecewiseBezier
 from pilot.planners.base import Observation, Plan
+from pilot.sim.conditions import Conditions
 from pilot.sim.episode import Episode, EpisodeConfig
 from pilot.world import make_arena
 
@@ -81,9 +82,11 @@ class PilotEnv(gym.Env):
     metadata: ClassVar[dict] = {"render_modes": []}
 
     def __init__(self, platform: str = "quadrotor", arena: str = "train",
-                 config: EpisodeConfig | None = None) -> None:
+                 config: EpisodeConfig | None = None,
+                 conditions: Conditions | None = None) -> None:
         self.platform, self.arena_name = platform, arena
         self.config = config or EpisodeConfig()
+        self.conditions = conditions  # wind, drift, latency, sensor (None: calm)
         make_arena(platform, arena, 0)  # fail now on a bad name
         probe = Episode(make_arena(platform, arena, 0), 0, platform, self.config)
         self.physics_hz, self.planning_hz = probe.vehicle.rate_hz, self.config.planning_hz
@@ -106,7 +109,7 @@ class PilotEnv(gym.Env):
         super().reset(seed=seed)
         trial_seed = seed if seed is not None else int(self.np_random.integers(2**31 - 1))
         arena = make_arena(self.platform, self.arena_name, trial_seed)
-        self.episode = Episode(arena, trial_seed, self.platform, self.config)
+        self.episode = Episode(arena, trial_seed, self.platform, self.config, self.conditions)
         self._last = self.episode.reset()
         return self._obs(self._last), {"seed": trial_seed}
 
