@@ -13,8 +13,12 @@ topics:
   trajectory: /pilot/trajectory              # nav_msgs/Path, every 0.1 s over the horizon
   control_points: /pilot/control_points      # nav_msgs/Path, the Bézier control points
   setpoint: /fmu/in/trajectory_setpoint      # px4_msgs/TrajectorySetpoint (NED)
+  offboard_mode: /fmu/in/offboard_control_mode  # px4_msgs/OffboardControlMode heartbeat
+  px4_odometry: /fmu/out/vehicle_odometry    # px4_msgs/VehicleOdometry (odometry_source: px4)
 sensor_reliability: best_effort  # depth, odometry and setpoint QoS (ROS 2's sensor data)
 sensor_depth: 1
+ros_distro: humble       # the ros_discovery_info layout: humble (24-byte Gids) or jazzy (16)
+odometry_source: odometry  # or px4: VehicleOdometry on topics.px4_odometry
 map_frame: map            # the odometry's pose and the goal (odom: an odometry without a map)
 base_frame: base_link     # the odometry's twist (child_frame_id)
 camera_frame: camera_depth_optical_frame  # the depth image; inputs in another frame: hold

@@ -163,3 +163,34 @@ def test_the_heartbeat_flows_over_dds_once_a_pose_is_known():
     elapsed = time.monotonic() - started
     assert len(beats) >= int(elapsed / HEARTBEAT_PERIOD_S) - 1 >= 5  # ≥ 10 Hz, PX4 needs 2
     assert all(b.position and b.velocity and b.acceleration for b in beats)
+
+
+@pytest.mark.parametrize("distro,gid_bytes", [("humble", 24), ("jazzy", 16)])
+def test_the_node_announces_itself_on_ros_discovery_info(distro, gid_bytes):
+    """As rmw_cyclonedds does (rmw_dds_common's ParticipantEntitiesInfo, transient local):
+    a late reader gets the participant's Gid and node /pilot with every endpoint's Gid."""
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+
+    participant = DomainParticipant(42)
+    node = PilotNode(NodeConfig(domain_id=42, ros_distro=distro))
+    node.attach(participant)
+    _, _, info_type = dds.discovery_types(distro)
+    late = DataReader(participant, Topic(participant, "ros_discovery_info", info_type),
+                      qos=Qos(Policy.Reliability.Reliable(max_blocking_time=0),
+                              Policy.Durability.TransientLocal, Policy.History.KeepLast(1)))
+    deadline = time.monotonic() + 5
+    got = []
+    while not got and time.monotonic() < deadline:
+        got = late.take()
+        time.sleep(0.01)
+    (info,) = got
+    assert bytes(info.gid.data) == participant.guid.bytes + bytes(gid_bytes - 16)
+    (entry,) = info.node_entities_info_seq
+    assert (entry.node_namespace, entry.node_name) == ("/", "pilot")
+    readers = {bytes(g.data)[:16] for g in entry.reader_gid_seq}
+    writers = {bytes(g.data)[:16] for g in entry.writer_gid_seq}
+    assert readers == {r.guid.bytes for r in (node._depth, node._odom, node._goal)}
+    assert writers == {w.guid.bytes for w in node._writers.values()} and len(writers) == 4

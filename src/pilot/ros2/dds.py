@@ -17,6 +17,7 @@ import cyclonedds.idl.annotations as annotate
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.types import (
     array,
+    bounded_str,
     float32,
     float64,
     int8,
@@ -218,6 +219,50 @@ class VehicleOdometry(IdlStruct, typename="px4_msgs::msg::dds_::VehicleOdometry_
     velocity_variance: array[float32, 3] = field(default_factory=lambda: [0.0] * 3)
     reset_counter: uint8 = 0
     quality: int8 = 0
+
+
+#: the rmw_dds_common Gid's size per ROS 2 distribution (Humble pads the 16-byte DDS GUID to
+#: 24 bytes; Jazzy and later carry the GUID itself)
+GID_BYTES = {"humble": 24, "jazzy": 16}
+_DISCOVERY: dict[str, tuple] = {}
+
+
+def discovery_types(distro: str) -> tuple[type, type, type]:
+    """(Gid, NodeEntitiesInfo, ParticipantEntitiesInfo) of ``rmw_dds_common`` for a ROS 2
+    distribution: what ``rmw_cyclonedds`` publishes on ``ros_discovery_info`` so that
+    ``ros2 node list`` sees a node and its endpoints."""
+    if distro not in _DISCOVERY:
+        size = GID_BYTES[distro]
+
+        @dataclass
+        @annotate.final
+        class Gid(IdlStruct, typename="rmw_dds_common::msg::dds_::Gid_"):
+            data: array[uint8, size] = field(default_factory=lambda: [0] * size)
+
+        @dataclass
+        @annotate.final
+        class NodeEntitiesInfo(IdlStruct,
+                               typename="rmw_dds_common::msg::dds_::NodeEntitiesInfo_"):
+            node_namespace: bounded_str[256] = "/"
+            node_name: bounded_str[256] = ""
+            reader_gid_seq: sequence[Gid] = field(default_factory=list)
+            writer_gid_seq: sequence[Gid] = field(default_factory=list)
+
+        @dataclass
+        @annotate.final
+        class ParticipantEntitiesInfo(
+                IdlStruct, typename="rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"):
+            gid: Gid = field(default_factory=Gid)
+            node_entities_info_seq: sequence[NodeEntitiesInfo] = field(default_factory=list)
+
+        _DISCOVERY[distro] = (Gid, NodeEntitiesInfo, ParticipantEntitiesInfo)
+    return _DISCOVERY[distro]
+
+
+def gid(guid, distro: str):
+    """The ``Gid`` of a DDS entity's GUID (``uuid.UUID``: its 16 bytes, zero-padded)."""
+    cls = discovery_types(distro)[0]
+    return cls(list(guid.bytes) + [0] * (GID_BYTES[distro] - 16))
 
 
 def stamp_s(time: Time) -> float:

@@ -60,6 +60,8 @@ ODOMETRY_SOURCES = ("odometry", "px4")
 HEARTBEAT_PERIOD_S = 0.1
 #: frames per latency summary line in the log (10 s at 10 Hz)
 LATENCY_WINDOW = 100
+#: the node's name in the ROS graph (namespace ``/``)
+NODE_NAME = "pilot"
 #: role → (type, QoS, frame) of each topic, as the node reads and writes it
 TOPIC_SPECS = {
     "depth": ("`sensor_msgs/msg/Image`, `16UC1` mm or `32FC1` m", "best effort, depth 1",
@@ -106,6 +108,9 @@ class NodeConfig:
             ``frame_id``, unset, passes); the plans are stamped with the odometry's frame.
         camera_rotation_xyzw: the optical frame in ``base_link`` (must be the model's).
         odometry_timeout_s: odometry older than this at a frame's stamp is stale (a hold).
+        ros_distro: ``humble`` or ``jazzy``: the layout of the ``ros_discovery_info`` entry
+            that announces the node and its endpoints to ``ros2 node list`` (its Gid is 24
+            bytes in Humble, 16 from Jazzy on).
         odometry_source: ``odometry`` (``nav_msgs/Odometry`` on ``topics.odometry``) or
             ``px4`` (PX4's ``VehicleOdometry`` on ``topics.px4_odometry``, converted from
             NED/FRD, stamped on arrival: PX4's timestamps count from its boot).
@@ -126,6 +131,7 @@ class NodeConfig:
     topics: dict[str, str] = field(default_factory=lambda: dict(TOPICS))
     sensor_reliability: str = "best_effort"
     odometry_source: str = "odometry"
+    ros_distro: str = "humble"
     sensor_depth: int = bounded(1, ge=1, le=1000, unit="messages", kind="computational",
                                 note="a QoS history deeper than this only queues stale "
                                      "frames")
@@ -160,6 +166,7 @@ class NodeConfig:
         check_choice(self.sensor_reliability, ("best_effort", "reliable"),
                      "ros2 sensor_reliability")
         check_choice(self.odometry_source, ODOMETRY_SOURCES, "ros2 odometry_source")
+        check_choice(self.ros_distro, tuple(dds.GID_BYTES), "ros2 ros_distro")
         check_domains(self)
         for name in ("domain_id", "sensor_depth"):  # the types (check_domains: the ranges)
             value = getattr(self, name)
@@ -440,6 +447,29 @@ class PilotNode:
                                         topic("offboard_mode", dds.OffboardControlMode),
                                         qos=sensor)}
         self._last_beat = -math.inf
+        self._announce()
+
+    def _announce(self) -> None:
+        """Publish the node on ``ros_discovery_info`` as ``rmw_cyclonedds`` does (reliable,
+        transient local, keep last 1): the participant's Gid and the node ``/pilot`` with
+        its readers' and writers' Gids, in the configured distribution's layout."""
+        from cyclonedds.core import Policy, Qos
+        from cyclonedds.pub import DataWriter
+        from cyclonedds.topic import Topic
+
+        distro = self.config.ros_distro
+        _, node_info, participant_info = dds.discovery_types(distro)
+        readers = [self._depth, self._odom, self._goal]
+        self.discovery_info = participant_info(
+            dds.gid(self.participant.guid, distro),
+            [node_info("/", NODE_NAME, [dds.gid(r.guid, distro) for r in readers],
+                       [dds.gid(w.guid, distro) for w in self._writers.values()])])
+        latched = Qos(Policy.Reliability.Reliable(max_blocking_time=0),
+                      Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
+        self._discovery = DataWriter(
+            self.participant, Topic(self.participant, "ros_discovery_info", participant_info),
+            qos=latched)
+        self._discovery.write(self.discovery_info)
 
     def due(self, t_s: float) -> bool:
         """Whether a frame stamped ``t_s`` is planned on (``planning_period_s`` since the last
