@@ -5,8 +5,15 @@ conversions on hand-computed cases, and the offboard heartbeat over DDS."""
 from __future__ import annotations
 
 import math
+import os
 import time
 import typing
+
+os.environ["CYCLONEDDS_URI"] = (  # all traffic on loopback, before any participant exists
+    "<CycloneDDS><Domain><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto"
+    "</ParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain>"
+    "</CycloneDDS>")
 
 import numpy as np
 import pytest
@@ -194,3 +201,108 @@ def test_the_node_announces_itself_on_ros_discovery_info(distro, gid_bytes):
     writers = {bytes(g.data)[:16] for g in entry.writer_gid_seq}
     assert readers == {r.guid.bytes for r in (node._depth, node._odom, node._goal)}
     assert writers == {w.guid.bytes for w in node._writers.values()} and len(writers) == 4
+
+
+def _px4_odometry(state) -> dds.VehicleOdometry:
+    """PX4's odometry of a simulated state (NED world, FRD body), written out here."""
+    from pilot.ros2.px4 import FRD_TO_FLU, NED_TO_ENU, matrix_to_quaternion_xyzw
+
+    x, y, z, w = matrix_to_quaternion_xyzw(NED_TO_ENU @ state.rotation_wb @ FRD_TO_FLU)
+    return _px4(position=NED_TO_ENU @ state.position_w, q=(w, x, y, z),
+                velocity=NED_TO_ENU @ state.velocity_w, velocity_frame=1)
+
+
+def _fly_through_px4(node, seconds: float, send, arena, seed: int):
+    """Our simulator as PX4: each 0.1 s it gives the node its VehicleOdometry and a depth
+    frame (``send``: over DDS or in process) and flies the TrajectorySetpoint it gets back
+    (NED → our frame) for 0.1 s. Returns the positions float[N, 3] and the outcome."""
+    from pilot.sensors import DepthCamera
+    from pilot.vehicles import Reference, make_vehicle
+
+    vehicle, camera = make_vehicle("quadrotor"), DepthCamera.for_platform("quadrotor")
+    state = vehicle.reset(arena.start, math.atan2(*(arena.goal - arena.start)[1::-1]))
+    rng, positions, t = np.random.default_rng(seed), [], 0.0
+    for _ in range(round(seconds * 10)):
+        depth = camera.render(arena, state.position_w, state.rotation_wb, rng)
+        image = dds.Image(dds.Header(dds.to_time(t), "camera_depth_optical_frame"), 64, 112,
+                          "32FC1", 0, 112 * 4, depth.astype("<f4").tobytes())
+        setpoint = send(_px4_odometry(state), dds.to_time(t), image)
+        p_ned, v_ned, a_ned = (np.asarray(x, float) for x in (
+            setpoint.position, setpoint.velocity, setpoint.acceleration))
+        t_enu = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+        yaw = math.pi / 2 - setpoint.yaw
+        ref = Reference(t_enu @ p_ned, t_enu @ v_ned, t_enu @ a_ned,
+                        t_enu @ p_ned + t_enu @ v_ned, yaw)
+        for _ in range(20):
+            state = vehicle.step(ref)
+            positions.append(state.position_w.copy())
+        t += 0.1
+        if float(arena.sdf(state.position_w)[0]) < vehicle.radius_m:
+            return np.array(positions), "collision"
+        if np.linalg.norm(state.position_w - arena.goal) <= 0.5:
+            return np.array(positions), "success"
+    return np.array(positions), "timeout"
+
+
+@pytest.mark.slow
+def test_a_px4_closed_loop_over_dds_flies_as_the_in_process_one():
+    """The simulator plays PX4's side over DDS (VehicleOdometry out, TrajectorySetpoint in)
+    in a Dense trial; the same loop with the node called in process flies the same way."""
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from cyclonedds.util import duration
+
+    from pilot.world import make_arena
+
+    arena, seed = make_arena("quadrotor", "dense", 1000), 1000
+    goal = dds.PoseStamped(dds.Header(frame_id="map"), dds.Pose(dds.Point(*arena.goal)))
+
+    local = PilotNode(NodeConfig(odometry_source="px4"))
+    local.set_goal(goal)
+
+    def in_process(odometry, stamp, image):
+        local.set_px4_odometry(odometry, stamp)
+        return local.plan(image)[1]
+
+    expected, outcome = _fly_through_px4(local, 12.0, in_process, arena, seed)
+
+    node = PilotNode(NodeConfig(odometry_source="px4", domain_id=43))
+    node.attach(DomainParticipant(43))
+    bench = DomainParticipant(43)
+    reliable = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(seconds=1)),
+                   Policy.History.KeepLast(8))
+    px4_out = Qos(Policy.Reliability.BestEffort, Policy.Durability.TransientLocal,
+                  Policy.History.KeepLast(1))
+    odom_w = DataWriter(bench, Topic(bench, "rt/fmu/out/vehicle_odometry",
+                                     dds.VehicleOdometry), qos=px4_out)
+    image_w = DataWriter(bench, Topic(bench, "rt/camera/depth/image_rect_raw", dds.Image),
+                         qos=reliable)
+    goal_w = DataWriter(bench, Topic(bench, "rt/goal_pose", dds.PoseStamped), qos=reliable)
+    setpoints = DataReader(bench, Topic(bench, "rt/fmu/in/trajectory_setpoint",
+                                        dds.TrajectorySetpoint),
+                           qos=Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(8)))
+    deadline = time.monotonic() + 30
+    while not (image_w.get_matched_subscriptions() and odom_w.get_matched_subscriptions()
+               and setpoints.get_matched_publications()):
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    goal_w.write(goal)
+
+    def over_dds(odometry, stamp, image):
+        odom_w.write(odometry)
+        time.sleep(0.005)  # the odometry lands before the frame, as the bag replay does
+        image_w.write(image)
+        assert node.spin_once(timeout_s=5.0)
+        deadline = time.monotonic() + 5
+        while not (got := setpoints.take()):
+            assert time.monotonic() < deadline, "no setpoint came back"
+            time.sleep(0.001)
+        return got[-1]
+
+    flown, dds_outcome = _fly_through_px4(node, 12.0, over_dds, arena, seed)
+    assert dds_outcome == outcome == "success"
+    # the node stamps PX4's odometry on arrival, so only the odometry's age may differ
+    assert np.abs(flown - expected).max() < 1e-3
