@@ -10,6 +10,11 @@ alone in the same run (the target: ≤ 1 ms). Outside that window, the
 cost of decoding a depth image in cyclonedds-python when it is taken from the reader, for
 the model's 64×112 ``32FC1`` and a full D435i 848×480 ``16UC1`` frame.
 
+And the way a user meets it (``across_processes``): ``pilot ros2`` started as its own
+process, this one publishing the flight's goal, odometry and frames to it over loopback DDS
+and timing each frame from its write to its trajectory's arrival here, the frames at 10 Hz
+and back to back, idle and beside one busy process (a Python spin loop).
+
     python benchmarks/bench_ros2.py [--out benchmarks/results/bench_ros2.json]
 """
 
@@ -17,6 +22,8 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -77,6 +84,60 @@ def decode_ms(height: int, width: int, encoding: str, itemsize: int, repeats: in
     return float(np.median(times) * 1e3)
 
 
+def across_processes(bag: Path, period_s: float, busy: bool, domain: int = 37) -> dict:
+    """Each frame's latency (ms) from its write here to its trajectory's arrival here, the
+    node in its own process; frames every ``period_s`` (0: back to back, each sent once the
+    last one's trajectory came back), beside a spinning process when ``busy``."""
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from cyclonedds.util import duration
+
+    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
+    node = subprocess.Popen([sys.executable, "-m", "pilot.cli", "ros2", "--domain-id",
+                             str(domain)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            env=dict(os.environ))
+    try:
+        bench = DomainParticipant(domain)
+        qos = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(seconds=1)),
+                  Policy.History.KeepAll)
+        kinds = {"goal": ("/goal_pose", dds.PoseStamped), "odometry": ("/odom", dds.Odometry),
+                 "depth": ("/camera/depth/image_rect_raw", dds.Image)}
+        writers = {role: DataWriter(bench, Topic(bench, dds.topic_name(name), kind), qos=qos)
+                   for role, (name, kind) in kinds.items()}
+        reader = DataReader(bench, Topic(bench, "rt/pilot/trajectory", dds.Path), qos=qos)
+        deadline = time.monotonic() + 120
+        while not (all(w.get_matched_subscriptions() for w in writers.values())
+                   and reader.get_matched_publications()):
+            if time.monotonic() > deadline or node.poll() is not None:
+                raise RuntimeError(f"the node did not come up: {node.stderr.read()}")
+            time.sleep(0.05)
+        latencies, next_s = [], time.perf_counter()
+        for role, message in bag_inputs(bag):
+            if role != "depth":
+                writers[role].write(message)
+                continue
+            time.sleep(max(0.0, next_s - time.perf_counter()))
+            sent = time.perf_counter()
+            writers["depth"].write(message)
+            while not reader.take():
+                if time.perf_counter() - sent > 5:
+                    raise RuntimeError("a frame got no trajectory within 5 s")
+            latencies.append(time.perf_counter() - sent)
+            next_s = sent + period_s
+    finally:
+        node.terminate()
+        node.wait(timeout=30)
+        if spinner is not None:
+            spinner.kill()
+    ms = np.asarray(latencies) * 1e3
+    return {"frames": len(ms), "latency_ms_median": float(np.median(ms)),
+            "latency_ms_p95": float(np.percentile(ms, 95)),
+            "latency_ms_first": float(ms[0]), "latency_ms_max": float(ms.max())}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="benchmarks/results/bench_ros2.json")
@@ -89,9 +150,13 @@ def main() -> None:
         runtime_ms = runtime_steps_ms(bag)
         runs = {f"limits_{'on' if limits else 'off'}": timed_replay(bag, limits, runtime_ms)
                 for limits in (False, True)}
+        across = {f"{'10 Hz' if period else 'back to back'}, {'busy' if busy else 'idle'}":
+                  across_processes(bag, period, busy)
+                  for busy in (False, True) for period in (0.1, 0.0)}
     write_result({"benchmark": "bench_ros2", "machine": machine(), "flight": "pilot, "
                   "quadrotor dense seed 1000, recorded by pilot evaluate --record",
                   "runtime_step_ms_median": float(np.median(runtime_ms)), "runs": runs,
+                  "across_processes": across,
                   "image_decode_ms_median": {
                       "64x112 32FC1 (the model's)": decode_ms(64, 112, "32FC1", 4),
                       "480x848 16UC1 (a full D435i frame)": decode_ms(480, 848, "16UC1", 2,

@@ -627,6 +627,14 @@ def _bench_ros2(root: Path) -> str:
                      "`Runtime.step` alone, median (ms)", "added (ms)"), rows)
 
 
+def _bench_ros2_processes(root: Path) -> str:
+    d = load_benchmark("bench_ros2", root)["across_processes"]
+    rows = [[setting, str(r["frames"]), sig(r["latency_ms_median"]), sig(r["latency_ms_p95"]),
+             sig(r["latency_ms_first"]), sig(r["latency_ms_max"])] for setting, r in d.items()]
+    return markdown(("frames sent", "frames", "write → trajectory here, median (ms)",
+                     "p95 (ms)", "first frame (ms)", "max (ms)"), rows)
+
+
 def _runs(where: str) -> Callable[[Path], str]:
     """Each committed run under ``where`` (a results folder): outcomes and wall time (its
     ``machine.json``)."""
@@ -925,6 +933,7 @@ TABLES: dict[str, Table] = {
     "bench_latency": Computed(_bench_latency, ("benchmarks/results",)),
     "bench_baselines": Computed(_bench_baselines, ("benchmarks/results",)),
     "bench_ros2": Computed(_bench_ros2, ("benchmarks/results",)),
+    "bench_ros2_processes": Computed(_bench_ros2_processes, ("benchmarks/results",)),
     # -- the lab: lab/<experiment>/README.md ----------------------------------------------
     "generalization": ByArena("quadrotor", QUADROTOR_ARENAS, (
         *((f, "sr_ci", label) for f, label in (

@@ -408,7 +408,15 @@ class PilotNode:
     def attach(self, participant=None) -> None:
         """Create this node's readers and writers (on ``participant``, or a new one on the
         configured domain)."""
-        from cyclonedds.core import Policy, Qos
+        from cyclonedds.core import (
+            InstanceState,
+            Policy,
+            Qos,
+            ReadCondition,
+            SampleState,
+            ViewState,
+            WaitSet,
+        )
         from cyclonedds.domain import DomainParticipant
         from cyclonedds.pub import DataWriter
         from cyclonedds.sub import DataReader
@@ -427,6 +435,9 @@ class PilotNode:
             return Topic(self.participant, dds.topic_name(t[role]), kind)
 
         self._depth = DataReader(self.participant, topic("depth", dds.Image), qos=sensor)
+        self._waitset = WaitSet(self.participant)
+        self._waitset.attach(ReadCondition(
+            self._depth, SampleState.Any | ViewState.Any | InstanceState.Any))
         if self.config.odometry_source == "px4":  # PX4's publishers: best effort, transient
             px4_out = Qos(Policy.Reliability.BestEffort, Policy.Durability.TransientLocal,
                           Policy.History.KeepLast(1))
@@ -535,11 +546,13 @@ class PilotNode:
             images = self._depth.take()
             if images:
                 break
-            if time.monotonic() > deadline:
+            left = deadline - time.monotonic()
+            if left <= 0:
                 return False
             self.take_inputs()
             self.heartbeat()
-            time.sleep(0.0005)
+            # woken by the frame's arrival (no polling), or in time for the next heartbeat
+            self._waitset.wait(round(min(left, HEARTBEAT_PERIOD_S) * 1e9))
         arrived = time.perf_counter()
         self.take_inputs()
         if not self.due(dds.stamp_s(images[-1].header.stamp)):
