@@ -137,8 +137,7 @@ def run(config: RobustnessConfig) -> Path:
         if not _done(directory, config.trials, config.seed):
             prepared[(planner, axis, strength)] = prepare(EvaluateConfig(
                 planner=planner, arena=cell_arena(axis, strength), trials=config.trials,
-                seed=config.seed,
-                workers=config.workers, out=str(directory),
+                seed=config.seed, workers=config.workers, out=str(directory),
                 world_options=world_options(axis, strength), resume=directory.exists(),
                 progress=False, figures=False))
     jobs = [(key, p.config, seed) for key, p in prepared.items() for seed in p.missing]
