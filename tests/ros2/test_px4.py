@@ -306,3 +306,26 @@ def test_a_px4_closed_loop_over_dds_flies_as_the_in_process_one():
     assert dds_outcome == outcome == "success"
     # the node stamps PX4's odometry on arrival, so only the odometry's age may differ
     assert np.abs(flown - expected).max() < 1e-3
+
+
+def test_on_jazzy_each_standard_endpoint_carries_its_type_hash():
+    """rmw_cyclonedds (Jazzy) puts ``typehash=RIHS01_…;`` in each endpoint's USER_DATA;
+    the hashes are rosbags' Jazzy ones (an independent computation of REP 2011's)."""
+    from cyclonedds.core import Policy
+    from cyclonedds.domain import DomainParticipant
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    participant = DomainParticipant(44)
+    node = PilotNode(NodeConfig(domain_id=44, ros_distro="jazzy"))
+    node.attach(participant)
+    for entity, name in ((node._depth, "sensor_msgs/msg/Image"),
+                         (node._odom, "nav_msgs/msg/Odometry"),
+                         (node._goal, "geometry_msgs/msg/PoseStamped"),
+                         (node._writers["trajectory"], "nav_msgs/msg/Path")):
+        user_data = entity.get_qos()[Policy.Userdata].data
+        assert user_data == f"typehash={store.hash_rihs01(name)};".encode()
+    assert Policy.Userdata not in node._writers["setpoint"].get_qos()  # PX4's: unknown here
+    humble = PilotNode(NodeConfig(domain_id=44))
+    humble.attach(DomainParticipant(44))
+    assert Policy.Userdata not in humble._goal.get_qos()

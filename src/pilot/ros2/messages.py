@@ -71,6 +71,16 @@ def typestore():
     return get_typestore(Stores.ROS2_HUMBLE)
 
 
+@cache
+def type_hash(typename: str) -> str | None:
+    """The RIHS01 type hash of a standard type (``nav_msgs/msg/Path``) as ROS 2 Jazzy
+    computes it (rosbags' Jazzy definitions), or None for a type they do not hold."""
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    return store.hash_rihs01(typename) if typename in store.types else None
+
+
 def msgdef(typename: str) -> str:
     """The ``ros2msg`` definition text of a type with its dependencies (MCAP schemas)."""
     return typestore().generate_msgdef(typename, ros_version=2)[0]

@@ -423,6 +423,8 @@ class PilotNode:
         from cyclonedds.topic import Topic
         from cyclonedds.util import duration
 
+        from pilot.ros2.messages import type_hash
+
         self.participant = participant or DomainParticipant(self.config.domain_id)
         reliable_policy = Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100))
         sensor = Qos(reliable_policy if self.config.sensor_reliability == "reliable"
@@ -434,7 +436,16 @@ class PilotNode:
         def topic(role: str, kind):
             return Topic(self.participant, dds.topic_name(t[role]), kind)
 
-        self._depth = DataReader(self.participant, topic("depth", dds.Image), qos=sensor)
+        def typed(qos, kind):
+            """``qos`` with, on Jazzy, the endpoint's ``typehash=RIHS01_…;`` USER_DATA, as
+            ``rmw_cyclonedds`` writes it (PX4's types: none known here)."""
+            name = kind.__idl_typename__.replace("::dds_::", "/").replace("::", "/")[:-1]
+            digest = type_hash(name) if self.config.ros_distro == "jazzy" else None
+            return qos if digest is None else Qos(
+                *qos, Policy.Userdata(data=f"typehash={digest};".encode()))
+
+        self._depth = DataReader(self.participant, topic("depth", dds.Image),
+                                 qos=typed(sensor, dds.Image))
         self._waitset = WaitSet(self.participant)
         self._waitset.attach(ReadCondition(
             self._depth, SampleState.Any | ViewState.Any | InstanceState.Any))
@@ -445,13 +456,14 @@ class PilotNode:
                                     topic("px4_odometry", dds.VehicleOdometry), qos=px4_out)
         else:
             self._odom = DataReader(self.participant, topic("odometry", dds.Odometry),
-                                    qos=sensor)
-        self._goal = DataReader(self.participant, topic("goal", dds.PoseStamped), qos=reliable)
+                                    qos=typed(sensor, dds.Odometry))
+        self._goal = DataReader(self.participant, topic("goal", dds.PoseStamped),
+                                qos=typed(reliable, dds.PoseStamped))
         self._writers = {
             "trajectory": DataWriter(self.participant, topic("trajectory", dds.Path),
-                                     qos=reliable),
+                                     qos=typed(reliable, dds.Path)),
             "control_points": DataWriter(self.participant, topic("control_points", dds.Path),
-                                         qos=reliable),
+                                         qos=typed(reliable, dds.Path)),
             "setpoint": DataWriter(self.participant,
                                    topic("setpoint", dds.TrajectorySetpoint), qos=sensor),
             "offboard_mode": DataWriter(self.participant,
