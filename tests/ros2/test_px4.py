@@ -205,9 +205,10 @@ def test_the_node_announces_itself_on_ros_discovery_info(distro, gid_bytes):
 
 def _px4_odometry(state) -> dds.VehicleOdometry:
     """PX4's odometry of a simulated state (NED world, FRD body), written out here."""
-    from pilot.ros2.px4 import FRD_TO_FLU, NED_TO_ENU, matrix_to_quaternion_xyzw
+    from pilot.ros2.messages import quaternion_xyzw
+    from pilot.ros2.px4 import FRD_TO_FLU, NED_TO_ENU
 
-    x, y, z, w = matrix_to_quaternion_xyzw(NED_TO_ENU @ state.rotation_wb @ FRD_TO_FLU)
+    x, y, z, w = quaternion_xyzw(NED_TO_ENU @ state.rotation_wb @ FRD_TO_FLU)
     return _px4(position=NED_TO_ENU @ state.position_w, q=(w, x, y, z),
                 velocity=NED_TO_ENU @ state.velocity_w, velocity_frame=1)
 

@@ -110,12 +110,17 @@ def test_the_estimate_and_its_inverse_agree():
     assert np.linalg.norm(point_t - truth) == pytest.approx(np.linalg.norm(point_e - estimate))
 
 
-def test_with_drift_the_planner_sees_the_estimate_and_truth_judges():
-    arena = make_arena("quadrotor", "sparse", 3)
-    episode = Episode(arena, 3, conditions=Conditions(drift_pct=10))
-    planner = make_planner("straight")
+def started(conditions, planner):
+    """A Sparse trial (seed 3) under ``conditions``, reset, with ``planner`` reset for it:
+    (episode, planner, first observation)."""
+    episode = Episode(make_arena("quadrotor", "sparse", 3), 3, conditions=conditions)
     observation = episode.reset()
     planner.reset(episode.context())
+    return episode, planner, observation
+
+
+def test_with_drift_the_planner_sees_the_estimate_and_truth_judges():
+    episode, planner, observation = started(Conditions(drift_pct=10), make_planner("straight"))
     for _ in range(20):
         observation = episode.advance(planner.plan(observation, None))
     true = episode.vehicle.state.position_w
@@ -144,12 +149,8 @@ class RampPlanner:
 
 @pytest.mark.parametrize("latency_s", [0.0, 0.035, 0.1, 0.25])
 def test_a_plan_takes_effect_exactly_its_latency_after_its_observation(latency_s):
-    arena = make_arena("quadrotor", "sparse", 3)
-    episode = Episode(arena, 3, conditions=Conditions(latency_s=latency_s) if latency_s
-                      else None)
-    planner = RampPlanner()
-    observation = episode.reset()
-    planner.reset(episode.context())
+    episode, planner, observation = started(
+        Conditions(latency_s=latency_s) if latency_s else None, RampPlanner())
     observed_at = []  # the physics step of each plan's observation
     for _ in range(6):
         observed_at.append(episode._step)
@@ -166,11 +167,8 @@ def test_a_plan_takes_effect_exactly_its_latency_after_its_observation(latency_s
 
 
 def test_lost_frames_repeat_the_last_one_and_are_counted():
-    arena = make_arena("quadrotor", "sparse", 3)
-    episode = Episode(arena, 3, conditions=Conditions(frame_drop=0.5))
-    planner = make_planner("straight")
-    observation = episode.reset()
-    planner.reset(episode.context())
+    episode, planner, observation = started(Conditions(frame_drop=0.5),
+                                            make_planner("straight"))
     frames = repeats = 0
     while observation is not None:
         repeats += np.array_equal(observation.depth_m[-1], observation.depth_m[-2])

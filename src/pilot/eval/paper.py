@@ -352,9 +352,9 @@ def figure_data(logs: list[EpisodeLog]) -> dict[str, Any]:
 
 # -- flying ---------------------------------------------------------------------------------
 
-def _cell_done(directory: Path, trials: int, seed: int) -> bool:
-    """Whether a cell holds a finished run of ``trials`` from ``seed``: a summary that passes
-    its schema (one that does not, torn or tampered, is flown again) and its figure data."""
+def summary_done(directory: Path, trials: int, seed: int) -> bool:
+    """Whether an evaluation directory holds a finished run of ``trials`` from ``seed``: a
+    summary that passes its schema (one that does not, torn or tampered, is flown again)."""
     from pilot.eval.records import check_summary
 
     path = directory / "summary.json"
@@ -362,7 +362,12 @@ def _cell_done(directory: Path, trials: int, seed: int) -> bool:
         s = check_summary(json.loads(path.read_text()), path, trials=trials)
     except (OSError, ValueError):  # ConfigError is a ValueError
         return False
-    return s["seed"] == seed and (directory / "figure.json").exists()
+    return s["seed"] == seed
+
+
+def _cell_done(directory: Path, trials: int, seed: int) -> bool:
+    """Whether a cell holds a finished run (:func:`summary_done`) and its figure data."""
+    return summary_done(directory, trials, seed) and (directory / "figure.json").exists()
 
 
 def _prepare(config: PaperConfig) -> dict[str, Any]:

@@ -37,8 +37,7 @@ from pilot.eval.montecarlo import (
     prepare,
     record_trial,
 )
-from pilot.eval.paper import _fly, _read_json, _utc, _write_json, machine
-from pilot.eval.records import check_summary
+from pilot.eval.paper import _fly, _read_json, _utc, _write_json, machine, summary_done
 from pilot.parallel import map_unordered
 from pilot.validation import check_counts
 
@@ -134,7 +133,7 @@ def run(config: RobustnessConfig) -> Path:
     prepared = {}
     for planner, axis, strength in cells():
         directory = out / planner / cell_name(axis, strength)
-        if not _done(directory, config.trials, config.seed):
+        if not summary_done(directory, config.trials, config.seed):
             prepared[(planner, axis, strength)] = prepare(EvaluateConfig(
                 planner=planner, arena=cell_arena(axis, strength), trials=config.trials,
                 seed=config.seed, workers=config.workers, out=str(directory),
@@ -162,17 +161,6 @@ def run(config: RobustnessConfig) -> Path:
     (out / "robustness.md").write_text(tables(record))
     figure(record, out / "robustness.png")
     return out
-
-
-def _done(directory: Path, trials: int, seed: int) -> bool:
-    """Whether a cell holds a finished run of ``trials`` from ``seed`` (a summary that
-    passes its schema; a torn one is flown again)."""
-    path = directory / "summary.json"
-    try:
-        s = check_summary(json.loads(path.read_text()), path, trials=trials)
-    except (OSError, ValueError):  # ConfigError is a ValueError
-        return False
-    return s["seed"] == seed
 
 
 def collect(out: Path) -> list[dict[str, Any]]:

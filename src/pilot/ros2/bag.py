@@ -156,6 +156,8 @@ def write_bag(path: str | Path, steps: list[Step], obstacles: list, goal_w: np.n
                                                          M.OPTICAL_IN_BASE_XYZW)]))
         put("/pilot/obstacles", 0.0, M.obstacle_markers(obstacles))
         put("/goal_pose", 0.0, M.pose_stamped(0.0, goal_w))
+        shape = steps[0].depth_m.shape if steps else (1, 1)  # one resolution a flight
+        camera = intrinsics(*shape)
         for s, rate_b in zip(steps, body_rates(steps), strict=True):
             t = s.time_s
             # odometry first: a reader in log-time order has the pose before the frame
@@ -163,8 +165,7 @@ def write_bag(path: str | Path, steps: list[Step], obstacles: list, goal_w: np.n
                                        position_sigma_m, velocity_sigma_mps))
             put("/tf", t, M.tf_message([M.transform(t, M.MAP, M.BASE, s.position_w,
                                                     M.quaternion_xyzw(s.rotation_wb))]))
-            put("/camera/depth/camera_info", t, M.camera_info(t, *s.depth_m.shape,
-                                                              *intrinsics(*s.depth_m.shape)))
+            put("/camera/depth/camera_info", t, M.camera_info(t, *shape, *camera))
             put("/camera/depth/image_rect_raw", t, M.image(t, s.depth_m))
             put("/pilot/trajectory", t, M.path(t, s.path_w, s.path_times_s))
             put("/pilot/control_points", t, M.path(t, s.control_points_w, s.control_times_s))

@@ -114,6 +114,14 @@ def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
+def rotation_from_xyzw(q) -> np.ndarray:
+    """float[3, 3] of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
 def _point(p) -> Any:
     return _t("geometry_msgs/msg/Point")(x=float(p[0]), y=float(p[1]), z=float(p[2]))
 

@@ -44,7 +44,7 @@ import numpy as np
 from pilot.domain import bounded, check_domains
 from pilot.errors import ConfigError, PilotError
 from pilot.ros2 import dds
-from pilot.ros2.messages import OPTICAL_IN_BASE_XYZW, PATH_STEP_S, lift
+from pilot.ros2.messages import OPTICAL_IN_BASE_XYZW, PATH_STEP_S, lift, rotation_from_xyzw
 from pilot.validation import check_choice, read_config
 
 LOG = logging.getLogger("pilot.ros2")
@@ -208,14 +208,6 @@ def environment_domain() -> int:
         raise ConfigError(f"ROS_DOMAIN_ID={value!r} is not a DDS domain (an integer from 0 "
                           f"to {MAX_DOMAIN_ID})")
     return int(value)
-
-
-def rotation_from_xyzw(q) -> np.ndarray:
-    """float[3, 3] of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = np.asarray(q, float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def depth_metres(image: dds.Image, shape: tuple[int, int], scale_16uc1: float) -> np.ndarray:
@@ -382,8 +374,7 @@ class PilotNode:
         yaw = float("nan")  # PX4 keeps its heading where the odometry gives none
         if np.isfinite(q).all() and np.linalg.norm(q) > 0:
             r_wb = rotation_from_xyzw(q)
-            yaw = float(math.remainder(math.pi / 2 - math.atan2(r_wb[1, 0], r_wb[0, 0]),
-                                       2 * math.pi))
+            yaw = _ned_yaw(math.atan2(r_wb[1, 0], r_wb[0, 0]))
         setpoint = dds.TrajectorySetpoint(
             timestamp=round(dds.stamp_s(image.header.stamp) * 1e6),
             position=_ned(_vec(pose.position)).tolist(), yaw=yaw)
@@ -400,7 +391,7 @@ class PilotNode:
         return dds.TrajectorySetpoint(
             timestamp=round(dds.stamp_s(stamp) * 1e6), position=_ned(p).tolist(),
             velocity=_ned(v).tolist(), acceleration=_ned(a).tolist(),
-            yaw=float(math.remainder(math.pi / 2 - yaw_enu, 2 * math.pi)),
+            yaw=_ned_yaw(yaw_enu),
             yawspeed=float("nan"))
 
     # -- DDS ---------------------------------------------------------------------------------
@@ -594,6 +585,11 @@ class PilotNode:
         LOG.info(line)
         self.summary = line
         return line
+
+
+def _ned_yaw(yaw_enu: float) -> float:
+    """PX4's yaw (from north, clockwise; rad in [−π, π]) of our heading (from x, ccw)."""
+    return float(math.remainder(math.pi / 2 - yaw_enu, 2 * math.pi))
 
 
 def _ned(v: np.ndarray) -> np.ndarray:

@@ -18,28 +18,12 @@ import numpy as np
 
 from pilot.errors import PilotError
 from pilot.ros2 import dds
+from pilot.ros2.messages import quaternion_xyzw, rotation_from_xyzw
 
 NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 FRD_TO_FLU = np.diag([1.0, -1.0, -1.0])
 POSE_NED, POSE_FRD = 1, 2
 VELOCITY_NED, VELOCITY_FRD, VELOCITY_BODY_FRD = 1, 2, 3
-
-
-def quaternion_wxyz_to_matrix(q) -> np.ndarray:
-    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def matrix_to_quaternion_xyzw(r: np.ndarray) -> np.ndarray:
-    """(x, y, z, w), w ≥ 0, of a rotation matrix."""
-    w = np.sqrt(max(0.0, 1.0 + np.trace(r))) / 2
-    x = np.copysign(np.sqrt(max(0.0, 1.0 + r[0, 0] - r[1, 1] - r[2, 2])) / 2, r[2, 1] - r[1, 2])
-    y = np.copysign(np.sqrt(max(0.0, 1.0 - r[0, 0] + r[1, 1] - r[2, 2])) / 2, r[0, 2] - r[2, 0])
-    z = np.copysign(np.sqrt(max(0.0, 1.0 - r[0, 0] - r[1, 1] + r[2, 2])) / 2, r[1, 0] - r[0, 1])
-    q = np.array([x, y, z, w])
-    return q / np.linalg.norm(q)
 
 
 def odometry_from_px4(msg: dds.VehicleOdometry, stamp: dds.Time, map_frame: str,
@@ -53,7 +37,7 @@ def odometry_from_px4(msg: dds.VehicleOdometry, stamp: dds.Time, map_frame: str,
     q = np.asarray(msg.q, float)
     if not np.isfinite(q).all() or not np.isfinite(msg.position).all():
         raise PilotError("PX4 odometry without a valid pose (NaN)")
-    r_ned_frd = quaternion_wxyz_to_matrix(q)
+    r_ned_frd = rotation_from_xyzw(q[[1, 2, 3, 0]])  # PX4's q is (w, x, y, z)
     r_enu_flu = NED_TO_ENU @ r_ned_frd @ FRD_TO_FLU
     v = np.asarray(msg.velocity, float)
     if msg.velocity_frame in (VELOCITY_NED, VELOCITY_FRD):
@@ -65,7 +49,7 @@ def odometry_from_px4(msg: dds.VehicleOdometry, stamp: dds.Time, map_frame: str,
                          f"2 or 3)")
     p = NED_TO_ENU @ np.asarray(msg.position, float)
     w = FRD_TO_FLU @ np.asarray(msg.angular_velocity, float)
-    x, y, z, qw = matrix_to_quaternion_xyzw(r_enu_flu)
+    x, y, z, qw = quaternion_xyzw(r_enu_flu)
     return dds.Odometry(
         dds.Header(stamp, map_frame), base_frame,
         dds.PoseWithCovariance(dds.Pose(dds.Point(*map(float, p)),

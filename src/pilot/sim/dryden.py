@@ -90,7 +90,7 @@ class DrydenFilter:
             scale = self.sigma[i] / math.sqrt(float(c @ stationary @ c)) if self.sigma[i] \
                 else 0.0
             self._phi.append(phi)
-            self._chol.append(np.linalg.cholesky(q + 1e-300 * np.eye(len(c))))
+            self._chol.append(np.linalg.cholesky(q))
             self._out.append(c * scale)
             # start in the stationary distribution, so that the first sample is typical
             self._state.append(np.linalg.cholesky(stationary) @ rng.standard_normal(len(c)))

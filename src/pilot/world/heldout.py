@@ -96,6 +96,18 @@ def _table(rng: np.random.Generator, x: float, y: float) -> list[Primitive]:
     return parts
 
 
+def doorway_wall(x: float, half: float, door: float, width: float, height: float,
+                 top: float) -> list[Primitive]:
+    """A wall across y ∈ [−half, half] at ``x``, from the floor to ``top``, with a doorway
+    from the floor centred at y = ``door``, ``width`` wide and ``height`` tall (m): the
+    pieces beside it and the lintel above it."""
+    lo, hi = door - width / 2, door + width / 2
+    t = WALL_THICKNESS_M
+    return [Box((x, (-half + lo) / 2, top / 2), (t, lo + half, top)),
+            Box((x, (hi + half) / 2, top / 2), (t, half - hi, top)),
+            Box((x, door, (height + top) / 2), (t, width, top - height))]
+
+
 def room(rng: np.random.Generator, lay: Layout) -> Scene:
     """held out: a hall split into 2–3 rooms by walls with doorways from the floor, tables,
     shelves and chairs"""
@@ -112,10 +124,7 @@ def room(rng: np.random.Generator, lay: Layout) -> Scene:
         x = rx0 + k * (rx1 - rx0) / rooms + rng.uniform(-1.0, 1.0)
         width, height = rng.uniform(0.9, 1.4), rng.uniform(2.0, 2.4)
         door = rng.uniform(-half + width / 2 + 0.3, half - width / 2 - 0.3)
-        lo, hi = door - width / 2, door + width / 2
-        pieces += [Box((x, (-half + lo) / 2, top / 2), (WALL_THICKNESS_M, lo + half, top)),
-                   Box((x, (hi + half) / 2, top / 2), (WALL_THICKNESS_M, half - hi, top)),
-                   Box((x, door, (height + top) / 2), (WALL_THICKNESS_M, width, top - height))]
+        pieces += doorway_wall(x, half, door, width, height, top)
     furniture: list[Primitive] = []
     for _ in range(int(rng.integers(3, 7))):
         x, y = rng.uniform(rx0, rx1), rng.uniform(-half + 0.8, half - 0.8)

@@ -22,7 +22,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from pilot.world.heldout import _clear, _tree
+from pilot.world.heldout import _clear, _tree, doorway_wall
 from pilot.world.layout import WALL_THICKNESS_M, Layout, Scene, scatter, xy
 from pilot.world.primitives import Box, Cylinder, Primitive
 
@@ -47,10 +47,7 @@ def indoor(rng: np.random.Generator, lay: Layout) -> Scene:
     x = rng.uniform(4.0, 5.5)
     width, height = rng.uniform(0.9, 1.3), rng.uniform(2.0, 2.4)
     door = rng.uniform(-half + width / 2 + 0.4, half - width / 2 - 0.4)
-    lo, hi = door - width / 2, door + width / 2
-    walls += [Box((x, (-half + lo) / 2, top / 2), (t, lo + half, top)),
-              Box((x, (hi + half) / 2, top / 2), (t, half - hi, top)),
-              Box((x, door, (height + top) / 2), (t, width, top - height))]
+    walls += doorway_wall(x, half, door, width, height, top)
     prisms: list[Primitive] = []
     for _ in range(int(rng.integers(4, 8))):
         px, py = rng.uniform(x0 + 0.8, x1 - 0.8), rng.uniform(-half + 0.6, half - 0.6)
